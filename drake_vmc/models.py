@@ -1,0 +1,132 @@
+"""Where our robot models live and how to load them.
+
+Frames used here:
+  W  world
+  F  the UR10e flange (``ur10e::flange``, DH tool frame)
+  A  the Shadow Hand forearm (``rh_forearm``), the hand's root frame
+  H  the palm (``rh_palm``)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+
+HAND_URL = "package://drake_vmc/shadow_hand/shadow_hand_right.urdf"
+HAND_COUPLED_URL = "package://drake_vmc/shadow_hand/shadow_hand_right_coupled.urdf"
+UR10E_URL = "package://drake_vmc/ur10e/ur10e.urdf"
+
+# Shadow's joint order (the order of every 24-vector in this package).
+HAND_JOINT_NAMES: tuple[str, ...] = (
+    "rh_WRJ2", "rh_WRJ1",
+    "rh_FFJ4", "rh_FFJ3", "rh_FFJ2", "rh_FFJ1",
+    "rh_MFJ4", "rh_MFJ3", "rh_MFJ2", "rh_MFJ1",
+    "rh_RFJ4", "rh_RFJ3", "rh_RFJ2", "rh_RFJ1",
+    "rh_LFJ5", "rh_LFJ4", "rh_LFJ3", "rh_LFJ2", "rh_LFJ1",
+    "rh_THJ5", "rh_THJ4", "rh_THJ3", "rh_THJ2", "rh_THJ1",
+)  # fmt: skip
+
+# The distal joints the real hand drives together (J0 = J1 + J2): J1 follows J2.
+COUPLED_JOINTS: tuple[tuple[str, str], ...] = tuple(
+    (f"rh_{f}J1", f"rh_{f}J2") for f in ("FF", "MF", "RF", "LF")
+)
+
+UR10E_JOINT_NAMES: tuple[str, ...] = (
+    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+    "wrist_1_joint", "wrist_2_joint", "wrist_3_joint",
+)  # fmt: skip
+
+# Flange -> forearm as on the published setup: rpy (pi/2, pi, pi/2), no offset.
+X_FA = RigidTransform(RollPitchYaw(np.pi / 2, np.pi, np.pi / 2), np.zeros(3))
+
+
+def ConfigureParser(parser: Parser) -> Parser:
+    """Registers ``package://drake_vmc/...`` (our ``models/`` folder)."""
+    if not (MODELS_DIR / "package.xml").exists():
+        raise FileNotFoundError(
+            f"drake_vmc models not found at {MODELS_DIR}; install the project "
+            "from its source tree (pip install -e .)"
+        )
+    package_map = parser.package_map()
+    if not package_map.Contains("drake_vmc"):
+        package_map.Add("drake_vmc", str(MODELS_DIR))
+    return parser
+
+
+def AddShadowHand(
+    plant: MultibodyPlant,
+    *,
+    coupled: bool,
+    X_WA: RigidTransform | None = None,
+    name: str = "shadow_hand",
+) -> ModelInstanceIndex:
+    """Adds the right Shadow Hand and welds its forearm to the world at X_WA.
+
+    ``coupled=True`` loads the variant whose distal J1 mimics J2 (coupler
+    constraints: needs a discrete-time plant); ``False`` the variant with 24
+    independent joints used for the virtual replica. Pass ``X_WA=None`` to
+    leave the forearm free (e.g. to weld it to an arm yourself).
+    """
+    parser = ConfigureParser(Parser(plant))
+    (hand,) = parser.AddModels(url=HAND_COUPLED_URL if coupled else HAND_URL)
+    if name != "shadow_hand":
+        plant.RenameModelInstance(hand, name)
+    if X_WA is not None:
+        plant.WeldFrames(
+            plant.world_frame(), plant.GetFrameByName("rh_forearm", hand), X_WA
+        )
+    return hand
+
+
+def AddUr10eWithHand(
+    plant: MultibodyPlant, *, X_WB: RigidTransform | None = None
+) -> tuple[ModelInstanceIndex, ModelInstanceIndex]:
+    """Adds the UR10e with its base at X_WB and the coupled hand on the flange."""
+    parser = ConfigureParser(Parser(plant))
+    (arm,) = parser.AddModels(url=UR10E_URL)
+    plant.WeldFrames(
+        plant.world_frame(),
+        plant.GetFrameByName("base_link", arm),
+        X_WB if X_WB is not None else RigidTransform(),
+    )
+    hand = AddShadowHand(plant, coupled=True)
+    plant.WeldFrames(
+        plant.GetFrameByName("flange", arm),
+        plant.GetFrameByName("rh_forearm", hand),
+        X_FA,
+    )
+    return arm, hand
+
+
+def joint_position_indices(
+    plant: MultibodyPlant, model: ModelInstanceIndex, names: tuple[str, ...]
+) -> np.ndarray:
+    """Indices into the plant's q of the named single-DoF joints, in order."""
+    return np.array(
+        [plant.GetJointByName(n, model).position_start() for n in names], dtype=int
+    )
+
+
+def joint_velocity_indices(
+    plant: MultibodyPlant, model: ModelInstanceIndex, names: tuple[str, ...]
+) -> np.ndarray:
+    """Indices into the plant's v of the named single-DoF joints, in order."""
+    return np.array(
+        [plant.GetJointByName(n, model).velocity_start() for n in names], dtype=int
+    )
+
+
+def joint_limits(
+    plant: MultibodyPlant, model: ModelInstanceIndex, names: tuple[str, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper position limits of the named joints."""
+    lo = [plant.GetJointByName(n, model).position_lower_limits()[0] for n in names]
+    hi = [plant.GetJointByName(n, model).position_upper_limits()[0] for n in names]
+    return np.array(lo), np.array(hi)
