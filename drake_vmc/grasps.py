@@ -1,0 +1,174 @@
+"""Grasp types and the parameters of their virtual mechanisms (Table I)."""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from pathlib import Path
+
+
+class GraspType(enum.Enum):
+    """The grasp paired with each primitive (cylinder, sphere, flat box)."""
+
+    MEDIUM_WRAP = "medium_wrap"
+    POWER_SPHERE = "power_sphere"
+    LATERAL_PINCH = "lateral_pinch"
+
+    @classmethod
+    def parse(cls, value: GraspType | str) -> GraspType:
+        if isinstance(value, GraspType):
+            return value
+        text = str(value).strip().lower().replace("-", "_")
+        for g in cls:
+            if text in (g.value, g.name.lower()):
+                return g
+        allowed = ", ".join(g.value for g in cls)
+        raise ValueError(f"grasp_type {value!r} is not one of: {allowed}")
+
+
+def _field(default, **kw):
+    return dataclasses.field(default=default, **kw)
+
+
+@dataclasses.dataclass(kw_only=True)
+class GraspParams:
+    """Parameters of one grasp's virtual mechanism; SI units throughout.
+
+    The first nine fields are Table I of the published work; the rest are the
+    grasp-specific elements of its reference implementation (DESIGN.md 1.4)
+    and the choices this package makes explicit. Load from YAML with
+    ``GraspParams.load(path)`` (``pydrake.common.yaml.yaml_load_typed``).
+    """
+
+    # Eq. (2) repulsive spring stiffness of the virtual object (N/m), > 0.
+    k_s: float = 5.0
+    # Eq. (3) maximum repulsive damping (N·s/m), >= 0.
+    c_max: float = 5.0
+    # Eq. (3) damping inflation of the primitive (-), >= 1.
+    gamma: float = 1.05
+    # Eq. (4) base interface stiffness (N/m), > 0.
+    k0: float = 0.05
+    # Eq. (4) finger ordering factor (-), > 0 (1: all fingers alike).
+    alpha: float = 1.5
+    # Eq. (4) phalanx ordering factor (-), > 0 (< 1: proximal softer).
+    beta: float = 0.5
+    # Eq. (5) constant interface damping (N·s/m), >= 0.
+    c0: float = 0.05
+    # Eq. (5) distance-dependent interface damping (N·s/m), >= 0.
+    c1: float = 0.1
+    # Eq. (5) distance at which the exponential damping is 20 % of c1 (m), > 0.
+    d: float = 0.01
+
+    # Designed squeeze depth (m), in [0, 0.015]: the virtual pads end this deep
+    # inside the primitive surface; on the position-controlled hand the depth
+    # becomes grip force (joint stiffness x the angle the finger is held short).
+    squeeze_depth: float = 0.006
+    # Mass of every sliding terminal (kg), > 0.
+    terminal_mass: float = 0.01
+    # Damping of a terminal's sliding along the surface (N·s/m), >= 0
+    # (cylinder prismatic damper 0.1, box prismatic damper 0.05).
+    terminal_damping: float = 0.1
+    # Cylinder: spring pulling a terminal back to its start along the axis
+    # (N/m), >= 0.
+    axial_spring: float = 0.1
+    # Box: terminals are kept this far inside the face edges (m), >= 0.
+    edge_margin: float = 0.015
+    # Box: stiffness of the dead-zone springs at the edge margins (N/m), >= 0.
+    edge_spring: float = 1.0
+    # Extra damper on the thumb middle phalanx (N·s/m), >= 0.
+    thumb_middle_damping: float = 10.0
+    # Wrist joint springs towards 0 (N·m/rad), >= 0 (0: free wrist).
+    wrist_stiffness: float = 0.01
+    # Power sphere: J4 springs keeping the fingers spread (N·m/rad), >= 0.
+    spread_stiffness: float = 0.0
+    # Power sphere: spread angle the J4 springs pull to (rad), in [0, 0.35].
+    spread_angle: float = 0.2
+    # Lateral pinch: index extremity terminals to the face corners (N/m), >= 0.
+    corner_stiffness: float = 0.0
+    # Lateral pinch: damping of the corner ties (N·s/m), >= 0.
+    corner_damping: float = 0.0
+    # Joint limits as ReLU dead-zone springs (N·m/rad), > 0.
+    joint_limit_stiffness: float = 0.01
+    # Viscous damping on every virtual joint (N·m·s/rad), >= 0.
+    joint_damping: float = 2e-5
+    # Initial joint positions (rad) by joint name; unnamed joints start at 0.
+    preshape: dict[str, float] = dataclasses.field(
+        default_factory=lambda: {"rh_THJ4": 1.2}
+    )
+
+    def __post_init__(self):
+        positive = ("k_s", "k0", "alpha", "beta", "d", "terminal_mass",
+                    "joint_limit_stiffness")  # fmt: skip
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "preshape":
+                continue
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(
+                    f"GraspParams.{f.name} must be a finite number, got {v!r}"
+                )
+            if f.name in positive and v <= 0:
+                raise ValueError(f"GraspParams.{f.name} must be > 0, got {v!r}")
+            if v < 0:
+                raise ValueError(f"GraspParams.{f.name} must be >= 0, got {v!r}")
+        if self.gamma < 1:
+            raise ValueError(f"GraspParams.gamma must be >= 1, got {self.gamma!r}")
+        if self.squeeze_depth > 0.015:
+            raise ValueError(
+                f"GraspParams.squeeze_depth must be in [0, 0.015] m, "
+                f"got {self.squeeze_depth!r}"
+            )
+        if self.spread_angle > 0.35:
+            raise ValueError(
+                f"GraspParams.spread_angle must be in [0, 0.35] rad, "
+                f"got {self.spread_angle!r}"
+            )
+        from drake_vmc.models import HAND_JOINT_NAMES
+
+        for name, q in dict(self.preshape).items():
+            if name not in HAND_JOINT_NAMES:
+                raise ValueError(
+                    f"GraspParams.preshape names unknown joint {name!r}; "
+                    "use Shadow names such as rh_THJ4"
+                )
+            if not math.isfinite(float(q)):
+                raise ValueError(f"GraspParams.preshape[{name!r}] is not finite")
+
+    @property
+    def tau(self) -> float:
+        """Eq. (5) decay length τ = −d / ln 0.2 (m)."""
+        return -self.d / math.log(0.2)
+
+    @classmethod
+    def default(cls, grasp_type: GraspType | str) -> GraspParams:
+        """Table I of the published work plus the reference's extras."""
+        g = GraspType.parse(grasp_type)
+        if g is GraspType.MEDIUM_WRAP:
+            # THJ5 = 0.6 turns the thumb's flexion plane towards the
+            # cylinder; at 0 the thumb ends on its THJ1 limit 7 mm short.
+            return cls(k_s=5.0, c_max=5.0, k0=0.05, alpha=1.5, beta=0.5, c0=0.05,
+                       c1=0.1, d=0.01, thumb_middle_damping=10.0,
+                       wrist_stiffness=0.01, terminal_damping=0.1,
+                       preshape={"rh_THJ4": 1.2, "rh_THJ5": 0.6})  # fmt: skip
+        if g is GraspType.POWER_SPHERE:
+            return cls(k_s=5.0, c_max=5.0, k0=0.05, alpha=1.0, beta=0.1, c0=0.15,
+                       c1=0.2, d=0.01, thumb_middle_damping=5.0,
+                       wrist_stiffness=0.0, spread_stiffness=1e-3,
+                       terminal_damping=0.0)  # fmt: skip
+        return cls(k_s=5.0, c_max=5.0, k0=0.1, alpha=1.0, beta=1.0, c0=0.05,
+                   c1=0.1, d=0.005, thumb_middle_damping=0.0, wrist_stiffness=0.01,
+                   corner_stiffness=0.1, corner_damping=0.05,
+                   terminal_damping=0.05)  # fmt: skip
+
+    @classmethod
+    def load(cls, path: str | Path, *, child_name: str | None = None) -> GraspParams:
+        """Loads from YAML; fields not given keep this class's defaults."""
+        from pydrake.common.yaml import yaml_load_typed
+
+        return yaml_load_typed(
+            schema=cls, filename=str(path), child_name=child_name, defaults=cls()
+        )
+
+    def replace(self, **changes) -> GraspParams:
+        return dataclasses.replace(self, **changes)

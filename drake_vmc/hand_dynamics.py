@@ -1,0 +1,195 @@
+"""The virtual replica of the hand, driven by the virtual mechanism (Eq. 1)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.hand_points import HandPointKinematics, PointKinematics
+from drake_vmc.models import HAND_JOINT_NAMES
+from drake_vmc.virtual_object import GeneralizedForce
+
+
+def joint_springs(
+    grasp_type: GraspType, params: GraspParams
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint springs of the grasp (stiffness N·m/rad, rest angle rad).
+
+    Wrist springs to 0 (``wrist_stiffness``; 0 leaves the wrist free) and, for
+    the power sphere, J4 springs that keep the fingers spread: FF, RF and LF
+    abduct away from MF by ``spread_angle`` (their J4 < 0 spreads), MF to 0.
+    """
+    n = len(HAND_JOINT_NAMES)
+    k, q_rest = np.zeros(n), np.zeros(n)
+    idx = {name: i for i, name in enumerate(HAND_JOINT_NAMES)}
+    for name in ("rh_WRJ2", "rh_WRJ1"):
+        k[idx[name]] = params.wrist_stiffness
+    if params.spread_stiffness > 0:
+        for f, sign in (("FF", -1.0), ("MF", 0.0), ("RF", -1.0), ("LF", -1.0)):
+            k[idx[f"rh_{f}J4"]] = params.spread_stiffness
+            q_rest[idx[f"rh_{f}J4"]] = sign * params.spread_angle
+    return k, q_rest
+
+
+class HandDynamics(LeafSystem):
+    r"""The virtual hand: a 24-joint Shadow Hand replica, no gravity, no contact.
+
+    .. pydrake_system::
+
+        name: HandDynamics
+        input_ports:
+        - virtual_object_force
+        - virtual_interface_force
+        output_ports:
+        - hand_state
+        - hand_position_reference
+        - point_kinematics
+
+    State x = [q, v] (Shadow joint order) advanced every ``time_step`` by the
+    linearly implicit Euler step
+
+        (M + h D + h² K) Δv = h (u − h K v),  v⁺ = v + Δv,  q⁺ = q + h v⁺,
+
+    where ``u = Σ Jᵀ F`` (Eq. 1) sums the two ``GeneralizedForce`` inputs and
+    the replica's own joint elements (ReLU dead-zone springs at the joint
+    limits, grasp joint springs, joint damping), and D, K are their damping
+    and stiffness matrices. Treating the virtual dampers and springs
+    implicitly keeps the step stable on the light distal links (tens of ms,
+    where an explicit step needs < 8 ms) without changing the equilibrium.
+
+    M(q) and the point Jacobians come from ``plant`` (the independent-J1/J2
+    hand welded at X_OH in the primitive frame O, its rotor inertias zeroed:
+    the replica carries the link inertias only, as the reference did).
+    ``hand_position_reference`` is q clamped to the joint limits.
+    ``point_kinematics`` (a ``PointKinematics`` of HAND_POINTS) depends on
+    the state only, so the force systems close no algebraic loop.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        grasp_type: GraspType,
+        params: GraspParams,
+        q0: np.ndarray,
+        *,
+        time_step: float,
+    ):
+        super().__init__()
+        self._plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self._nq = plant.num_positions()
+        assert self._nq == plant.num_velocities() == len(HAND_JOINT_NAMES)
+        self._h = time_step
+        self._prm = params
+        self._kin = HandPointKinematics(plant)
+        self.q_lower = plant.GetPositionLowerLimits()
+        self.q_upper = plant.GetPositionUpperLimits()
+        self._k_joint, self._q_rest = joint_springs(grasp_type, params)
+        # The first time and quantity that diverged (None while healthy).
+        self.divergence: tuple[float, str] | None = None
+        n = self._nq
+        x0 = np.concatenate([np.asarray(q0, dtype=float), np.zeros(n)])
+        self._state = self.DeclareDiscreteState(BasicVector(x0))
+        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+        zero = AbstractValue.Make(GeneralizedForce.Zero(n))
+        self._vo_port = self.DeclareAbstractInputPort("virtual_object_force", zero)
+        self._vi_port = self.DeclareAbstractInputPort("virtual_interface_force", zero)
+        self._state_port = self.DeclareStateOutputPort("hand_state", self._state)
+        self._ref_port = self.DeclareVectorOutputPort(
+            "hand_position_reference", n, self._calc_reference,
+            prerequisites_of_calc={self.xd_ticket()},
+        )  # fmt: skip
+        self._kin_port = self.DeclareAbstractOutputPort(
+            "point_kinematics",
+            lambda: AbstractValue.Make(
+                PointKinematics(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, n)))
+            ),
+            self._calc_kinematics,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+
+    def get_virtual_object_force_input_port(self):
+        return self._vo_port
+
+    def get_virtual_interface_force_input_port(self):
+        return self._vi_port
+
+    def get_hand_state_output_port(self):
+        return self._state_port
+
+    def get_hand_position_reference_output_port(self):
+        return self._ref_port
+
+    def get_point_kinematics_output_port(self):
+        return self._kin_port
+
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
+    def _set_plant_state(self, x: np.ndarray) -> None:
+        self._plant.SetPositionsAndVelocities(self._ctx, x)
+
+    def _joint_terms(self, q, v):
+        prm = self._prm
+        over = q - np.clip(q, self.q_lower, self.q_upper)
+        tau = -prm.joint_limit_stiffness * over
+        tau -= self._k_joint * (q - self._q_rest)
+        tau -= prm.joint_damping * v
+        k_diag = prm.joint_limit_stiffness * (over != 0) + self._k_joint
+        return tau, k_diag
+
+    def _update(self, context: Context, state):
+        x = context.get_discrete_state(0).get_value()
+        n = self._nq
+        q, v = x[:n], x[n:]
+        fo = self._vo_port.Eval(context)
+        fi = self._vi_port.Eval(context)
+        self._set_plant_state(x)
+        M = self._plant.CalcMassMatrix(self._ctx)
+        tau, k_diag = self._joint_terms(q, v)
+        h = self._h
+        u = fo.f + fi.f + tau
+        D = fo.D + fi.D
+        K = fo.K + fi.K
+        A = M + h * D + (h * h) * K
+        A[np.diag_indices(n)] += h * self._prm.joint_damping + h * h * k_diag
+        rhs = h * (u - h * (K @ v + k_diag * v))
+        dv = np.linalg.solve(A, rhs)
+        v_new = v + dv
+        q_new = q + h * v_new
+        x_new = np.concatenate([q_new, v_new])
+        if not np.all(np.isfinite(x_new)) or np.abs(v_new).max() > 1e3:
+            if self.divergence is None:
+                bad = int(np.argmax(~np.isfinite(v_new) | (np.abs(v_new) > 1e3)))
+                self.divergence = (
+                    context.get_time(),
+                    f"velocity of {HAND_JOINT_NAMES[bad]} = {v_new[bad]:.3g} rad/s",
+                )
+            return  # freeze the last finite state; the planner reports it
+        state.get_mutable_vector(0).SetFromVector(x_new)
+
+    def _calc_reference(self, context: Context, output):
+        q = context.get_discrete_state(0).get_value()[: self._nq]
+        output.SetFromVector(np.clip(q, self.q_lower, self.q_upper))
+
+    def _calc_kinematics(self, context: Context, output):
+        x = context.get_discrete_state(0).get_value()
+        output.set_value(self._kin.CalcFromState(x[: self._nq], x[self._nq :]))
+
+    def CalcKineticEnergy(self, context: Context) -> float:
+        x = context.get_discrete_state(0).get_value()
+        self._set_plant_state(x)
+        v = x[self._nq :]
+        return 0.5 * float(v @ self._plant.CalcMassMatrix(self._ctx) @ v)
+
+    def CalcPotentialEnergy(self, context: Context) -> float:
+        """Joint-limit dead-zone springs and grasp joint springs (J)."""
+        q = context.get_discrete_state(0).get_value()[: self._nq]
+        over = q - np.clip(q, self.q_lower, self.q_upper)
+        return 0.5 * float(
+            self._prm.joint_limit_stiffness * over @ over
+            + self._k_joint @ (q - self._q_rest) ** 2
+        )

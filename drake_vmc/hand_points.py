@@ -1,0 +1,239 @@
+"""Interconnection points of the virtual hand and their batched kinematics.
+
+A point P is fixed on a hand body B at ``p_BP``; its *pad offset* ``rho`` is
+the distance from P to the collision surface of B on the side that meets the
+object (a phalanx centre of mass lies one capsule radius inside the pad; a
+fingertip or a palm-face point lies on it). The virtual elements place their
+rest lengths at ``rho`` from the primitive, so the designed squeeze depth is
+the depth of the *collision surface*, not of the point.
+
+Index order of the attractor points follows DESIGN.md 1.2, Eq. (4): finger
+i = 1 little … 4 index, 5 thumb; phalanx j = 1 distal … 3 proximal.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import Context
+
+from drake_vmc.models import HAND_JOINT_NAMES
+
+FINGER_RADIUS = 0.009
+THUMB_RADIUS = 0.010
+
+# Finger index i of Eq. (4) by Shadow prefix.
+FINGER_INDEX = {"lf": 1, "rf": 2, "mf": 3, "ff": 4, "th": 5}
+
+
+@dataclasses.dataclass(frozen=True)
+class HandPoint:
+    """One interconnection point: name, body, position in the body, pad offset."""
+
+    name: str
+    body: str
+    p_BP: tuple[float, float, float]
+    rho: float
+    # Eq. (4) finger index i (1..5) and phalanx index j (1..3); 0 when the
+    # point is only repelled (not an attractor).
+    finger: int = 0
+    phalanx: int = 0
+
+    @property
+    def is_attractor(self) -> bool:
+        return self.finger > 0
+
+
+def _make_points() -> tuple[HandPoint, ...]:
+    pts = []
+    # Attractors: the centres of mass of the distal, middle and proximal
+    # phalanges of the four fingers, then the thumb's distal and middle.
+    coms = {"distal": 0.012, "middle": 0.0125, "proximal": 0.0225}
+    for prefix in ("lf", "rf", "mf", "ff"):
+        for j, seg in enumerate(("distal", "middle", "proximal"), start=1):
+            pts.append(HandPoint(f"{prefix}_{seg}", f"rh_{prefix}{seg}",
+                                 (0.0, 0.0, coms[seg]), FINGER_RADIUS,
+                                 FINGER_INDEX[prefix], j))  # fmt: skip
+    pts.append(HandPoint("th_distal", "rh_thdistal", (0, 0, 0.01375),
+                         THUMB_RADIUS, 5, 1))  # fmt: skip
+    pts.append(HandPoint("th_middle", "rh_thmiddle", (0, 0, 0.016),
+                         THUMB_RADIUS, 5, 2))  # fmt: skip
+    # Repelled only: thumb proximal, little-finger metacarpal, fingertips,
+    # the palm centre and a palm point 7 cm out (both on the palm face).
+    pts.append(HandPoint("th_proximal", "rh_thproximal", (0, 0, 0.019), 0.011))
+    pts.append(HandPoint("lf_metacarpal", "rh_lfmetacarpal",
+                         (0.0317, 0.0, 0.0224), 0.011))  # fmt: skip
+    for prefix in ("lf", "rf", "mf", "ff"):
+        pts.append(HandPoint(f"{prefix}_tip", f"rh_{prefix}distal",
+                             (0, 0, 0.026), 0.0))  # fmt: skip
+    pts.append(HandPoint("th_tip", "rh_thdistal", (0, 0, 0.0275), 0.0))
+    pts.append(HandPoint("palm_centre", "rh_palm", (0.011, -0.012, 0.035), 0.0))
+    pts.append(HandPoint("palm_out", "rh_palm", (0.011, -0.012, 0.070), 0.0))
+    return tuple(pts)
+
+
+HAND_POINTS: tuple[HandPoint, ...] = _make_points()
+ATTRACTORS: tuple[int, ...] = tuple(
+    k for k, p in enumerate(HAND_POINTS) if p.is_attractor
+)
+POINT_INDEX = {p.name: k for k, p in enumerate(HAND_POINTS)}
+
+
+@dataclasses.dataclass
+class PointKinematics:
+    """Positions, velocities and Jacobians of all HAND_POINTS in a frame.
+
+    ``p`` (N, 3), ``v`` (N, 3) and ``J`` (N, 3, nv) with ``v = J q̇``.
+    """
+
+    p: np.ndarray
+    v: np.ndarray
+    J: np.ndarray
+
+
+class DrakePointKinematics:
+    """Point kinematics through MultibodyPlant queries, one Jacobian call per
+    body (DESIGN.md 5: one call per point costs ~7 µs each). The reference
+    that ``HandPointKinematics`` is tested against; ~170 µs for 23 points.
+    """
+
+    def __init__(self, plant: MultibodyPlant, points=HAND_POINTS, frame=None):
+        self._plant = plant
+        self._frame = frame if frame is not None else plant.world_frame()
+        self.points = tuple(points)
+        groups: dict[str, list[int]] = {}
+        for k, p in enumerate(self.points):
+            groups.setdefault(p.body, []).append(k)
+        self._groups = []
+        for body_name, idx in groups.items():
+            body = plant.GetBodyByName(body_name)
+            p_BP = np.array([self.points[k].p_BP for k in idx], dtype=float).T
+            self._groups.append((body, np.array(idx), p_BP))
+        self.num_points = len(self.points)
+        self.nv = plant.num_velocities()
+
+    def Calc(self, context: Context) -> PointKinematics:
+        plant, frame = self._plant, self._frame
+        N = self.num_points
+        p = np.empty((N, 3))
+        J = np.empty((N, 3, self.nv))
+        for body, idx, p_BP in self._groups:
+            X = plant.EvalBodyPoseInWorld(context, body)
+            p[idx] = (X.rotation().matrix() @ p_BP + X.translation()[:, None]).T
+            Jb = plant.CalcJacobianTranslationalVelocity(
+                context, JacobianWrtVariable.kV, body.body_frame(), p_BP, frame, frame
+            )
+            J[idx] = Jb.reshape(len(idx), 3, self.nv)
+        v = J @ plant.GetVelocities(context)
+        return PointKinematics(p=p, v=v, J=J)
+
+
+def _skew(a: np.ndarray) -> np.ndarray:
+    return np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+
+
+class HandPointKinematics:
+    """Vectorised forward kinematics and point Jacobians of the hand's tree.
+
+    The tree data (each revolute joint's parent, fixed pose ``X_PF`` in its
+    parent body and axis) are read once from ``plant``; per call, all joint
+    rotations are built at once by Rodrigues' formula and the body poses are
+    composed level by level (7 levels for the Shadow hand), then every point's
+    Jacobian column is ``a_j × (p − o_j)`` for the ancestor joints j (axis
+    a_j through o_j). About 40 µs for 23 points, against ~170 µs for the
+    per-body MultibodyPlant queries of ``DrakePointKinematics``, with which
+    the tests check it agrees to round-off.
+
+    ``Calc(context)`` reads q and v from a plant context; ``CalcFromState(q,
+    v)`` takes them directly (Shadow joint order = the plant's q order).
+    """
+
+    def __init__(self, plant: MultibodyPlant, points=HAND_POINTS):
+        from pydrake.multibody.tree import RevoluteJoint
+
+        self._plant = plant
+        self.points = tuple(points)
+        self.num_points = len(self.points)
+        self.nv = plant.num_velocities()
+        names = HAND_JOINT_NAMES
+        joints = [plant.GetJointByName(n) for n in names]
+        for j in joints:
+            if not isinstance(j, RevoluteJoint):
+                raise ValueError(f"{j.name()} is not revolute")
+            if j.position_start() != names.index(j.name()):
+                raise ValueError("plant q order differs from Shadow joint order")
+            if not j.frame_on_child().GetFixedPoseInBodyFrame().IsExactlyIdentity():
+                raise ValueError(f"{j.name()}: joint frame on child is not the body")
+        child_of = {j.child_body().name(): k for k, j in enumerate(joints)}
+        root_name = joints[0].parent_body().name()
+        ctx = plant.CreateDefaultContext()
+        X_WR = plant.EvalBodyPoseInWorld(ctx, joints[0].parent_body())
+        self._R_root = X_WR.rotation().matrix()
+        self._p_root = X_WR.translation()
+        # Body 0 is the root (the forearm); body k + 1 is joint k's child.
+        parent = np.empty(len(joints), dtype=int)
+        depth = np.empty(len(joints), dtype=int)
+        for k, j in enumerate(joints):
+            pname = j.parent_body().name()
+            parent[k] = 0 if pname == root_name else child_of[pname] + 1
+            depth[k] = 0 if parent[k] == 0 else depth[parent[k] - 1] + 1
+        self._levels = []
+        for d in range(depth.max() + 1):
+            idx = np.flatnonzero(depth == d)
+            self._levels.append((idx, idx + 1, parent[idx]))
+        X_PF = [j.frame_on_parent().GetFixedPoseInBodyFrame() for j in joints]
+        self._R_PF = np.array([X.rotation().matrix() for X in X_PF])
+        self._p_PF = np.array([X.translation() for X in X_PF])
+        self._axis = np.array([j.revolute_axis() for j in joints])
+        self._K = np.array([_skew(a) for a in self._axis])
+        self._K2 = self._K @ self._K
+        # Ancestor joints of each body, then of each point.
+        anc = np.zeros((len(joints) + 1, len(joints)), dtype=bool)
+        for k in np.argsort(depth, kind="stable"):
+            anc[k + 1] = anc[parent[k]]
+            anc[k + 1, k] = True
+        body_index = {root_name: 0, **{n: k + 1 for n, k in child_of.items()}}
+        self._pt_body = np.array([body_index[p.body] for p in self.points])
+        self._p_BP = np.array([p.p_BP for p in self.points], dtype=float)
+        self._mask = anc[self._pt_body].astype(float)  # (N, nv)
+        self._I3 = np.eye(3)
+        n = len(joints)
+        self._B = np.zeros((n, 4, 4))
+        self._B[:, :3, 3] = self._p_PF
+        self._B[:, 3, 3] = 1.0
+        self._T = np.zeros((n + 1, 4, 4))
+        self._T[0] = X_WR.GetAsMatrix4()
+        self._S = np.zeros((n, 3, 3))
+
+    def CalcFromState(self, q: np.ndarray, v: np.ndarray) -> PointKinematics:
+        nv = self.nv
+        s, c = np.sin(q), np.cos(q)
+        # Homogeneous joint transforms B_j = X_PF · Rot(axis_j, q_j).
+        B = self._B
+        B[:, :3, :3] = self._R_PF @ (
+            self._I3 + s[:, None, None] * self._K + (1.0 - c)[:, None, None] * self._K2
+        )
+        T = self._T
+        for joint_idx, body_idx, par in self._levels:
+            T[body_idx] = T[par] @ B[joint_idx]
+        R, o = T[1:, :3, :3], T[1:, :3, 3]
+        a = R @ self._axis[:, :, None]  # joint axes in W, (nv, 3, 1)
+        Tb = T[self._pt_body]
+        pts = (Tb[:, :3, :3] @ self._p_BP[:, :, None])[:, :, 0] + Tb[:, :3, 3]
+        # Column j of point i: a_j × (p_i − o_j) = [a_j]× p_i − a_j × o_j.
+        S = self._S
+        a0, a1, a2 = a[:, 0, 0], a[:, 1, 0], a[:, 2, 0]
+        S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -a2, a1, -a0
+        S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = a2, -a1, a0
+        ao = (S @ o[:, :, None])[:, :, 0]  # (nv, 3)
+        Jt = (S.reshape(3 * nv, 3) @ pts.T).reshape(nv, 3, -1) - ao[:, :, None]
+        J = Jt.transpose(2, 1, 0) * self._mask[:, None, :]
+        return PointKinematics(p=pts, v=J @ v, J=J)
+
+    def Calc(self, context: Context) -> PointKinematics:
+        x = self._plant.GetPositionsAndVelocities(context)
+        n = self.nv
+        return self.CalcFromState(x[:n], x[n:])

@@ -1,0 +1,100 @@
+"""Default hand placement relative to the primitive, per grasp type.
+
+Frames: O the primitive, H the hand base (``rh_forearm``; the palm faces H's
+−y, the fingers point along H's +z, the thumb is on H's +x side). The rules
+follow the reference implementation (DESIGN.md 1.4), computed from the
+primitive's size rather than hard-coded:
+
+- medium wrap: the cylinder axis along H's x; its centre, in H's y–z plane,
+  on the circle of radius ``r + clearance`` tangent to the index finger's
+  axis line and to the thumb's axis line at the preshape (the cylinder sits
+  in the V between index and opposed thumb, ``clearance`` off both axes),
+  but no lower than ``KNUCKLE_DROP`` below the index knuckle;
+- power sphere: centre at (0, −R − 0.021, 0.33) in H, i.e. on the palm face
+  below the knuckles;
+- lateral pinch: thin axis along H's x, the inner face 1 mm beyond the
+  index finger's radial side: centre (0.042 + t, −0.03, z) with
+  z = max(0.37, 0.335 + half-height) so that the box clears the palm.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.models import AddShadowHand
+from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+
+# m; the reference used r + 0.01. With our pad geometry the middle phalanges
+# of a small cylinder's wrap end > 5 mm proud of the surface at 0.01, and
+# within it at 0.015 (measured for r = 1.5 cm); larger cylinders are
+# insensitive to it (tests/test_planner.py).
+CYLINDER_CLEARANCE = 0.015
+# m; the cylinder centre is kept no lower (along H's z) than this below the
+# index knuckle, so that small cylinders lie under the proximal phalanges
+# instead of deep in the V between thumb and palm.
+KNUCKLE_DROP = 0.01
+
+
+def preshape_vector(params: GraspParams) -> np.ndarray:
+    from drake_vmc.models import HAND_JOINT_NAMES
+
+    q = np.zeros(len(HAND_JOINT_NAMES))
+    for name, value in params.preshape.items():
+        q[HAND_JOINT_NAMES.index(name)] = value
+    return q
+
+
+def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
+    plant = MultibodyPlant(0.0)
+    AddShadowHand(plant, coupled=False, X_WA=RigidTransform())
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    return {
+        f: plant.GetFrameByName(f).CalcPoseInWorld(ctx).translation() for f in frames
+    }
+
+
+def default_X_OH(
+    primitive: Primitive, grasp_type: GraspType, params: GraspParams
+) -> RigidTransform:
+    """The hand base pose in the primitive frame for ``grasp_type``."""
+    if grasp_type is GraspType.MEDIUM_WRAP:
+        if not isinstance(primitive, Cylinder):
+            raise ValueError("medium_wrap placement needs a Cylinder primitive")
+        p = _hand_points_at(
+            preshape_vector(params),
+            ["rh_ffknuckle", "rh_fftip", "rh_thproximal", "rh_thtip"],
+        )
+        rho = primitive.radius + CYLINDER_CLEARANCE
+        yz = lambda v: np.array([v[1], v[2]])  # noqa: E731
+        k, tip = yz(p["rh_ffknuckle"]), yz(p["rh_fftip"])
+        b = yz(p["rh_thproximal"])
+        d = yz(p["rh_thtip"]) - b
+        d /= np.linalg.norm(d)
+        cross = lambda a, c: a[0] * c[1] - a[1] * c[0]  # noqa: E731
+        side = np.sign(cross(d, tip - b))
+        c_y = k[0] - rho  # palm side (−y) of the index axis
+        if abs(d[0]) < 1e-6:
+            raise ValueError("thumb line parallel to the index line; change preshape")
+        c_z = b[1] + (side * rho + d[1] * (c_y - b[0])) / d[0]
+        c_z = max(c_z, k[1] - KNUCKLE_DROP)
+        p_HO = np.array([0.0, c_y, c_z])
+        R_HO = RotationMatrix(np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float))
+        return RigidTransform(R_HO, p_HO).inverse()
+    if grasp_type is GraspType.POWER_SPHERE:
+        if not isinstance(primitive, Sphere):
+            raise ValueError("power_sphere placement needs a Sphere primitive")
+        return RigidTransform([0.0, primitive.radius + 0.021, -0.33])
+    if not isinstance(primitive, FlatBox):
+        raise ValueError("lateral_pinch placement needs a FlatBox primitive")
+    k = primitive.thin_axis
+    R = np.zeros((3, 3))
+    R[0, k] = R[1, (k + 1) % 3] = R[2, (k + 2) % 3] = 1.0
+    h = primitive.half_extents()
+    t = primitive.half_thickness
+    p_HO = np.array([0.042 + t, -0.03, max(0.37, 0.335 + h[(k + 2) % 3])])
+    return RigidTransform(RotationMatrix(R), p_HO).inverse()

@@ -1,0 +1,343 @@
+"""The virtual interface: contractive springs from hand points to terminals
+that slide on the primitive surface, Eqs. (4) and (5).
+
+Terminals as state of this system (a choice): each terminal is a point mass
+constrained to its sliding surface — the cylinder of radius R (prismatic
+along + revolute about the axis), the sphere of radius R (two revolutes) or
+the plane of one box face (two prismatics). We integrate it in Cartesian
+coordinates with its velocity projected onto the surface's tangent plane and
+its position projected back onto the surface after every step: for these
+surfaces that *is* the two-joint mechanism, without the coordinate
+singularities of two revolutes at the sphere's poles and without adding 28
+bodies (and their Jacobian calls) to the hand plant. Its mass, springs and
+dampers enter the energy balance exactly like those of the virtual joints.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.hand_points import (
+    ATTRACTORS,
+    HAND_POINTS,
+    POINT_INDEX,
+    PointKinematics,
+)
+from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.virtual_object import GeneralizedForce, rest_lengths
+
+NF, NP = 5, 3
+
+
+def interface_stiffness(k0: float, alpha: float, beta: float, i: int, j: int) -> float:
+    """Eq. (4) ``k_ij = k0·α^((i−1)/(Nf−1))·β^((j−1)/(Np−1))``.
+
+    i = 1 little finger … 5 thumb; j = 1 distal … 3 proximal.
+    """
+    if not (1 <= i <= NF and 1 <= j <= NP):
+        raise ValueError(f"finger index i={i} must be in 1..5, phalanx j={j} in 1..3")
+    return k0 * alpha ** ((i - 1) / (NF - 1)) * beta ** ((j - 1) / (NP - 1))
+
+
+def interface_damping(r, c0: float, c1: float, d: float):
+    """Eq. (5) ``c(|z|) = c0 + c1·exp(−|z|/τ)``, ``τ = −d/ln 0.2``."""
+    tau = -d / math.log(0.2)
+    return c0 + c1 * np.exp(-np.asarray(r) / tau)
+
+
+def active_attractors(grasp_type: GraspType) -> tuple[int, ...]:
+    """Indices into HAND_POINTS of the attractors a grasp uses."""
+    if grasp_type is GraspType.LATERAL_PINCH:
+        names = ("ff_distal", "ff_middle", "ff_proximal", "th_distal", "th_middle")
+        return tuple(POINT_INDEX[n] for n in names)
+    return ATTRACTORS
+
+
+class TerminalSurfaces:
+    """Where each terminal slides, with projections onto it (vectorised)."""
+
+    def __init__(self, primitive: Primitive, point_idx, params: GraspParams, p0):
+        self.primitive = primitive
+        pts = tuple(HAND_POINTS[k] for k in point_idx)
+        # Terminals lie at the rest depth of their point: the pad surface of
+        # the point is then squeeze_depth inside the primitive.
+        self.R = rest_lengths(primitive, pts, params.squeeze_depth)
+        self.n = len(pts)
+        if isinstance(primitive, FlatBox):
+            k = primitive.thin_axis
+            self.axis = k
+            # Each terminal slides on the face on its point's side; in a
+            # lateral pinch the thumb presses the face opposite the index.
+            side = np.sign(p0[:, k])
+            side[side == 0] = 1.0
+            names = [p.name for p in pts]
+            if any(n.startswith("ff") for n in names):
+                s_index = side[[i for i, n in enumerate(names) if n.startswith("ff")]]
+                s_index = 1.0 if s_index.sum() >= 0 else -1.0
+                side = np.array([-s_index if n.startswith("th") else s_index
+                                 for n in names])  # fmt: skip
+            self.side = side
+            self.in_plane = [a for a in range(3) if a != k]
+            h = primitive.half_extents()
+            self.edge = np.maximum(h[self.in_plane] - params.edge_margin, 0.0)
+
+    def project(self, p: np.ndarray) -> np.ndarray:
+        prim = self.primitive
+        q = p.copy()
+        if isinstance(prim, Cylinder):
+            rxy = np.linalg.norm(p[:, :2], axis=1)
+            rxy = np.where(rxy < 1e-12, 1.0, rxy)
+            q[:, :2] *= (self.R / rxy)[:, None]
+        elif isinstance(prim, Sphere):
+            q *= (self.R / np.maximum(np.linalg.norm(p, axis=1), 1e-12))[:, None]
+        else:
+            q[:, self.axis] = self.side * self.R
+        return q
+
+    def normals(self, p: np.ndarray) -> np.ndarray:
+        prim = self.primitive
+        if isinstance(prim, Cylinder):
+            n = p.copy()
+            n[:, 2] = 0.0
+        elif isinstance(prim, Sphere):
+            n = p.copy()
+        else:
+            n = np.zeros_like(p)
+            n[:, self.axis] = self.side
+            return n
+        return n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
+
+    def tangent(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
+        n = self.normals(p)
+        return v - np.sum(v * n, axis=1)[:, None] * n
+
+
+class VirtualInterface(LeafSystem):
+    r"""Contractive springs and dampers between hand points and terminals.
+
+    .. pydrake_system::
+
+        name: VirtualInterface
+        input_ports:
+        - point_kinematics
+        output_ports:
+        - generalized_force
+        - terminal_positions
+        - terminal_state
+
+    For attractor P (finger i, phalanx j) and its terminal T, with
+    z = p_T − p_P:
+
+    - Eq. (4) spring ``F_P = k_ij·z``;
+    - Eq. (5) damper ``F_P = c(|z|)·(v_T − v_P)``, ``c = c0 + c1·exp(−|z|/τ)``;
+
+    and the opposite force on T. Grasp-specific elements: an extra damper on
+    the thumb middle phalanx (``thumb_middle_damping``, to the primitive);
+    cylinder terminals slide along the axis against a damper and a weak spring
+    back to their start; box terminals slide on their face against a damper,
+    kept ``edge_margin`` inside the edges by dead-zone springs; in the lateral
+    pinch the index proximal and tip terminals are tied to opposite corners
+    of the index face (``corner_stiffness``, ``corner_damping``) to maximise
+    the span. Terminal state: positions then velocities (3 each, in O),
+    updated every ``time_step`` by a linearly implicit Euler step.
+    """
+
+    def __init__(
+        self,
+        primitive: Primitive,
+        grasp_type: GraspType,
+        params: GraspParams,
+        p0_attractors: np.ndarray,
+        *,
+        time_step: float,
+        nv: int = 24,
+    ):
+        super().__init__()
+        self._prim = primitive
+        self._prm = params
+        self._h = time_step
+        self._nv = nv
+        self.point_idx = np.array(active_attractors(grasp_type))
+        pts = [HAND_POINTS[k] for k in self.point_idx]
+        self.k = np.array([
+            interface_stiffness(params.k0, params.alpha, params.beta, p.finger,
+                                p.phalanx) for p in pts
+        ])  # fmt: skip
+        self.surfaces = TerminalSurfaces(
+            primitive, self.point_idx, params, p0_attractors
+        )
+        self.p_T0 = self.surfaces.project(np.asarray(p0_attractors, dtype=float))
+        n = len(self.point_idx)
+        self.num_terminals = n
+        # Extra damper on the thumb middle phalanx (point index in HAND_POINTS).
+        self._thumb_middle = POINT_INDEX["th_middle"]
+        # Corner ties of the lateral pinch.
+        self._corner_targets = np.zeros((n, 3))
+        self._corner_k = np.zeros(n)
+        self._corner_c = np.zeros(n)
+        if isinstance(primitive, FlatBox) and params.corner_stiffness > 0:
+            self._setup_corners(pts)
+        x0 = np.concatenate([self.p_T0.ravel(), np.zeros(3 * n)])
+        self._state = self.DeclareDiscreteState(BasicVector(x0))
+        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+        self._kin_port = self.DeclareAbstractInputPort(
+            "point_kinematics",
+            AbstractValue.Make(
+                PointKinematics(
+                    np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, nv))
+                )
+            ),
+        )
+        self._force_port = self.DeclareAbstractOutputPort(
+            "generalized_force",
+            lambda: AbstractValue.Make(GeneralizedForce.Zero(nv)),
+            self._calc_force,
+        )
+        self._pos_port = self.DeclareVectorOutputPort(
+            "terminal_positions", 3 * n, self._calc_positions,
+            prerequisites_of_calc={self.xd_ticket()},
+        )  # fmt: skip
+        self._state_port = self.DeclareStateOutputPort("terminal_state", self._state)
+
+    def get_point_kinematics_input_port(self):
+        return self._kin_port
+
+    def get_generalized_force_output_port(self):
+        return self._force_port
+
+    def get_terminal_positions_output_port(self):
+        return self._pos_port
+
+    def get_terminal_state_output_port(self):
+        return self._state_port
+
+    def _setup_corners(self, pts):
+        s = self.surfaces
+        names = [p.name for p in pts]
+        i_prox, i_tip = names.index("ff_proximal"), names.index("ff_distal")
+        corners = []
+        for a in (-1, 1):
+            for b in (-1, 1):
+                c = np.zeros(3)
+                c[s.axis] = s.side[i_prox] * s.R[i_prox]
+                c[s.in_plane[0]] = a * s.edge[0]
+                c[s.in_plane[1]] = b * s.edge[1]
+                corners.append(c)
+        corners = np.array(corners)
+        # Proximal tie: the face corner nearest the index proximal phalanx;
+        # tip tie: the diagonally opposite corner (the largest span).
+        near = int(np.argmin(np.linalg.norm(corners - self.p_T0[i_prox], axis=1)))
+        far = 3 - near
+        self._corner_targets[i_prox] = corners[near]
+        self._corner_targets[i_tip] = corners[far]
+        self._corner_targets[i_tip, s.axis] = s.side[i_tip] * s.R[i_tip]
+        for i in (i_prox, i_tip):
+            self._corner_k[i] = self._prm.corner_stiffness
+            self._corner_c[i] = self._prm.corner_damping
+
+    def _split(self, x):
+        n = self.num_terminals
+        return x[: 3 * n].reshape(n, 3), x[3 * n :].reshape(n, 3)
+
+    def _terminal_terms(self, p_T, v_T, p_P, v_P):
+        """Forces on the terminals and their scalar (c, k) for the implicit step."""
+        prm, prim = self._prm, self._prim
+        z = p_T - p_P
+        r = np.linalg.norm(z, axis=1)
+        c = interface_damping(r, prm.c0, prm.c1, prm.d)
+        F_T = -(self.k[:, None] * z + c[:, None] * (v_T - v_P))
+        c_tot = c + self._corner_c
+        k_tot = self.k + self._corner_k
+        F_T -= self._corner_k[:, None] * (p_T - self._corner_targets)
+        F_T -= self._corner_c[:, None] * v_T
+        if isinstance(prim, Cylinder):
+            F_T[:, 2] -= prm.axial_spring * (p_T[:, 2] - self.p_T0[:, 2])
+            F_T[:, 2] -= prm.terminal_damping * v_T[:, 2]
+            c_tot = c_tot + prm.terminal_damping
+            k_tot = k_tot + prm.axial_spring
+        elif isinstance(prim, FlatBox):
+            s = self.surfaces
+            F_T -= prm.terminal_damping * v_T
+            c_tot = c_tot + prm.terminal_damping
+            u = p_T[:, s.in_plane]
+            excess = np.abs(u) - s.edge
+            active = excess > 0
+            F_edge = -prm.edge_spring * np.where(active, excess, 0.0) * np.sign(u)
+            F_T[:, s.in_plane] += F_edge
+            k_tot = k_tot + prm.edge_spring * active.any(axis=1)
+        else:
+            F_T -= prm.terminal_damping * v_T
+            c_tot = c_tot + prm.terminal_damping
+        return F_T, c, c_tot, k_tot, z
+
+    def _update(self, context: Context, state):
+        kin = self._kin_port.Eval(context)
+        p_T, v_T = self._split(context.get_discrete_state(0).get_value())
+        idx = self.point_idx
+        F_T, _, c_tot, k_tot, _ = self._terminal_terms(p_T, v_T, kin.p[idx], kin.v[idx])
+        h, m = self._h, self._prm.terminal_mass
+        # Linearly implicit Euler: (m + h c + h² k) Δv = h (F − h k v).
+        m_eff = m + h * c_tot + h * h * k_tot
+        dv = h * (F_T - h * k_tot[:, None] * v_T) / m_eff[:, None]
+        s = self.surfaces
+        v_new = s.tangent(p_T, v_T + dv)
+        p_new = s.project(p_T + h * v_new)
+        v_new = s.tangent(p_new, v_new)
+        state.get_mutable_vector(0).SetFromVector(
+            np.concatenate([p_new.ravel(), v_new.ravel()])
+        )
+
+    def _calc_force(self, context: Context, output):
+        kin = self._kin_port.Eval(context)
+        p_T, v_T = self._split(context.get_discrete_state(0).get_value())
+        idx = self.point_idx
+        J = kin.J[idx]
+        z = p_T - kin.p[idx]
+        c = interface_damping(np.linalg.norm(z, axis=1), self._prm.c0, self._prm.c1,
+                              self._prm.d)  # fmt: skip
+        F = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
+        Jf = J.reshape(-1, self._nv)
+        f = Jf.T @ F.ravel()
+        D = (Jf.T * np.repeat(c, 3)) @ Jf
+        K = (Jf.T * np.repeat(self.k, 3)) @ Jf
+        c_th = self._prm.thumb_middle_damping
+        if c_th > 0:
+            Jt = kin.J[self._thumb_middle]
+            f -= c_th * Jt.T @ kin.v[self._thumb_middle]
+            D += c_th * Jt.T @ Jt
+        output.set_value(GeneralizedForce(f, D, K))
+
+    def _calc_positions(self, context: Context, output):
+        n = self.num_terminals
+        output.SetFromVector(context.get_discrete_state(0).get_value()[: 3 * n])
+
+    def CalcPotentialEnergy(self, context: Context) -> float:
+        """Springs of the interface, axial, edge and corner springs (J)."""
+        kin = self._kin_port.Eval(context)
+        p_T, _ = self._split(context.get_discrete_state(0).get_value())
+        prm = self._prm
+        z = p_T - kin.p[self.point_idx]
+        V = 0.5 * float(np.sum(self.k * np.sum(z * z, axis=1)))
+        V += 0.5 * float(
+            np.sum(self._corner_k * np.sum((p_T - self._corner_targets) ** 2, axis=1))
+        )
+        if isinstance(self._prim, Cylinder):
+            V += (
+                0.5
+                * prm.axial_spring
+                * float(np.sum((p_T[:, 2] - self.p_T0[:, 2]) ** 2))
+            )
+        elif isinstance(self._prim, FlatBox):
+            s = self.surfaces
+            excess = np.maximum(np.abs(p_T[:, s.in_plane]) - s.edge, 0.0)
+            V += 0.5 * prm.edge_spring * float(np.sum(excess**2))
+        return V
+
+    def CalcKineticEnergy(self, context: Context) -> float:
+        _, v_T = self._split(context.get_discrete_state(0).get_value())
+        return 0.5 * self._prm.terminal_mass * float(np.sum(v_T * v_T))

@@ -1,0 +1,183 @@
+"""The virtual object: ReLU repulsive springs and dampers, Eqs. (2) and (3).
+
+All quantities are expressed in the primitive frame O, which is the world of
+the virtual mechanism (the virtual hand is welded at ``X_OH``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import Context, LeafSystem
+
+from drake_vmc.grasps import GraspParams
+from drake_vmc.hand_points import HAND_POINTS, HandPoint, PointKinematics
+from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+
+_EPS = 1e-12
+
+
+@dataclasses.dataclass
+class GeneralizedForce:
+    """A generalized force on the virtual hand with its linearisation.
+
+    ``f`` (nv,) is the force at the current state; ``D`` (nv, nv) is −∂f/∂v and
+    ``K`` (nv, nv) approximates −∂f/∂q (geometric terms omitted), both
+    symmetric positive semi-definite, for the linearly implicit step of
+    HandDynamics.
+    """
+
+    f: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+
+    @staticmethod
+    def Zero(nv: int) -> GeneralizedForce:
+        return GeneralizedForce(np.zeros(nv), np.zeros((nv, nv)), np.zeros((nv, nv)))
+
+
+def relu_spring_force(z: np.ndarray, z_rest, k_s: float) -> np.ndarray:
+    """Eq. (2) ``F = k_s·min(|z| − z_rest, 0)·z/|z|`` for rows of z.
+
+    Returned as the force *on the hand point* (−F of Eq. (2), whose sign is
+    the spring's tension): outward, along z, only when |z| < z_rest.
+    """
+    z = np.atleast_2d(z)
+    r = np.linalg.norm(z, axis=1)
+    n = z / np.maximum(r, _EPS)[:, None]
+    return (k_s * np.maximum(np.asarray(z_rest) - r, 0.0))[:, None] * n
+
+
+def relu_damping(r, z_rest, c_max: float, gamma: float):
+    """Eq. (3) ``c(|z|) = c_max/(γ z_rest)·max(γ z_rest − |z|, 0)``."""
+    z_rest = np.asarray(z_rest, dtype=float)
+    return c_max / (gamma * z_rest) * np.maximum(gamma * z_rest - np.asarray(r), 0.0)
+
+
+def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
+    """The vector z from the primitive's core to each point (rows of p_OP).
+
+    Cylinder: radial vector from the (infinite) axis. Sphere: vector from the
+    centre. Flat box: vector from the box's mid-plane rectangle, shrunk by the
+    half-thickness at its rim, so that |z| = half-thickness on both large
+    faces and the rim is rounded (a continuous field; nearest-face
+    per-axis distance on the faces).
+    """
+    p = np.atleast_2d(p_OP)
+    if isinstance(primitive, Cylinder):
+        z = p.copy()
+        z[:, 2] = 0.0
+        return z
+    if isinstance(primitive, Sphere):
+        return p.copy()
+    if isinstance(primitive, FlatBox):
+        h = primitive.half_extents().copy()
+        t = primitive.half_thickness
+        h_in = np.maximum(h - t, 0.0)
+        h_in[primitive.thin_axis] = 0.0
+        return p - np.clip(p, -h_in, h_in)
+    raise TypeError(f"unsupported primitive {type(primitive).__name__}")
+
+
+def surface_offset(primitive: Primitive) -> float:
+    """Distance from the core to the primitive's surface (radius, half-thickness)."""
+    if isinstance(primitive, FlatBox):
+        return primitive.half_thickness
+    return primitive.radius
+
+
+def rest_lengths(
+    primitive: Primitive, points: tuple[HandPoint, ...], squeeze_depth: float
+) -> np.ndarray:
+    """z_rest for each point: the pad surface ends ``squeeze_depth`` inside."""
+    rho = np.array([p.rho for p in points])
+    return surface_offset(primitive) + rho - squeeze_depth
+
+
+class VirtualObject(LeafSystem):
+    r"""Repels the virtual hand's points from the primitive.
+
+    .. pydrake_system::
+
+        name: VirtualObject
+        input_ports:
+        - point_kinematics
+        output_ports:
+        - generalized_force
+
+    For each repelled point P with core vector z (see ``core_vector``), rest
+    length ``z_rest = surface + rho − squeeze_depth``:
+
+    - Eq. (2) spring ``F_s = k_s·max(z_rest − |z|, 0)·z/|z|`` (outward);
+    - Eq. (3) damper ``F_d = −c(|z|)·ż``, ``c = c_max/(γ z_rest)·max(γ z_rest −
+      |z|, 0)``, acting from |z| < γ z_rest, i.e. just before the spring;
+
+    mapped to the hand by Eq. (1), ``u = Σ J_Pᵀ (F_s + F_d)``. The output is a
+    ``GeneralizedForce`` carrying ``u`` and its damping/stiffness matrices.
+    ``point_kinematics`` is a ``PointKinematics`` of ``HAND_POINTS`` in O.
+    """
+
+    def __init__(self, primitive: Primitive, params: GraspParams, nv: int = 24):
+        super().__init__()
+        self._primitive = primitive
+        self._params = params
+        self._nv = nv
+        self.z_rest = rest_lengths(primitive, HAND_POINTS, params.squeeze_depth)
+        self._kin_port = self.DeclareAbstractInputPort(
+            "point_kinematics",
+            AbstractValue.Make(
+                PointKinematics(
+                    np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, nv))
+                )
+            ),
+        )
+        self._force_port = self.DeclareAbstractOutputPort(
+            "generalized_force",
+            lambda: AbstractValue.Make(GeneralizedForce.Zero(nv)),
+            self._calc_force,
+        )
+
+    def get_point_kinematics_input_port(self):
+        return self._kin_port
+
+    def get_generalized_force_output_port(self):
+        return self._force_port
+
+    def CalcPointForces(self, kin: PointKinematics):
+        """Per-point spring and damper forces, damping and stiffness gains."""
+        prm = self._params
+        z = core_vector(self._primitive, kin.p)
+        r = np.linalg.norm(z, axis=1)
+        n = z / np.maximum(r, _EPS)[:, None]
+        F_s = relu_spring_force(z, self.z_rest, prm.k_s)
+        c = relu_damping(r, self.z_rest, prm.c_max, prm.gamma)
+        F = F_s - c[:, None] * kin.v
+        k = np.where(r < self.z_rest, prm.k_s, 0.0)
+        return F, c, k, n
+
+    def _calc_force(self, context: Context, output):
+        kin = self._kin_port.Eval(context)
+        F, c, k, n = self.CalcPointForces(kin)
+        Jf = kin.J.reshape(-1, self._nv)  # (3N, nv)
+        f = Jf.T @ F.ravel()
+        D = (Jf.T * np.repeat(c, 3)) @ Jf
+        # Stiffness along the spring's direction only (the ReLU is radial).
+        active = k > 0
+        if active.any():
+            Jn = (n[active][:, None, :] @ kin.J[active])[:, 0, :]  # (Na, nv)
+            K = (Jn.T * k[active]) @ Jn
+        else:
+            K = np.zeros((self._nv, self._nv))
+        output.set_value(GeneralizedForce(f, D, K))
+
+    def CalcPotentialEnergy(self, context: Context) -> float:
+        """Σ ½ k_s max(z_rest − |z|, 0)² (J)."""
+        kin = self._kin_port.Eval(context)
+        r = np.linalg.norm(core_vector(self._primitive, kin.p), axis=1)
+        return (
+            0.5
+            * self._params.k_s
+            * float(np.sum(np.maximum(self.z_rest - r, 0.0) ** 2))
+        )
