@@ -3,7 +3,100 @@
 from __future__ import annotations
 
 import argparse
+import json
 import time
+
+
+def _primitive_from_args(args: argparse.Namespace, prefix: str = ""):
+    """The primitive named by ``args.shape`` with sizes from the CLI flags."""
+    from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+
+    get = lambda name: getattr(args, prefix + name, None)  # noqa: E731
+    flag = "--" + prefix.replace("_", "-")
+    if args.shape == "cylinder":
+        if get("radius") is None or get("length") is None:
+            raise ValueError(f"cylinder needs {flag}radius and {flag}length (m)")
+        return Cylinder(radius=get("radius"), length=get("length"))
+    if args.shape == "sphere":
+        if get("radius") is None:
+            raise ValueError(f"sphere needs {flag}radius (m)")
+        return Sphere(radius=get("radius"))
+    if get("size") is None:
+        raise ValueError(f"box needs {flag}size X Y Z (full edge lengths, m)")
+    return FlatBox(size=tuple(get("size")))
+
+
+def _add_primitive_args(p: argparse.ArgumentParser, positive) -> None:
+    p.add_argument(
+        "shape", choices=["cylinder", "sphere", "box"], help="the primitive to plan on"
+    )
+    p.add_argument("--radius", type=positive("--radius"), help="m")
+    p.add_argument("--length", type=positive("--length"), help="m (cylinder)")
+    p.add_argument(
+        "--size",
+        type=positive("--size"),
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="full edge lengths of a box (m)",
+    )
+    p.add_argument(
+        "--grasp-type",
+        help="medium_wrap, power_sphere or lateral_pinch "
+        "(default: the primitive's pairing)",
+    )
+    p.add_argument("--params", help="YAML file of GraspParams overrides")
+
+
+def _grasp_params(args):
+    from drake_vmc.grasps import GraspParams, GraspType
+
+    if not args.params:
+        return None
+    g = (
+        args.grasp_type
+        or {
+            "cylinder": "medium_wrap",
+            "sphere": "power_sphere",
+            "box": "lateral_pinch",
+        }[args.shape]
+    )
+    base = GraspParams.default(GraspType.parse(g))
+    from pydrake.common.yaml import yaml_load_typed
+
+    return yaml_load_typed(schema=GraspParams, filename=args.params, defaults=base)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from drake_vmc.meshcat_utils import get_meshcat, write_static_html
+    from drake_vmc.planner import plan_grasp
+
+    primitive = _primitive_from_args(args)
+    meshcat = get_meshcat() if (args.meshcat or args.html) else None
+    plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args), meshcat=meshcat)
+    if args.out:
+        plan.save(args.out)
+    if args.html:
+        write_static_html(meshcat, args.html)
+    d = plan.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        print(
+            f"{d['grasp_type']}: {'converged' if plan.converged else 'NOT converged'} "
+            f"after {plan.closure_duration:.1f} s closure + "
+            f"{plan.settle_duration:.0f} s settling (virtual), "
+            f"{plan.wall_time:.2f} s wall; squeeze {plan.squeeze_depth * 1e3:.1f} mm, "
+            f"deepest entry {plan.max_penetration * 1e3:.1f} mm"
+        )
+        for name, q in d["q_final"].items():
+            print(f"  {name:<8} {q:+.3f} rad")
+        if args.out:
+            print(f"wrote {args.out}")
+        if args.html:
+            print(f"wrote Meshcat replay {args.html}")
+    if args.meshcat and not args.html:
+        input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
+    return 0
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -35,8 +128,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     meshcat.StopRecording()
     meshcat.PublishRecording()
-    q = plant.GetPositions(ctx)
-    if not np.all(np.isfinite(q)):
+    if not np.all(np.isfinite(plant.GetPositions(ctx))):
         raise RuntimeError("simulation produced non-finite positions")
     print(f"simulated {args.duration:.2f} s in {wall:.2f} s wall")
     if args.html:
@@ -45,6 +137,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def add_subcommands(sub, positive) -> None:
+    p = sub.add_parser("plan", help="plan a grasp on a primitive by VMC")
+    _add_primitive_args(p, positive)
+    p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.add_argument("--out", help="write the plan to this .npz file")
+    vis = p.add_mutually_exclusive_group()
+    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
+    vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("demo", help="load the UR10e + hand and step a short simulation")
     p.add_argument("--duration", type=positive("--duration"), default=0.5)
     p.add_argument("--html", help="write a Meshcat HTML replay to this file")

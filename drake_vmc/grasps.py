@@ -1,7 +1,5 @@
 """Grasp types and the parameters of their virtual mechanisms (Table I)."""
 
-from __future__ import annotations
-
 import dataclasses
 import enum
 import math
@@ -16,7 +14,7 @@ class GraspType(enum.Enum):
     LATERAL_PINCH = "lateral_pinch"
 
     @classmethod
-    def parse(cls, value: GraspType | str) -> GraspType:
+    def parse(cls, value: "GraspType | str") -> "GraspType":
         if isinstance(value, GraspType):
             return value
         text = str(value).strip().lower().replace("-", "_")
@@ -72,6 +70,12 @@ class GraspParams:
     # Cylinder: spring pulling a terminal back to its start along the axis
     # (N/m), >= 0.
     axial_spring: float = 0.1
+    # Sphere and box: spring pulling each terminal back to its start along
+    # the surface (N/m), >= 0 (the cylinder's slider has axial_spring). On a
+    # flat face the thumb's terminals are otherwise free to slide anywhere:
+    # the lateral pinch uses 0.01 so that its equilibrium is unique (the
+    # settled plan then does not depend on the integration step).
+    anchor_spring: float = 0.0
     # Box: terminals are kept this far inside the face edges (m), >= 0.
     edge_margin: float = 0.015
     # Box: stiffness of the dead-zone springs at the edge margins (N/m), >= 0.
@@ -88,6 +92,11 @@ class GraspParams:
     corner_stiffness: float = 0.0
     # Lateral pinch: damping of the corner ties (N·s/m), >= 0.
     corner_damping: float = 0.0
+    # Posture springs to the preshape on the joints of fingers the grasp does
+    # not use (lateral pinch: middle, ring, little), which no other element
+    # drives; without them they drift with the hand's inertial coupling
+    # (N·m/rad), >= 0.
+    idle_finger_stiffness: float = 1e-3
     # Joint limits as ReLU dead-zone springs (N·m/rad), > 0.
     joint_limit_stiffness: float = 0.01
     # Viscous damping on every virtual joint (N·m·s/rad), >= 0.
@@ -98,8 +107,15 @@ class GraspParams:
     )
 
     def __post_init__(self):
-        positive = ("k_s", "k0", "alpha", "beta", "d", "terminal_mass",
-                    "joint_limit_stiffness")  # fmt: skip
+        positive = (
+            "k_s",
+            "k0",
+            "alpha",
+            "beta",
+            "d",
+            "terminal_mass",
+            "joint_limit_stiffness",
+        )
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name == "preshape":
@@ -141,28 +157,60 @@ class GraspParams:
         return -self.d / math.log(0.2)
 
     @classmethod
-    def default(cls, grasp_type: GraspType | str) -> GraspParams:
+    def default(cls, grasp_type: "GraspType | str") -> "GraspParams":
         """Table I of the published work plus the reference's extras."""
         g = GraspType.parse(grasp_type)
         if g is GraspType.MEDIUM_WRAP:
             # THJ5 = 0.6 turns the thumb's flexion plane towards the
             # cylinder; at 0 the thumb ends on its THJ1 limit 7 mm short.
-            return cls(k_s=5.0, c_max=5.0, k0=0.05, alpha=1.5, beta=0.5, c0=0.05,
-                       c1=0.1, d=0.01, thumb_middle_damping=10.0,
-                       wrist_stiffness=0.01, terminal_damping=0.1,
-                       preshape={"rh_THJ4": 1.2, "rh_THJ5": 0.6})  # fmt: skip
+            return cls(
+                k_s=5.0,
+                c_max=5.0,
+                k0=0.05,
+                alpha=1.5,
+                beta=0.5,
+                c0=0.05,
+                c1=0.1,
+                d=0.01,
+                thumb_middle_damping=10.0,
+                wrist_stiffness=0.01,
+                terminal_damping=0.1,
+                preshape={"rh_THJ4": 1.2, "rh_THJ5": 0.6},
+            )
         if g is GraspType.POWER_SPHERE:
-            return cls(k_s=5.0, c_max=5.0, k0=0.05, alpha=1.0, beta=0.1, c0=0.15,
-                       c1=0.2, d=0.01, thumb_middle_damping=5.0,
-                       wrist_stiffness=0.0, spread_stiffness=1e-3,
-                       terminal_damping=0.0)  # fmt: skip
-        return cls(k_s=5.0, c_max=5.0, k0=0.1, alpha=1.0, beta=1.0, c0=0.05,
-                   c1=0.1, d=0.005, thumb_middle_damping=0.0, wrist_stiffness=0.01,
-                   corner_stiffness=0.1, corner_damping=0.05,
-                   terminal_damping=0.05)  # fmt: skip
+            return cls(
+                k_s=5.0,
+                c_max=5.0,
+                k0=0.05,
+                alpha=1.0,
+                beta=0.1,
+                c0=0.15,
+                c1=0.2,
+                d=0.01,
+                thumb_middle_damping=5.0,
+                wrist_stiffness=0.0,
+                spread_stiffness=1e-3,
+                terminal_damping=0.0,
+            )
+        return cls(
+            k_s=5.0,
+            c_max=5.0,
+            k0=0.1,
+            alpha=1.0,
+            beta=1.0,
+            c0=0.05,
+            c1=0.1,
+            d=0.005,
+            thumb_middle_damping=0.0,
+            wrist_stiffness=0.01,
+            corner_stiffness=0.1,
+            corner_damping=0.05,
+            terminal_damping=0.05,
+            anchor_spring=0.01,
+        )
 
     @classmethod
-    def load(cls, path: str | Path, *, child_name: str | None = None) -> GraspParams:
+    def load(cls, path: str | Path, *, child_name: str | None = None) -> "GraspParams":
         """Loads from YAML; fields not given keep this class's defaults."""
         from pydrake.common.yaml import yaml_load_typed
 
@@ -170,5 +218,5 @@ class GraspParams:
             schema=cls, filename=str(path), child_name=child_name, defaults=cls()
         )
 
-    def replace(self, **changes) -> GraspParams:
+    def replace(self, **changes) -> "GraspParams":
         return dataclasses.replace(self, **changes)

@@ -18,13 +18,20 @@ def joint_springs(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per-joint springs of the grasp (stiffness N·m/rad, rest angle rad).
 
-    Wrist springs to 0 (``wrist_stiffness``; 0 leaves the wrist free) and, for
+    Wrist springs to 0 (``wrist_stiffness``; 0 leaves the wrist free); for
     the power sphere, J4 springs that keep the fingers spread: FF, RF and LF
-    abduct away from MF by ``spread_angle`` (their J4 < 0 spreads), MF to 0.
+    abduct away from MF by ``spread_angle`` (their J4 < 0 spreads), MF to 0;
+    for the lateral pinch, posture springs holding the unused middle, ring
+    and little fingers at the preshape (``idle_finger_stiffness``).
     """
     n = len(HAND_JOINT_NAMES)
     k, q_rest = np.zeros(n), np.zeros(n)
     idx = {name: i for i, name in enumerate(HAND_JOINT_NAMES)}
+    if grasp_type is GraspType.LATERAL_PINCH:
+        for name in HAND_JOINT_NAMES:
+            if name[3:5] in ("MF", "RF", "LF"):
+                k[idx[name]] = params.idle_finger_stiffness
+                q_rest[idx[name]] = params.preshape.get(name, 0.0)
     for name in ("rh_WRJ2", "rh_WRJ1"):
         k[idx[name]] = params.wrist_stiffness
     if params.spread_stiffness > 0:
@@ -56,9 +63,12 @@ class HandDynamics(LeafSystem):
     where ``u = Σ Jᵀ F`` (Eq. 1) sums the two ``GeneralizedForce`` inputs and
     the replica's own joint elements (ReLU dead-zone springs at the joint
     limits, grasp joint springs, joint damping), and D, K are their damping
-    and stiffness matrices. Treating the virtual dampers and springs
-    implicitly keeps the step stable on the light distal links (tens of ms,
-    where an explicit step needs < 8 ms) without changing the equilibrium.
+    and stiffness matrices. The dead-zone springs enter K for the joints
+    that end the step beyond a limit (an active set iterated to consistency),
+    which makes their implicit step exact at any step length. Treating the
+    virtual dampers and springs implicitly keeps the step stable on the
+    light distal links at tens of ms (an explicit step needs < 8 ms) without
+    changing the equilibrium.
 
     M(q) and the point Jacobians come from ``plant`` (the independent-J1/J2
     hand welded at X_OH in the primitive frame O, its rotor inertias zeroed:
@@ -99,9 +109,11 @@ class HandDynamics(LeafSystem):
         self._vi_port = self.DeclareAbstractInputPort("virtual_interface_force", zero)
         self._state_port = self.DeclareStateOutputPort("hand_state", self._state)
         self._ref_port = self.DeclareVectorOutputPort(
-            "hand_position_reference", n, self._calc_reference,
+            "hand_position_reference",
+            n,
+            self._calc_reference,
             prerequisites_of_calc={self.xd_ticket()},
-        )  # fmt: skip
+        )
         self._kin_port = self.DeclareAbstractOutputPort(
             "point_kinematics",
             lambda: AbstractValue.Make(
@@ -132,15 +144,6 @@ class HandDynamics(LeafSystem):
     def _set_plant_state(self, x: np.ndarray) -> None:
         self._plant.SetPositionsAndVelocities(self._ctx, x)
 
-    def _joint_terms(self, q, v):
-        prm = self._prm
-        over = q - np.clip(q, self.q_lower, self.q_upper)
-        tau = -prm.joint_limit_stiffness * over
-        tau -= self._k_joint * (q - self._q_rest)
-        tau -= prm.joint_damping * v
-        k_diag = prm.joint_limit_stiffness * (over != 0) + self._k_joint
-        return tau, k_diag
-
     def _update(self, context: Context, state):
         x = context.get_discrete_state(0).get_value()
         n = self._nq
@@ -148,18 +151,32 @@ class HandDynamics(LeafSystem):
         fo = self._vo_port.Eval(context)
         fi = self._vi_port.Eval(context)
         self._set_plant_state(x)
+        prm, h = self._prm, self._h
         M = self._plant.CalcMassMatrix(self._ctx)
-        tau, k_diag = self._joint_terms(q, v)
-        h = self._h
-        u = fo.f + fi.f + tau
-        D = fo.D + fi.D
         K = fo.K + fi.K
-        A = M + h * D + (h * h) * K
-        A[np.diag_indices(n)] += h * self._prm.joint_damping + h * h * k_diag
-        rhs = h * (u - h * (K @ v + k_diag * v))
-        dv = np.linalg.solve(A, rhs)
-        v_new = v + dv
-        q_new = q + h * v_new
+        u = fo.f + fi.f - self._k_joint * (q - self._q_rest) - prm.joint_damping * v
+        A0 = M + h * (fo.D + fi.D) + (h * h) * K
+        A0[np.diag_indices(n)] += h * prm.joint_damping + h * h * self._k_joint
+        rhs0 = h * (u - h * (K @ v + self._k_joint * v))
+        # Joint limits are ReLU dead-zone springs, piecewise linear: their
+        # implicit step is exact once we know which joints end beyond a
+        # limit. Predict that set, solve, and repeat while it changes (a
+        # fixed active set lets a long step jump across a limit and back, a
+        # period-2 cycle).
+        k_lim = prm.joint_limit_stiffness
+        q_pred = q + h * v
+        for _ in range(4):
+            limit = np.clip(q_pred, self.q_lower, self.q_upper)
+            active = limit != q_pred
+            A = A0.copy()
+            A[np.diag_indices(n)] += (h * h * k_lim) * active
+            rhs = rhs0 - (h * k_lim) * active * (q + h * v - limit)
+            v_new = v + np.linalg.solve(A, rhs)
+            q_new = q + h * v_new
+            beyond = np.clip(q_new, self.q_lower, self.q_upper) != q_new
+            if np.array_equal(active, beyond):
+                break
+            q_pred = q_new
         x_new = np.concatenate([q_new, v_new])
         if not np.all(np.isfinite(x_new)) or np.abs(v_new).max() > 1e3:
             if self.divergence is None:

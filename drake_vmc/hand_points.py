@@ -47,6 +47,20 @@ class HandPoint:
         return self.finger > 0
 
 
+# Capsule (z0, z1, radius) of each phalanx on its link z axis, as in
+# tools/generate_models.py (the caps included in z0..z1).
+CAPSULES = {
+    **{
+        f"rh_{f}proximal": (0.0, 0.045, FINGER_RADIUS) for f in ("ff", "mf", "rf", "lf")
+    },
+    **{f"rh_{f}middle": (0.0, 0.025, FINGER_RADIUS) for f in ("ff", "mf", "rf", "lf")},
+    **{f"rh_{f}distal": (0.0, 0.026, FINGER_RADIUS) for f in ("ff", "mf", "rf", "lf")},
+    "rh_thproximal": (0.0, 0.038, 0.011),
+    "rh_thmiddle": (0.0, 0.032, THUMB_RADIUS),
+    "rh_thdistal": (0.0, 0.0275, THUMB_RADIUS),
+}
+
+
 def _make_points() -> tuple[HandPoint, ...]:
     pts = []
     # Attractors: the centres of mass of the distal, middle and proximal
@@ -54,24 +68,43 @@ def _make_points() -> tuple[HandPoint, ...]:
     coms = {"distal": 0.012, "middle": 0.0125, "proximal": 0.0225}
     for prefix in ("lf", "rf", "mf", "ff"):
         for j, seg in enumerate(("distal", "middle", "proximal"), start=1):
-            pts.append(HandPoint(f"{prefix}_{seg}", f"rh_{prefix}{seg}",
-                                 (0.0, 0.0, coms[seg]), FINGER_RADIUS,
-                                 FINGER_INDEX[prefix], j))  # fmt: skip
-    pts.append(HandPoint("th_distal", "rh_thdistal", (0, 0, 0.01375),
-                         THUMB_RADIUS, 5, 1))  # fmt: skip
-    pts.append(HandPoint("th_middle", "rh_thmiddle", (0, 0, 0.016),
-                         THUMB_RADIUS, 5, 2))  # fmt: skip
-    # Repelled only: thumb proximal, little-finger metacarpal, fingertips,
-    # the palm centre and a palm point 7 cm out (both on the palm face).
+            pts.append(
+                HandPoint(
+                    f"{prefix}_{seg}",
+                    f"rh_{prefix}{seg}",
+                    (0.0, 0.0, coms[seg]),
+                    FINGER_RADIUS,
+                    FINGER_INDEX[prefix],
+                    j,
+                )
+            )
+    pts.append(
+        HandPoint("th_distal", "rh_thdistal", (0, 0, 0.01375), THUMB_RADIUS, 5, 1)
+    )
+    pts.append(HandPoint("th_middle", "rh_thmiddle", (0, 0, 0.016), THUMB_RADIUS, 5, 2))
+    # Repelled only: the thumb proximal's and the little-finger metacarpal's
+    # centres of mass, the palm centre and a palm point 7 cm out (both on the
+    # palm face, rho = 0) ...
     pts.append(HandPoint("th_proximal", "rh_thproximal", (0, 0, 0.019), 0.011))
-    pts.append(HandPoint("lf_metacarpal", "rh_lfmetacarpal",
-                         (0.0317, 0.0, 0.0224), 0.011))  # fmt: skip
-    for prefix in ("lf", "rf", "mf", "ff"):
-        pts.append(HandPoint(f"{prefix}_tip", f"rh_{prefix}distal",
-                             (0, 0, 0.026), 0.0))  # fmt: skip
-    pts.append(HandPoint("th_tip", "rh_thdistal", (0, 0, 0.0275), 0.0))
+    pts.append(
+        HandPoint("lf_metacarpal", "rh_lfmetacarpal", (0.0317, 0.0, 0.0224), 0.011)
+    )
     pts.append(HandPoint("palm_centre", "rh_palm", (0.011, -0.012, 0.035), 0.0))
     pts.append(HandPoint("palm_out", "rh_palm", (0.011, -0.012, 0.070), 0.0))
+    # ... and the two end-cap centres of every phalanx capsule (the far one
+    # of a distal phalanx is its fingertip). A capsule is the union of the
+    # spheres along its segment, so with its two cap centres and its centre
+    # of mass repelled, no part of it enters the primitive deeper than the
+    # squeeze depth (up to the springs' compression and, on a curved
+    # primitive, the segment's sagitta). Repelling only the centres of mass,
+    # as the reference did, lets a tilted distal capsule dip ~12 mm in.
+    for body, (z0, z1, rad) in CAPSULES.items():
+        short = body.removeprefix("rh_")
+        digit, seg = short[:2], short[2:]
+        ends = (("base", z0 + rad), ("tip" if seg == "distal" else "end", z1 - rad))
+        for label, z in ends:
+            name = f"{digit}_tip" if label == "tip" else f"{digit}_{seg}_{label}"
+            pts.append(HandPoint(name, body, (0.0, 0.0, z), rad))
     return tuple(pts)
 
 

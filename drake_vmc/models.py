@@ -25,13 +25,31 @@ UR10E_URL = "package://drake_vmc/ur10e/ur10e.urdf"
 
 # Shadow's joint order (the order of every 24-vector in this package).
 HAND_JOINT_NAMES: tuple[str, ...] = (
-    "rh_WRJ2", "rh_WRJ1",
-    "rh_FFJ4", "rh_FFJ3", "rh_FFJ2", "rh_FFJ1",
-    "rh_MFJ4", "rh_MFJ3", "rh_MFJ2", "rh_MFJ1",
-    "rh_RFJ4", "rh_RFJ3", "rh_RFJ2", "rh_RFJ1",
-    "rh_LFJ5", "rh_LFJ4", "rh_LFJ3", "rh_LFJ2", "rh_LFJ1",
-    "rh_THJ5", "rh_THJ4", "rh_THJ3", "rh_THJ2", "rh_THJ1",
-)  # fmt: skip
+    "rh_WRJ2",
+    "rh_WRJ1",
+    "rh_FFJ4",
+    "rh_FFJ3",
+    "rh_FFJ2",
+    "rh_FFJ1",
+    "rh_MFJ4",
+    "rh_MFJ3",
+    "rh_MFJ2",
+    "rh_MFJ1",
+    "rh_RFJ4",
+    "rh_RFJ3",
+    "rh_RFJ2",
+    "rh_RFJ1",
+    "rh_LFJ5",
+    "rh_LFJ4",
+    "rh_LFJ3",
+    "rh_LFJ2",
+    "rh_LFJ1",
+    "rh_THJ5",
+    "rh_THJ4",
+    "rh_THJ3",
+    "rh_THJ2",
+    "rh_THJ1",
+)
 
 # The distal joints the real hand drives together (J0 = J1 + J2): J1 follows J2.
 COUPLED_JOINTS: tuple[tuple[str, str], ...] = tuple(
@@ -39,9 +57,13 @@ COUPLED_JOINTS: tuple[tuple[str, str], ...] = tuple(
 )
 
 UR10E_JOINT_NAMES: tuple[str, ...] = (
-    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-    "wrist_1_joint", "wrist_2_joint", "wrist_3_joint",
-)  # fmt: skip
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 
 # Flange -> forearm as on the published setup: rpy (pi/2, pi, pi/2), no offset.
 X_FA = RigidTransform(RollPitchYaw(np.pi / 2, np.pi, np.pi / 2), np.zeros(3))
@@ -66,6 +88,7 @@ def AddShadowHand(
     coupled: bool,
     X_WA: RigidTransform | None = None,
     name: str = "shadow_hand",
+    hydroelastic: bool = True,
 ) -> ModelInstanceIndex:
     """Adds the right Shadow Hand and welds its forearm to the world at X_WA.
 
@@ -73,9 +96,18 @@ def AddShadowHand(
     constraints: needs a discrete-time plant); ``False`` the variant with 24
     independent joints used for the virtual replica. Pass ``X_WA=None`` to
     leave the forearm free (e.g. to weld it to an arm yourself).
+    ``hydroelastic=False`` drops the compliant-hydroelastic declarations (the
+    geometry keeps point-contact properties): registering the pads' volume
+    meshes costs ~60 ms, wasted on a plant that only does kinematics.
     """
     parser = ConfigureParser(Parser(plant))
-    (hand,) = parser.AddModels(url=HAND_COUPLED_URL if coupled else HAND_URL)
+    url = HAND_COUPLED_URL if coupled else HAND_URL
+    if hydroelastic:
+        (hand,) = parser.AddModels(url=url)
+    else:
+        path = MODELS_DIR / url.removeprefix("package://drake_vmc/")
+        text = path.read_text().replace("<drake:compliant_hydroelastic/>", "")
+        (hand,) = parser.AddModelsFromString(text, "urdf")
     if name != "shadow_hand":
         plant.RenameModelInstance(hand, name)
     if X_WA is not None:

@@ -52,36 +52,73 @@ class PlanningError(RuntimeError):
 
 @dataclasses.dataclass(kw_only=True)
 class PlannerConfig:
-    """How the virtual mechanism is integrated and when a plan has converged."""
+    """How the virtual mechanism is integrated and when a plan has converged.
 
-    # Integration step of the virtual mechanism (s), in (0, 0.05].
+    A plan runs in two phases of the same mechanism. The *closure* is
+    integrated at ``time_step``: the fingers move, arrive in the order α and
+    the Eq. (5) dampers set, and the trajectory is recorded in virtual time.
+    It ends once every joint is slower than ``closure_joint_speed``. What
+    follows is the *settling*: with Table I's damping the last millimetres
+    of each phalanx creep in over hundreds of virtual seconds (the dampers
+    are ~10x the springs' forces there), a quasi-static motion through which
+    inertia no longer matters. It is integrated with the same linearly
+    implicit step at ``settle_time_step`` (stable and passive at any step;
+    the equilibrium does not depend on it, tests/test_planner.py) until every
+    joint is slower than ``max_joint_speed`` and every terminal slower than
+    ``max_terminal_speed``.
+    """
+
+    # Closure-phase integration step (s), in (0, 0.05].
     time_step: float = 0.01
-    # Virtual time cap (s), > 0.
-    max_virtual_time: float = 10.0
-    # Convergence is not declared before this virtual time (s), >= 0.
-    min_virtual_time: float = 0.5
-    # Convergence is checked every this much virtual time (s), > 0.
-    check_interval: float = 0.05
-    # The bounds below must hold for this long to converge (s), >= 0.
-    settle_time: float = 0.2
+    # Settling-phase integration step (s), in [time_step, 5].
+    settle_time_step: float = 1.0
+    # The closure lasts at least this long (s), >= 0 ...
+    min_closure_time: float = 1.0
+    # ... and at most this long (s), > 0.
+    max_closure_time: float = 20.0
+    # The closure ends when every joint is slower than this (rad/s), > 0.
+    closure_joint_speed: float = 0.05
+    # Virtual time cap of the settling phase (s), > 0.
+    max_settle_time: float = 5000.0
     # Converged when every joint moves slower than this (rad/s), > 0 ...
-    max_joint_speed: float = 0.01
+    max_joint_speed: float = 2e-4
     # ... and every terminal slides slower than this (m/s), > 0.
-    max_terminal_speed: float = 5e-4
-    # Trajectory samples are logged this often (s), > 0.
+    max_terminal_speed: float = 5e-6
+    # Closure convergence is checked every this much virtual time (s), > 0.
+    check_interval: float = 0.05
+    # Closure trajectory samples are logged this often (s), > 0.
     log_period: float = 0.02
+    # In q_trajectory, the settling phase is compressed into this duration
+    # (s), > 0: its path is quasi-static, its virtual duration meaningless to
+    # a hand that tracks the references.
+    settle_display_time: float = 0.5
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
-                raise ValueError(f"PlannerConfig.{f.name} must be finite and >= 0")
+                raise ValueError(
+                    f"PlannerConfig.{f.name} must be finite and >= 0, got {v!r}"
+                )
         if not 0 < self.time_step <= 0.05:
             raise ValueError(
                 f"PlannerConfig.time_step must be in (0, 0.05] s, got {self.time_step}"
             )
-        for name in ("max_virtual_time", "check_interval", "max_joint_speed",
-                     "max_terminal_speed", "log_period"):  # fmt: skip
+        if not self.time_step <= self.settle_time_step <= 5.0:
+            raise ValueError(
+                "PlannerConfig.settle_time_step must be in [time_step, 5] s, "
+                f"got {self.settle_time_step}"
+            )
+        for name in (
+            "max_closure_time",
+            "closure_joint_speed",
+            "max_settle_time",
+            "max_joint_speed",
+            "max_terminal_speed",
+            "check_interval",
+            "log_period",
+            "settle_display_time",
+        ):
             if getattr(self, name) <= 0:
                 raise ValueError(f"PlannerConfig.{name} must be > 0")
 
@@ -104,12 +141,18 @@ class GraspPlan:
     converged: bool
     # "converged" or "time_cap".
     end_reason: str
-    virtual_duration: float
+    # Virtual time of the closure phase and of the settling phase (s).
+    closure_duration: float
+    settle_duration: float
     wall_time: float
+    # Wall time of the closure phase alone (s).
+    closure_wall_time: float
     # Per attractor: |z| − z_rest at the end (m); 0 means at its rest depth.
     attractor_depth_error: dict[str, float]
     # Deepest entry of the hand's collision geometry into the primitive (m).
     max_penetration: float
+    # Entry depth of each hand collision geometry into the primitive (m).
+    penetrations: dict[str, float]
     # Replica's largest excursion beyond a joint limit (rad), >= 0.
     max_limit_violation: float
 
@@ -117,8 +160,15 @@ class GraspPlan:
     def squeeze_depth(self) -> float:
         return self.params.squeeze_depth
 
+    @property
+    def virtual_duration(self) -> float:
+        """Virtual time to convergence, closure plus settling (s)."""
+        return self.closure_duration + self.settle_duration
+
     def q_final_by_name(self) -> dict[str, float]:
-        return {n: float(q) for n, q in zip(self.joint_names, self.q_final)}
+        return {
+            n: float(q) for n, q in zip(self.joint_names, self.q_final, strict=True)
+        }
 
     def coupled_reference(self, q: np.ndarray | None = None) -> np.ndarray:
         """References for the real hand, whose J1 and J2 are driven together:
@@ -135,6 +185,8 @@ class GraspPlan:
             converged=self.converged,
             end_reason=self.end_reason,
             plan_virtual_s=self.virtual_duration,
+            plan_closure_virtual_s=self.closure_duration,
+            plan_settle_virtual_s=self.settle_duration,
             plan_wall_s=self.wall_time,
             q_final=self.q_final_by_name(),
             squeeze_depth_m=self.squeeze_depth,
@@ -177,7 +229,7 @@ def make_virtual_hand_plant(
     plant = MultibodyPlant(0.0)
     if scene_graph is not None:
         plant.RegisterAsSourceForSceneGraph(scene_graph)
-    AddShadowHand(plant, coupled=False, X_WA=X_OH)
+    AddShadowHand(plant, coupled=False, X_WA=X_OH, hydroelastic=False)
     for i in range(plant.num_actuators()):
         plant.get_mutable_joint_actuator(
             JointActuatorIndex(i)
@@ -185,13 +237,19 @@ def make_virtual_hand_plant(
     if scene_graph is not None:
         shape = primitive_shape(primitive)
         plant.RegisterVisualGeometry(
-            plant.world_body(), RigidTransform(), shape, "primitive",
+            plant.world_body(),
+            RigidTransform(),
+            shape,
+            "primitive",
             np.array([0.9, 0.5, 0.1, 0.35]),
-        )  # fmt: skip
+        )
         plant.RegisterCollisionGeometry(
-            plant.world_body(), RigidTransform(), shape, "primitive",
+            plant.world_body(),
+            RigidTransform(),
+            shape,
+            "primitive",
             ProximityProperties(),
-        )  # fmt: skip
+        )
     plant.set_gravity_enabled(plant.GetModelInstanceByName("shadow_hand"), False)
     plant.Finalize()
     return plant
@@ -200,8 +258,14 @@ def make_virtual_hand_plant(
 class TerminalVisualizer(LeafSystem):
     """Draws the interface terminals as small spheres in Meshcat."""
 
-    def __init__(self, meshcat: Meshcat, num_terminals: int, X_WO: RigidTransform,
-                 period: float = 0.04, prefix: str = "terminals"):  # fmt: skip
+    def __init__(
+        self,
+        meshcat: Meshcat,
+        num_terminals: int,
+        X_WO: RigidTransform,
+        period: float = 0.04,
+        prefix: str = "terminals",
+    ):
         super().__init__()
         self._meshcat, self._n, self._X_WO = meshcat, num_terminals, X_WO
         self._prefix = prefix
@@ -228,15 +292,19 @@ class TerminalVisualizer(LeafSystem):
 def _validate_inputs(primitive, grasp_type, params, X_OH):
     if not isinstance(primitive, (Cylinder, Sphere, FlatBox)):
         raise ValueError(
-            f"primitive must be a Cylinder, Sphere or FlatBox, got {type(primitive).__name__}"
+            "primitive must be a Cylinder, Sphere or FlatBox, got "
+            f"{type(primitive).__name__}"
         )
     g = (
         primitive.default_grasp_type
         if grasp_type is None
         else GraspType.parse(grasp_type)
     )
-    expected = {GraspType.MEDIUM_WRAP: Cylinder, GraspType.POWER_SPHERE: Sphere,
-                GraspType.LATERAL_PINCH: FlatBox}[g]  # fmt: skip
+    expected = {
+        GraspType.MEDIUM_WRAP: Cylinder,
+        GraspType.POWER_SPHERE: Sphere,
+        GraspType.LATERAL_PINCH: FlatBox,
+    }[g]
     if not isinstance(primitive, expected):
         raise ValueError(
             f"grasp_type {g.value} is planned on a {expected.__name__}, "
@@ -246,8 +314,11 @@ def _validate_inputs(primitive, grasp_type, params, X_OH):
         params = GraspParams.default(g)
     elif not isinstance(params, GraspParams):
         raise ValueError(f"params must be GraspParams, got {type(params).__name__}")
-    X = default_X_OH(primitive, g, params) if X_OH is None else as_rigid_transform(
-        X_OH, "X_OH")  # fmt: skip
+    X = (
+        default_X_OH(primitive, g, params)
+        if X_OH is None
+        else as_rigid_transform(X_OH, "X_OH")
+    )
     return g, params, X
 
 
@@ -259,6 +330,7 @@ def MakeGraspPlanner(
     X_OH: RigidTransform | None = None,
     config: PlannerConfig | None = None,
     meshcat: Meshcat | None = None,
+    settle: bool = False,
 ) -> Diagram:
     """Builds the grasp planner diagram.
 
@@ -268,16 +340,19 @@ def MakeGraspPlanner(
     Exported outputs: ``hand_position_reference`` (24, Shadow order),
     ``hand_state`` (48), ``terminal_positions`` (3 per terminal, in O).
     With ``meshcat`` the virtual hand, the primitive and the terminals are
-    drawn in the primitive's world pose ``primitive.X_WO``.
+    drawn in the primitive's world pose ``primitive.X_WO``. ``settle=True``
+    integrates at ``config.settle_time_step`` instead of ``config.time_step``.
     """
     g, params, X_OH = _validate_inputs(primitive, grasp_type, params, X_OH)
     config = config or PlannerConfig()
+    h = config.settle_time_step if settle else config.time_step
     builder = DiagramBuilder()
     scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
     plant = make_virtual_hand_plant(primitive, X_OH, scene_graph)
     q0 = preshape_vector(params)
     hand = builder.AddNamedSystem(
-        "hand_dynamics", HandDynamics(plant, g, params, q0, time_step=config.time_step)
+        "hand_dynamics",
+        HandDynamics(plant, g, params, q0, time_step=h),
     )
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q0)
@@ -288,23 +363,32 @@ def MakeGraspPlanner(
     p0 = kin0.p[list(active_attractors(g))]
     vi = builder.AddNamedSystem(
         "virtual_interface",
-        VirtualInterface(primitive, g, params, p0, time_step=config.time_step),
+        VirtualInterface(primitive, g, params, p0, time_step=h),
     )
-    builder.Connect(hand.get_point_kinematics_output_port(),
-                    vo.get_point_kinematics_input_port())  # fmt: skip
-    builder.Connect(hand.get_point_kinematics_output_port(),
-                    vi.get_point_kinematics_input_port())  # fmt: skip
-    builder.Connect(vo.get_generalized_force_output_port(),
-                    hand.get_virtual_object_force_input_port())  # fmt: skip
-    builder.Connect(vi.get_generalized_force_output_port(),
-                    hand.get_virtual_interface_force_input_port())  # fmt: skip
+    builder.Connect(
+        hand.get_point_kinematics_output_port(), vo.get_point_kinematics_input_port()
+    )
+    builder.Connect(
+        hand.get_point_kinematics_output_port(), vi.get_point_kinematics_input_port()
+    )
+    builder.Connect(
+        vo.get_generalized_force_output_port(),
+        hand.get_virtual_object_force_input_port(),
+    )
+    builder.Connect(
+        vi.get_generalized_force_output_port(),
+        hand.get_virtual_interface_force_input_port(),
+    )
     to_pose = builder.AddNamedSystem(
         "to_geometry_pose", MultibodyPositionToGeometryPose(plant)
     )
-    builder.Connect(hand.get_hand_position_reference_output_port(),
-                    to_pose.get_input_port())  # fmt: skip
-    builder.Connect(to_pose.get_output_port(),
-                    scene_graph.get_source_pose_port(plant.get_source_id()))  # fmt: skip
+    builder.Connect(
+        hand.get_hand_position_reference_output_port(), to_pose.get_input_port()
+    )
+    builder.Connect(
+        to_pose.get_output_port(),
+        scene_graph.get_source_pose_port(plant.get_source_id()),
+    )
     if meshcat is not None:
         vis_params = MeshcatVisualizerParams(prefix="planner", role=Role.kIllustration)
         vis = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, vis_params)
@@ -315,8 +399,9 @@ def MakeGraspPlanner(
             TerminalVisualizer(meshcat, vi.num_terminals, primitive.X_WO),
         )
         builder.Connect(vi.get_terminal_positions_output_port(), tv.get_input_port())
-    builder.ExportOutput(hand.get_hand_position_reference_output_port(),
-                         "hand_position_reference")  # fmt: skip
+    builder.ExportOutput(
+        hand.get_hand_position_reference_output_port(), "hand_position_reference"
+    )
     builder.ExportOutput(hand.get_hand_state_output_port(), "hand_state")
     builder.ExportOutput(vi.get_terminal_positions_output_port(), "terminal_positions")
     diagram = builder.Build()
@@ -324,23 +409,49 @@ def MakeGraspPlanner(
     return diagram
 
 
-def _hand_geometry_penetration(diagram: Diagram, root_context) -> float:
-    """Deepest entry (m, >= 0) of any hand collision geometry into the primitive."""
+def hand_geometry_penetrations(diagram: Diagram, root_context) -> dict[str, float]:
+    """Depth (m, >= 0) to which each hand collision geometry enters the
+    primitive, by SceneGraph signed distance, in a planner diagram."""
     sg = diagram.GetSubsystemByName("scene_graph")
     query = sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(root_context))
     inspector = query.inspector()
-    prim = None
-    hand = []
-    for gid in inspector.GetAllGeometryIds(Role.kProximity):
-        if inspector.GetName(gid).endswith("primitive"):
-            prim = gid
-        else:
-            hand.append(gid)
-    depth = 0.0
-    for gid in hand:
+    ids = inspector.GetAllGeometryIds(Role.kProximity)
+    prim = next(g for g in ids if inspector.GetName(g).endswith("primitive"))
+    depths = {}
+    for gid in ids:
+        if gid == prim:
+            continue
         d = query.ComputeSignedDistancePairClosestPoints(prim, gid).distance
-        depth = max(depth, -d)
-    return depth
+        name = inspector.GetName(gid).split("::")[-1]
+        depths[name] = max(0.0, -d)
+    return depths
+
+
+def _planner_states(diagram: Diagram, context) -> tuple[np.ndarray, np.ndarray]:
+    hand = diagram.GetSubsystemByName("hand_dynamics")
+    vi = diagram.GetSubsystemByName("virtual_interface")
+    return (
+        hand.GetMyContextFromRoot(context).get_discrete_state(0).get_value().copy(),
+        vi.GetMyContextFromRoot(context).get_discrete_state(0).get_value().copy(),
+    )
+
+
+def _speeds(x: np.ndarray, x_T: np.ndarray) -> tuple[float, float]:
+    n = len(HAND_JOINT_NAMES)
+    v_T = x_T[x_T.size // 2 :].reshape(-1, 3)
+    return float(np.abs(x[n:]).max()), float(np.sqrt((v_T * v_T).sum(axis=1)).max())
+
+
+def _check_divergence(diagram: Diagram, x_T: np.ndarray, t: float) -> None:
+    hand = diagram.GetSubsystemByName("hand_dynamics")
+    if hand.divergence is not None:
+        tb, what = hand.divergence
+        raise PlanningError(
+            f"virtual hand diverged at t = {tb:.3f} s: {what} "
+            "(check the stiffness and damping parameters)"
+        )
+    if not np.all(np.isfinite(x_T)):
+        raise PlanningError(f"virtual interface terminals diverged by t = {t:.3f} s")
 
 
 def plan_grasp(
@@ -352,83 +463,102 @@ def plan_grasp(
     config: PlannerConfig | None = None,
     meshcat: Meshcat | None = None,
 ) -> GraspPlan:
-    """Runs the planner diagram to convergence (or the time cap).
+    """Plans a grasp: runs the planner diagram to its equilibrium.
 
-    Convergence: after ``min_virtual_time``, every joint slower than
-    ``max_joint_speed`` and every terminal slower than ``max_terminal_speed``
-    for ``settle_time``. Raises ``PlanningError`` if the mechanism diverges.
+    The closure phase is recorded in ``q_trajectory`` (and in ``meshcat``
+    when given); the settling phase continues the same mechanism with a
+    longer step (see ``PlannerConfig``). Raises ``PlanningError`` naming the
+    time and quantity if the mechanism diverges, and ``ValueError`` on bad
+    input.
     """
     g, params, X_OH = _validate_inputs(primitive, grasp_type, params, X_OH)
     config = config or PlannerConfig()
     wall0 = time.perf_counter()
-    diagram = MakeGraspPlanner(primitive, g, params, X_OH=X_OH, config=config,
-                               meshcat=meshcat)  # fmt: skip
-    hand: HandDynamics = diagram.GetSubsystemByName("hand_dynamics")
-    vi: VirtualInterface = diagram.GetSubsystemByName("virtual_interface")
-    # The logger lives in a second diagram level to keep the planner reusable.
+    # Closure: dynamics at time_step, logged.
     builder = DiagramBuilder()
-    planner = builder.AddNamedSystem("planner", diagram)
-    logger = LogVectorOutput(planner.GetOutputPort("hand_position_reference"), builder,
-                             config.log_period)  # fmt: skip
+    diagram = builder.AddNamedSystem(
+        "planner",
+        MakeGraspPlanner(
+            primitive, g, params, X_OH=X_OH, config=config, meshcat=meshcat
+        ),
+    )
+    logger = LogVectorOutput(
+        diagram.GetOutputPort("hand_position_reference"), builder, config.log_period
+    )
     root = builder.Build()
     simulator = Simulator(root)
     context = simulator.get_mutable_context()
     simulator.Initialize()
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
-    n = len(HAND_JOINT_NAMES)
-    t, settled, reason = 0.0, 0.0, "time_cap"
-    hand_ctx = hand.GetMyContextFromRoot(context)
-    vi_ctx = vi.GetMyContextFromRoot(context)
-    while t < config.max_virtual_time - 1e-9:
-        t = min(t + config.check_interval, config.max_virtual_time)
+    dctx = diagram.GetMyContextFromRoot(context)
+    t = 0.0
+    while t < config.max_closure_time - 1e-9:
+        t = min(t + config.check_interval, config.max_closure_time)
         simulator.AdvanceTo(t)
-        if hand.divergence is not None:
-            tb, what = hand.divergence
-            raise PlanningError(
-                f"virtual hand diverged at t = {tb:.3f} s: {what} "
-                "(check the stiffness/damping parameters)"
-            )
-        x = hand_ctx.get_discrete_state(0).get_value()
-        xt = vi_ctx.get_discrete_state(0).get_value()
-        if not np.all(np.isfinite(xt)):
-            raise PlanningError(f"terminal state diverged by t = {t:.3f} s")
-        qd = np.abs(x[n:]).max()
-        vt = np.linalg.norm(xt[xt.size // 2 :].reshape(-1, 3), axis=1).max()
-        if qd < config.max_joint_speed and vt < config.max_terminal_speed:
-            settled += config.check_interval
-        else:
-            settled = 0.0
-        if t >= config.min_virtual_time and settled >= config.settle_time - 1e-9:
-            reason = "converged"
+        x, x_T = _planner_states(diagram, context)
+        _check_divergence(diagram, x_T, t)
+        if (
+            t >= config.min_closure_time
+            and _speeds(x, x_T)[0] < config.closure_joint_speed
+        ):
             break
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
+    t_closure = t
+    closure_wall = time.perf_counter() - wall0
     log = logger.FindLog(context)
-    q_final = hand.get_hand_position_reference_output_port().Eval(hand_ctx).copy()
     times, samples = log.sample_times().copy(), log.data().copy()
-    if times.size == 0 or times[-1] < t - 1e-9:
-        times = np.append(times, t)
-        samples = (
-            np.column_stack([samples, q_final]) if samples.size else q_final[:, None]
-        )
-    if times.size == 1:
-        times, samples = np.array([0.0, max(t, 1e-3)]), np.repeat(samples, 2, axis=1)
+    # Settling: the same mechanism, state carried over, a longer step.
+    settle = MakeGraspPlanner(
+        primitive, g, params, X_OH=X_OH, config=config, settle=True
+    )
+    s_sim = Simulator(settle)
+    s_ctx = s_sim.get_mutable_context()
+    hand2 = settle.GetSubsystemByName("hand_dynamics")
+    vi2 = settle.GetSubsystemByName("virtual_interface")
+    hand2.GetMyMutableContextFromRoot(s_ctx).SetDiscreteState(0, x)
+    vi2.GetMyMutableContextFromRoot(s_ctx).SetDiscreteState(0, x_T)
+    s_ctx.SetTime(t_closure)
+    s_sim.Initialize()
+    reason = "time_cap"
+    h2 = config.settle_time_step
+    t_end = t_closure + config.max_settle_time
+    while t < t_end - 1e-9:
+        t = min(t + 10 * h2, t_end)
+        s_sim.AdvanceTo(t)
+        x, x_T = _planner_states(settle, s_ctx)
+        _check_divergence(settle, x_T, t)
+        qd, vt = _speeds(x, x_T)
+        if qd < config.max_joint_speed and vt < config.max_terminal_speed:
+            reason = "converged"
+            break
+    hand_ctx = hand2.GetMyContextFromRoot(s_ctx)
+    vi_ctx = vi2.GetMyContextFromRoot(s_ctx)
+    q_final = hand2.get_hand_position_reference_output_port().Eval(hand_ctx).copy()
+    # The trajectory: the closure in virtual time, then the settling phase
+    # compressed into settle_display_time, ending at q_final.
+    if times.size == 0 or times[-1] < t_closure - 1e-9:
+        q_c = diagram.GetOutputPort("hand_position_reference").Eval(dctx)
+        times = np.append(times, t_closure)
+        samples = np.column_stack([samples, q_c]) if samples.size else q_c[:, None]
+    times = np.append(times, times[-1] + config.settle_display_time)
+    samples = np.column_stack([samples, q_final])
     traj = PiecewisePolynomial.FirstOrderHold(times, samples)
-    x = hand_ctx.get_discrete_state(0).get_value()
+    n = len(HAND_JOINT_NAMES)
     q_raw = x[:n]
     violation = float(
         np.max(
-            np.maximum(hand.q_lower - q_raw, 0) + np.maximum(q_raw - hand.q_upper, 0)
+            np.maximum(hand2.q_lower - q_raw, 0) + np.maximum(q_raw - hand2.q_upper, 0)
         )
     )
-    kin = hand.get_point_kinematics_output_port().Eval(hand_ctx)
+    kin = hand2.get_point_kinematics_output_port().Eval(hand_ctx)
     z_rest = rest_lengths(primitive, HAND_POINTS, params.squeeze_depth)
     r = np.linalg.norm(core_vector(primitive, kin.p), axis=1)
-    depth_err = {HAND_POINTS[k].name: float(r[k] - z_rest[k]) for k in vi.point_idx}
-    penetration = _hand_geometry_penetration(diagram, context)
-    p_T = vi.get_terminal_positions_output_port().Eval(vi_ctx).reshape(-1, 3)
+    depth_err = {HAND_POINTS[k].name: float(r[k] - z_rest[k]) for k in vi2.point_idx}
+    depths = hand_geometry_penetrations(settle, s_ctx)
+    p_T = vi2.get_terminal_positions_output_port().Eval(vi_ctx).reshape(-1, 3)
     return GraspPlan(
         grasp_type=g,
         primitive=primitive,
@@ -438,12 +568,54 @@ def plan_grasp(
         q_trajectory=traj,
         q_final=q_final,
         terminal_positions=p_T.copy(),
-        terminal_points=tuple(HAND_POINTS[k].name for k in vi.point_idx),
+        terminal_points=tuple(HAND_POINTS[k].name for k in vi2.point_idx),
         converged=reason == "converged",
         end_reason=reason,
-        virtual_duration=float(t),
+        closure_duration=float(t_closure),
+        settle_duration=float(t - t_closure),
         wall_time=time.perf_counter() - wall0,
+        closure_wall_time=closure_wall,
         attractor_depth_error=depth_err,
-        max_penetration=float(penetration),
+        max_penetration=float(max(depths.values())),
+        penetrations=depths,
         max_limit_violation=violation,
     )
+
+
+def attractor_depth_history(
+    plan: GraspPlan,
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """|z| − z_rest of each attractor over the recorded closure (m).
+
+    Returns the sample times and, per attractor name, its depth error at
+    those times (forward kinematics of ``plan.q_trajectory``).
+    """
+    plant = make_virtual_hand_plant(plan.primitive, plan.X_OH)
+    kin = HandPointKinematics(plant)
+    times = np.array(plan.q_trajectory.get_segment_times())[:-1]  # closure only
+    z_rest = rest_lengths(plan.primitive, HAND_POINTS, plan.params.squeeze_depth)
+    idx = [k for k, p in enumerate(HAND_POINTS) if p.name in plan.terminal_points]
+    out = np.empty((times.size, len(idx)))
+    zero = np.zeros(len(HAND_JOINT_NAMES))
+    for s, t in enumerate(times):
+        p = kin.CalcFromState(plan.q_trajectory.value(t).ravel(), zero).p
+        r = np.linalg.norm(core_vector(plan.primitive, p[idx]), axis=1)
+        out[s] = r - z_rest[idx]
+    return times, {HAND_POINTS[k].name: out[:, i] for i, k in enumerate(idx)}
+
+
+def attractor_arrival_times(
+    plan: GraspPlan, threshold: float | None = None
+) -> dict[str, float]:
+    """First virtual time each attractor comes within ``threshold`` of its
+    rest depth during the closure (inf if it never does). The default,
+    the squeeze depth, is the time its pad reaches the primitive surface."""
+    if threshold is None:
+        threshold = plan.squeeze_depth
+    times, hist = attractor_depth_history(plan)
+    return {
+        name: float(times[np.argmax(e < threshold)])
+        if np.any(e < threshold)
+        else np.inf
+        for name, e in hist.items()
+    }

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Union
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -172,7 +171,7 @@ class FlatBox:
         return 0.5 * np.asarray(self.size)
 
 
-Primitive = Union[Cylinder, Sphere, FlatBox]
+Primitive = Cylinder | Sphere | FlatBox
 
 
 def make_primitive(kind: str, **kwargs) -> Primitive:

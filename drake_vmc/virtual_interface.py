@@ -79,8 +79,9 @@ class TerminalSurfaces:
             if any(n.startswith("ff") for n in names):
                 s_index = side[[i for i, n in enumerate(names) if n.startswith("ff")]]
                 s_index = 1.0 if s_index.sum() >= 0 else -1.0
-                side = np.array([-s_index if n.startswith("th") else s_index
-                                 for n in names])  # fmt: skip
+                side = np.array(
+                    [-s_index if n.startswith("th") else s_index for n in names]
+                )
             self.side = side
             self.in_plane = [a for a in range(3) if a != k]
             h = primitive.half_extents()
@@ -164,10 +165,14 @@ class VirtualInterface(LeafSystem):
         self._nv = nv
         self.point_idx = np.array(active_attractors(grasp_type))
         pts = [HAND_POINTS[k] for k in self.point_idx]
-        self.k = np.array([
-            interface_stiffness(params.k0, params.alpha, params.beta, p.finger,
-                                p.phalanx) for p in pts
-        ])  # fmt: skip
+        self.k = np.array(
+            [
+                interface_stiffness(
+                    params.k0, params.alpha, params.beta, p.finger, p.phalanx
+                )
+                for p in pts
+            ]
+        )
         self.surfaces = TerminalSurfaces(
             primitive, self.point_idx, params, p0_attractors
         )
@@ -199,9 +204,11 @@ class VirtualInterface(LeafSystem):
             self._calc_force,
         )
         self._pos_port = self.DeclareVectorOutputPort(
-            "terminal_positions", 3 * n, self._calc_positions,
+            "terminal_positions",
+            3 * n,
+            self._calc_positions,
             prerequisites_of_calc={self.xd_ticket()},
-        )  # fmt: skip
+        )
         self._state_port = self.DeclareStateOutputPort("terminal_state", self._state)
 
     def get_point_kinematics_input_port(self):
@@ -262,6 +269,8 @@ class VirtualInterface(LeafSystem):
             k_tot = k_tot + prm.axial_spring
         elif isinstance(prim, FlatBox):
             s = self.surfaces
+            F_T -= prm.anchor_spring * (p_T - self.p_T0)
+            k_tot = k_tot + prm.anchor_spring
             F_T -= prm.terminal_damping * v_T
             c_tot = c_tot + prm.terminal_damping
             u = p_T[:, s.in_plane]
@@ -271,6 +280,8 @@ class VirtualInterface(LeafSystem):
             F_T[:, s.in_plane] += F_edge
             k_tot = k_tot + prm.edge_spring * active.any(axis=1)
         else:
+            F_T -= prm.anchor_spring * (p_T - self.p_T0)
+            k_tot = k_tot + prm.anchor_spring
             F_T -= prm.terminal_damping * v_T
             c_tot = c_tot + prm.terminal_damping
         return F_T, c, c_tot, k_tot, z
@@ -298,8 +309,9 @@ class VirtualInterface(LeafSystem):
         idx = self.point_idx
         J = kin.J[idx]
         z = p_T - kin.p[idx]
-        c = interface_damping(np.linalg.norm(z, axis=1), self._prm.c0, self._prm.c1,
-                              self._prm.d)  # fmt: skip
+        c = interface_damping(
+            np.linalg.norm(z, axis=1), self._prm.c0, self._prm.c1, self._prm.d
+        )
         F = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
         Jf = J.reshape(-1, self._nv)
         f = Jf.T @ F.ravel()
@@ -332,7 +344,9 @@ class VirtualInterface(LeafSystem):
                 * prm.axial_spring
                 * float(np.sum((p_T[:, 2] - self.p_T0[:, 2]) ** 2))
             )
-        elif isinstance(self._prim, FlatBox):
+        else:
+            V += 0.5 * prm.anchor_spring * float(np.sum((p_T - self.p_T0) ** 2))
+        if isinstance(self._prim, FlatBox):
             s = self.surfaces
             excess = np.maximum(np.abs(p_T[:, s.in_plane]) - s.edge, 0.0)
             V += 0.5 * prm.edge_spring * float(np.sum(excess**2))

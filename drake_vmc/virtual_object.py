@@ -60,10 +60,10 @@ def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
     """The vector z from the primitive's core to each point (rows of p_OP).
 
     Cylinder: radial vector from the (infinite) axis. Sphere: vector from the
-    centre. Flat box: vector from the box's mid-plane rectangle, shrunk by the
-    half-thickness at its rim, so that |z| = half-thickness on both large
-    faces and the rim is rounded (a continuous field; nearest-face
-    per-axis distance on the faces).
+    centre. Flat box: ``|z| = φ + t`` along ∇φ, φ the box's signed distance
+    and t its half-thickness, so |z| = t on the surface, |z| is the per-axis
+    distance from the mid-plane beside the large faces, and the rest length
+    is ``t + rho − squeeze_depth`` everywhere on the box.
     """
     p = np.atleast_2d(p_OP)
     if isinstance(primitive, Cylinder):
@@ -73,11 +73,21 @@ def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
     if isinstance(primitive, Sphere):
         return p.copy()
     if isinstance(primitive, FlatBox):
-        h = primitive.half_extents().copy()
-        t = primitive.half_thickness
-        h_in = np.maximum(h - t, 0.0)
-        h_in[primitive.thin_axis] = 0.0
-        return p - np.clip(p, -h_in, h_in)
+        # |z| = φ + t with φ the box's signed distance, along ∇φ: on a large
+        # face |z| is the per-axis distance from the mid-plane, at an edge
+        # or corner the Euclidean distance from it plus t; continuous.
+        h = primitive.half_extents()
+        q = np.abs(p) - h
+        q_out = np.maximum(q, 0.0)
+        d_out = np.linalg.norm(q_out, axis=1)
+        outside = d_out > 0
+        g = np.zeros_like(p)
+        g[outside] = np.sign(p[outside]) * q_out[outside] / d_out[outside, None]
+        k = np.argmax(q, axis=1)
+        rows = np.flatnonzero(~outside)
+        g[rows, k[rows]] = np.where(p[rows, k[rows]] >= 0, 1.0, -1.0)
+        phi = d_out + np.minimum(q.max(axis=1), 0.0)
+        return g * (phi + primitive.half_thickness)[:, None]
     raise TypeError(f"unsupported primitive {type(primitive).__name__}")
 
 

@@ -36,14 +36,19 @@ DEG = np.pi / 180
 
 # Published limits (deg) of the Shadow E3M5, in Shadow's joint order.
 LIMITS_DEG = dict(
-    rh_WRJ2=(-30, 10), rh_WRJ1=(-40, 28), rh_LFJ5=(0, 45),
-    rh_THJ5=(-60, 60), rh_THJ4=(0, 70), rh_THJ3=(-12, 12), rh_THJ2=(-40, 40),
+    rh_WRJ2=(-30, 10),
+    rh_WRJ1=(-40, 28),
+    rh_LFJ5=(0, 45),
+    rh_THJ5=(-60, 60),
+    rh_THJ4=(0, 70),
+    rh_THJ3=(-12, 12),
+    rh_THJ2=(-40, 40),
     rh_THJ1=(-15, 90),
     **{f"rh_{f}J4": (-20, 20) for f in ("FF", "MF", "RF", "LF")},
     **{f"rh_{f}J3": (-15, 90) for f in ("FF", "MF", "RF", "LF")},
     **{f"rh_{f}J2": (0, 90) for f in ("FF", "MF", "RF", "LF")},
     **{f"rh_{f}J1": (0, 90) for f in ("FF", "MF", "RF", "LF")},
-)  # fmt: skip
+)
 
 # Fingertip positions in the palm frame with all joints at 0, computed once
 # from Shadow's sr_description/robots/sr_hand.urdf (chain of joint origins
@@ -187,8 +192,11 @@ def test_open_hand_fingertips_match_shadow_urdf():
 
 FIST = dict(
     **{f"rh_{f}J{k}": 1.35 for f in ("FF", "MF", "RF", "LF") for k in (1, 2, 3)},
-    rh_LFJ5=0.0, rh_THJ4=0.3, rh_THJ1=0.8, rh_WRJ1=-0.5,
-)  # fmt: skip
+    rh_LFJ5=0.0,
+    rh_THJ4=0.3,
+    rh_THJ1=0.8,
+    rh_WRJ1=-0.5,
+)
 
 
 @pytest.mark.parametrize("pose", ["open", "fist"])
@@ -246,11 +254,13 @@ def test_fingertip_pressing_box_makes_hydroelastic_surface():
 def _dh(theta, d, a, alpha):
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
     return np.array(
-        [[ct, -st * ca, st * sa, a * ct],
-         [st, ct * ca, -ct * sa, a * st],
-         [0, sa, ca, d],
-         [0, 0, 0, 1]]
-    )  # fmt: skip
+        [
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0, sa, ca, d],
+            [0, 0, 0, 1],
+        ]
+    )
 
 
 @pytest.mark.parametrize("seed", [None, 1, 2])
