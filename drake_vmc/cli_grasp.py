@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 
 
@@ -99,6 +100,94 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _finite(name: str):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a number, got {text!r}"
+            ) from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text}")
+        return v
+
+    return parse
+
+
+def _object_from_args(args: argparse.Namespace):
+    """The real object: a mesh, a primitive of other sizes, or None (= plan's)."""
+    from drake_vmc.validation import MeshObject
+
+    if args.object_mesh:
+        if args.object_mass is None:
+            raise ValueError("--object-mesh needs --object-mass (kg)")
+        return MeshObject(path=args.object_mesh, mass=args.object_mass)
+    if any(
+        getattr(args, f"object_{k}") is not None for k in ("radius", "length", "size")
+    ):
+        ns = argparse.Namespace(
+            shape=args.shape,
+            object_radius=args.object_radius
+            if args.object_radius is not None
+            else args.radius,
+            object_length=args.object_length
+            if args.object_length is not None
+            else args.length,
+            object_size=args.object_size if args.object_size is not None else args.size,
+        )
+        return _primitive_from_args(ns, prefix="object_")
+    return None
+
+
+def _cmd_grasp(args: argparse.Namespace) -> int:
+    import numpy as np
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_vmc.meshcat_utils import get_meshcat, write_static_html
+    from drake_vmc.planner import plan_grasp
+    from drake_vmc.validation import ValidationConfig, validate_grasp
+
+    primitive = _primitive_from_args(args)
+    obj = _object_from_args(args)
+    X_PQ = RigidTransform(
+        RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
+    )
+    config = ValidationConfig(
+        object_mass=args.object_mass if not args.object_mesh else None
+    )
+    meshcat = get_meshcat() if (args.meshcat or args.html) else None
+    plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args))
+    outcome = validate_grasp(
+        plan, obj, X_PQ=X_PQ, config=config, meshcat=meshcat, online=args.online
+    )
+    if args.html:
+        write_static_html(meshcat, args.html)
+    d = dict(grasp_type=plan.grasp_type.value, **outcome.to_dict())
+    d["plan_wall_s"] = plan.wall_time
+    d["plan_converged"] = plan.converged
+    d["online"] = bool(args.online)
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        verdict = "HELD" if outcome.success else f"FAILED ({outcome.reason})"
+        print(
+            f"{d['grasp_type']} on {args.shape}: {verdict}; slip "
+            f"{outcome.slip * 1e3:.1f} mm, tilt {outcome.tilt_deg:.1f} deg, lift "
+            f"{outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, contacts "
+            f"{outcome.contacts}"
+        )
+        print(
+            f"plan {plan.wall_time:.2f} s wall; validation {outcome.sim_time:.1f} s "
+            f"simulated in {outcome.wall_time:.2f} s wall"
+        )
+        if args.html:
+            print(f"wrote Meshcat replay {args.html}")
+    if args.meshcat and not args.html:
+        input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
+    return 0
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     import numpy as np
     from pydrake.geometry import MeshcatVisualizer
@@ -145,6 +234,46 @@ def add_subcommands(sub, positive) -> None:
     vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
     vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
     p.set_defaults(func=_cmd_plan)
+    p = sub.add_parser("grasp", help="plan a grasp and validate it in simulation")
+    _add_primitive_args(p, positive)
+    g = p.add_argument_group("the real object (default: the primitive itself)")
+    g.add_argument("--object-radius", type=positive("--object-radius"), help="m")
+    g.add_argument("--object-length", type=positive("--object-length"), help="m")
+    g.add_argument(
+        "--object-size",
+        type=positive("--object-size"),
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="m",
+    )
+    g.add_argument("--object-mesh", help="an .obj/.stl mesh (convex hull collision)")
+    g.add_argument("--object-mass", type=positive("--object-mass"), help="kg")
+    p.add_argument(
+        "--offset",
+        type=_finite("--offset"),
+        nargs=3,
+        default=[0, 0, 0],
+        metavar=("DX", "DY", "DZ"),
+        help="object position error in the primitive frame (m)",
+    )
+    p.add_argument(
+        "--rotate",
+        type=_finite("--rotate"),
+        nargs=3,
+        default=[0, 0, 0],
+        metavar=("RX", "RY", "RZ"),
+        help="object rotation error, roll pitch yaw (deg)",
+    )
+    p.add_argument(
+        "--online",
+        action="store_true",
+        help="stream references from the planner while the hand moves",
+    )
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON")
+    vis = p.add_mutually_exclusive_group()
+    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
+    vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_grasp)
     p = sub.add_parser("demo", help="load the UR10e + hand and step a short simulation")
     p.add_argument("--duration", type=positive("--duration"), default=0.5)
     p.add_argument("--html", help="write a Meshcat HTML replay to this file")

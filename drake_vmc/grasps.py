@@ -192,6 +192,10 @@ class GraspParams:
                 spread_stiffness=1e-3,
                 terminal_damping=0.0,
             )
+        # Lateral pinch. Preshape all zero: the reference's THJ4 = 1.2 points
+        # the thumb down past the box, and swinging up it strikes a supported
+        # box from below (seen in validation); from 0 the thumb starts beside
+        # the outer face and the plan ends in the same grasp.
         return cls(
             k_s=5.0,
             c_max=5.0,
@@ -207,6 +211,7 @@ class GraspParams:
             corner_damping=0.05,
             terminal_damping=0.05,
             anchor_spring=0.01,
+            preshape={},
         )
 
     @classmethod
