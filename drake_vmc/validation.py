@@ -73,8 +73,7 @@ class MeshObject:
 
     Its collision geometry is the mesh's convex hull, compliant
     hydroelastic; the mesh frame is the object frame Q, centred as the file
-    is. ``primitive_like`` tells the station how the object rests (on a
-    table for all but spheres).
+    is. It rests on the support of the grasp it is validated with.
     """
 
     # Path to an .obj (or .stl / .ply, converted with trimesh) file, metres.
@@ -147,6 +146,9 @@ class ValidationConfig:
     slip_bound: float = 0.02
     # ... and ends at least this far above its support (m), not touching it.
     clearance: float = 0.01
+    # The trial fails at once if the hand at its approach pose enters the
+    # object deeper than this (m), >= 0.
+    approach_tolerance: float = 0.001
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
@@ -176,7 +178,9 @@ class GraspOutcome:
     """The verdict of one trial."""
 
     success: bool
-    # "held", or why not: "dropped", "slipped", "touching_support", "not_lifted".
+    # "held", or why not: "dropped", "slipped", "touching_support",
+    # "not_lifted", "approach_collision" (the hand at its approach pose
+    # already overlaps the object: a real hand would have struck it).
     reason: str
     # Largest displacement of the object relative to the palm during the
     # hold (m).
@@ -189,12 +193,20 @@ class GraspOutcome:
     # Hydroelastic contact surfaces with the object at the end, per digit
     # (ff, mf, rf, lf, th) and the palm.
     contacts: dict[str, int]
-    # Normal force of all hand contacts on the object at the end (N).
+    # Magnitude of the summed contact forces of all hand contacts on the
+    # object at the end (N).
     grip_force: float
+    # Hand-object contacts at the end: hydroelastic surfaces and point pairs
+    # (point contact is only the fallback where a pair cannot be
+    # hydroelastic).
+    hydroelastic_contacts: int
+    point_contacts: int
     object_mass: float
     sim_time: float
     wall_time: float
     plan_wall_time: float = 0.0
+    # Deepest overlap of hand and object at the approach pose (m).
+    approach_overlap: float = 0.0
     # Object position relative to the palm over the hold (samples, m).
     slip_history: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
 
@@ -207,9 +219,12 @@ class GraspOutcome:
             lift_m=self.lift,
             contacts=self.contacts,
             grip_force_n=self.grip_force,
+            hydroelastic_contacts=self.hydroelastic_contacts,
+            point_contacts=self.point_contacts,
             object_mass_kg=self.object_mass,
             validation_sim_s=self.sim_time,
             validation_wall_s=self.wall_time,
+            approach_overlap_m=self.approach_overlap,
         )
 
 
@@ -230,30 +245,54 @@ def hand_orientation(grasp_type: GraspType) -> RotationMatrix:
     return RotationMatrix(np.array([x, y, z], dtype=float).T)
 
 
-def _support_for(obj_shape, X_WQ: RigidTransform, half_height: float, kind: str):
-    """(shape, X_W_shape) of the support the object rests on."""
-    top = X_WQ.translation()[2] - half_height
-    p = X_WQ.translation()
-    if kind == "sphere":
-        # A thin post under the ball, narrow enough for the fingers to wrap.
-        r = 0.4 * obj_shape.radius()
-        h = 0.15
-        return CylinderShape(r, h), RigidTransform([p[0], p[1], top - h / 2])
-    if kind == "box":
-        # A pedestal no wider than the box, so index and thumb pass beside it.
-        ext = np.abs(X_WQ.rotation().matrix()) @ np.array(
-            [obj_shape.width(), obj_shape.depth(), obj_shape.height()]
+def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind: str):
+    """(shape, X_WS) of the support whose top face is at height ``top``.
+
+    ``half_extents_W`` are the object's half extents along the world axes.
+    Power sphere: a thin post, narrow enough for the fingers to wrap under
+    the object's equator. Lateral pinch: a pedestal narrower than the object,
+    so that index and thumb pass beside it. Otherwise a table.
+    """
+    x, y = p_WQ[0], p_WQ[1]
+    h = 0.15
+    if kind == "post":
+        r = 0.4 * float(min(half_extents_W[:2]))
+        return CylinderShape(r, h), RigidTransform([x, y, top - h / 2])
+    if kind == "pedestal":
+        # 60 % of the object along its thin horizontal side, 80 % along the
+        # other.
+        thin_first = half_extents_W[0] < half_extents_W[1]
+        w = (
+            2
+            * half_extents_W[:2]
+            * (np.array([0.6, 0.8]) if thin_first else np.array([0.8, 0.6]))
         )
-        h = 0.15
-        return Box(ext[0] * 0.6, ext[1] * 0.8, h), RigidTransform(
-            [p[0], p[1], top - h / 2]
-        )
-    # A table.
-    return Box(0.5, 0.6, 0.05), RigidTransform([p[0], p[1], top - 0.025])
+        return Box(w[0], w[1], h), RigidTransform([x, y, top - h / 2])
+    return Box(0.5, 0.6, 0.05), RigidTransform([x, y, top - 0.025])
+
+
+def _half_extents_W(shape, R_WQ: RotationMatrix) -> np.ndarray:
+    """Half extents of the shape's bounding box along the world axes."""
+    R = R_WQ.matrix()
+    if isinstance(shape, Convex):
+        hull = shape.GetConvexHull()
+        V = np.array([hull.vertex(i) for i in range(hull.num_vertices())]) @ R.T
+        return 0.5 * (V.max(axis=0) - V.min(axis=0))
+    if isinstance(shape, SphereShape):
+        return np.full(3, shape.radius())
+    if isinstance(shape, CylinderShape):
+        a = np.abs(R[:, 2])
+        r, L = shape.radius(), 0.5 * shape.length()
+        return a * L + r * np.sqrt(np.maximum(0.0, 1.0 - a * a))
+    return np.abs(R) @ (0.5 * np.array([shape.width(), shape.depth(), shape.height()]))
 
 
 def _lowest_point(shape, R_WQ: RotationMatrix) -> float:
     """Distance from Q's origin down to the shape's lowest point."""
+    if isinstance(shape, Convex):
+        hull = shape.GetConvexHull()
+        V = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+        return float(-(V @ R_WQ.matrix().T)[:, 2].min())
     if isinstance(shape, SphereShape):
         return shape.radius()
     if isinstance(shape, CylinderShape):
@@ -404,10 +443,8 @@ def MakeValidationStation(
     if isinstance(obj, MeshObject):
         shape, mesh_volume = _convex_from_mesh(obj.path)
         mass = obj.mass
-        kind = "table"
     elif isinstance(obj, (Cylinder, Sphere, FlatBox)):
         shape = primitive_shape(obj)
-        kind = {Cylinder: "table", Sphere: "sphere", FlatBox: "box"}[type(obj)]
         mass = config.object_mass or config.object_density * _shape_volume(shape)
     else:
         raise ValidationError(
@@ -426,16 +463,7 @@ def MakeValidationStation(
     X_WQ = X_WP @ X_PQ
     # The real object rests on its own support, 0.5 mm into it (a face lying
     # exactly on compliant geometry at t = 0 aborts Drake).
-    lowest = _lowest_point(shape, X_WQ.rotation()) if mesh_volume is None else None
-    if lowest is None:
-        # A mesh: its lowest hull vertex.
-        from pydrake.geometry import ReadObjToTriangleSurfaceMesh
-
-        try:
-            verts = np.array(ReadObjToTriangleSurfaceMesh(shape.filename()).vertices())
-        except Exception:  # noqa: BLE001
-            verts = np.zeros((1, 3))
-        lowest = float(-(verts @ X_WQ.rotation().matrix().T)[:, 2].min())
+    lowest = _lowest_point(shape, X_WQ.rotation())
     p = X_WQ.translation().copy()
     support_top = config.support_height + (p[2] - z_P) * 0.0
     p[2] = support_top + lowest - 5e-4
@@ -470,12 +498,12 @@ def MakeValidationStation(
     plant.RegisterVisualGeometry(
         body, RigidTransform(), shape, "object_visual", np.array([0.9, 0.55, 0.1, 1.0])
     )
-    # Support: rigid hydroelastic, welded.
+    # Support: rigid hydroelastic, welded; chosen by the grasp.
+    kind = {GraspType.POWER_SPHERE: "post", GraspType.LATERAL_PINCH: "pedestal"}.get(
+        grasp_type, "table"
+    )
     sup_shape, X_WS = _support_for(
-        shape if mesh_volume is None else Box(0.1, 0.1, 0.1),
-        RigidTransform(X_WQ.rotation(), [p[0], p[1], support_top + lowest]),
-        lowest,
-        kind,
+        _half_extents_W(shape, X_WQ.rotation()), p, support_top, kind
     )
     sprops = ProximityProperties()
     AddRigidHydroelasticProperties(0.02, sprops)
@@ -637,7 +665,7 @@ def _contact_summary(plant, scene: Scene, plant_context):
     counts = {d: 0 for d in ("ff", "mf", "rf", "lf", "th", "palm")}
     grip = 0.0
     touching_support = False
-    n_hydro = 0
+    n_hydro = n_point = 0
     for i in range(results.num_hydroelastic_contacts()):
         info = results.hydroelastic_contact_info(i)
         s = info.contact_surface()
@@ -660,7 +688,25 @@ def _contact_summary(plant, scene: Scene, plant_context):
             other = b if a in obj_geoms else a
             if other == scene.support_id:
                 touching_support = True
-    return counts, grip, touching_support, n_hydro
+            else:
+                n_point += 1
+    return counts, grip, touching_support, n_hydro, n_point
+
+
+def _approach_overlap(plant, scene: Scene, plant_context) -> float:
+    """Deepest penetration (m) between the hand's geometry and the object."""
+    query = plant.get_geometry_query_input_port().Eval(plant_context)
+    obj = set(plant.GetCollisionGeometriesForBody(scene.object_body))
+    hand = set()
+    for b in plant.GetBodyIndices(scene.hand):
+        hand.update(plant.GetCollisionGeometriesForBody(plant.get_body(b)))
+    depth = 0.0
+    for pair in query.ComputePointPairPenetration():
+        if (pair.id_A in obj and pair.id_B in hand) or (
+            pair.id_B in obj and pair.id_A in hand
+        ):
+            depth = max(depth, pair.depth)
+    return depth
 
 
 def _tilt_deg(scene: Scene, R_WQ: RotationMatrix) -> float:
@@ -774,6 +820,24 @@ def validate_grasp(
     plant.SetPositions(pctx, scene.hand, q_hand0)
     plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WQ0)
     simulator.Initialize()
+    overlap = _approach_overlap(plant, scene, pctx)
+    if overlap > config.approach_tolerance:
+        return GraspOutcome(
+            success=False,
+            reason="approach_collision",
+            slip=0.0,
+            tilt_deg=0.0,
+            lift=0.0,
+            contacts={d: 0 for d in ("ff", "mf", "rf", "lf", "th", "palm")},
+            grip_force=0.0,
+            hydroelastic_contacts=0,
+            point_contacts=0,
+            object_mass=scene.object_mass,
+            sim_time=0.0,
+            wall_time=time.perf_counter() - wall0,
+            plan_wall_time=plan.wall_time,
+            approach_overlap=overlap,
+        )
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     palm = plant.GetBodyByName("rh_palm")
@@ -800,7 +864,7 @@ def validate_grasp(
     hist = np.array(hist)
     slip = float(np.linalg.norm(hist, axis=1).max()) if hist.size else 0.0
     lift = float(X_WQ.translation()[2] - z0)
-    counts, grip, touching, _ = _contact_summary(plant, scene, pctx)
+    counts, grip, touching, n_hydro, n_point = _contact_summary(plant, scene, pctx)
     support_top = config.support_height
     above = X_WQ.translation()[2] - _lowest_below(scene, X_WQ) - support_top
     if lift < 0.5 * config.lift_height:
@@ -819,16 +883,16 @@ def validate_grasp(
         lift=lift,
         contacts=counts,
         grip_force=grip,
+        hydroelastic_contacts=n_hydro,
+        point_contacts=n_point,
         object_mass=scene.object_mass,
         sim_time=t_end,
         wall_time=time.perf_counter() - wall0,
         plan_wall_time=plan.wall_time,
+        approach_overlap=overlap,
         slip_history=hist,
     )
 
 
 def _lowest_below(scene: Scene, X_WQ: RigidTransform) -> float:
-    try:
-        return _lowest_point(scene.object_shape, X_WQ.rotation())
-    except TypeError:
-        return 0.0
+    return _lowest_point(scene.object_shape, X_WQ.rotation())

@@ -47,7 +47,7 @@ fi
 case "$what" in
   main)
     mkdir -p out
-    exec .venv/bin/drake-vmc demo --html out/main_demo.html "$@"
+    exec .venv/bin/drake-vmc grasp cylinder --radius 0.025 --length 0.12 --html out/main_grasp.html "$@"
     ;;
   test)
     .venv/bin/ruff check .

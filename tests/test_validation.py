@@ -1,0 +1,215 @@
+"""Grasp validation: the second plant, hydroelastic contact, lift and hold."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JointActuatorIndex
+from pydrake.trajectories import PiecewisePolynomial
+
+from drake_vmc.models import HAND_JOINT_NAMES
+from drake_vmc.planner import plan_grasp
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.validation import (
+    MakeValidationStation,
+    MeshObject,
+    ValidationConfig,
+    ValidationError,
+    validate_grasp,
+)
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
+
+MIDDLE = {
+    "medium_wrap": Cylinder(radius=0.025, length=0.12),
+    "power_sphere": Sphere(radius=0.0375),
+    "lateral_pinch": FlatBox(size=(0.025, 0.075, 0.075)),
+}
+
+
+@pytest.fixture(scope="module")
+def plans():
+    return {g: plan_grasp(p) for g, p in MIDDLE.items()}
+
+
+@pytest.fixture(scope="module")
+def outcomes(plans):
+    return {g: validate_grasp(plan) for g, plan in plans.items()}
+
+
+@pytest.mark.parametrize("g", list(MIDDLE))
+def test_each_grasp_lifts_and_holds(outcomes, g):
+    out = outcomes[g]
+    print(f"\n{g}: {out.to_dict()}")
+    assert out.success, out.reason
+    assert out.slip < 0.01
+    assert out.lift > 0.09  # the arm lifts 10 cm
+    assert out.sim_time == pytest.approx(8.2)  # ... and the hold lasts 5 s
+    # Contact is really hydroelastic: surfaces between pads and object.
+    assert out.hydroelastic_contacts >= 2
+    assert out.point_contacts == 0
+    # Held by contacts of at least two digits (a top-grasped ball may hang
+    # in the fingers with the thumb off it).
+    assert sum(1 for d in ("ff", "mf", "rf", "lf", "th") if out.contacts[d]) >= 2
+
+
+def _open_hand(plan):
+    q0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
+    traj = PiecewisePolynomial.ZeroOrderHold([0.0, 1.0], np.column_stack([q0, q0]))
+    return dataclasses.replace(plan, q_trajectory=traj, q_final=q0)
+
+
+def test_open_hand_drops_the_object(plans):
+    out = validate_grasp(_open_hand(plans["medium_wrap"]))
+    print(f"\nopen hand: {out.to_dict()}")
+    assert not out.success
+    assert out.reason in ("dropped", "not_lifted")
+    assert out.lift < 0.02
+
+
+def test_small_plan_on_large_cylinder_is_judged_by_physics():
+    plan = plan_grasp(Cylinder(radius=0.015, length=0.12))
+    # A 4 cm cylinder where the hand expects 1.5 cm: the open hand at its
+    # approach pose already cuts into it, which a real hand would not reach.
+    out = validate_grasp(plan, Cylinder(radius=0.04, length=0.12))
+    print(f"\n1.5 cm plan on a 4 cm cylinder: {out.to_dict()}")
+    assert not out.success and out.reason == "approach_collision"
+    assert out.approach_overlap > 0.01
+    # A slightly larger cylinder clears the approach; then the simulated
+    # physics gives the verdict, consistent with the measured motion.
+    out = validate_grasp(plan, Cylinder(radius=0.018, length=0.12))
+    print(f"1.5 cm plan on a 1.8 cm cylinder: {out.to_dict()}")
+    assert out.approach_overlap <= 0.001
+    assert np.isfinite(out.slip) and np.isfinite(out.lift)
+    assert out.success == (out.lift > 0.05 and out.slip < 0.02), out.reason
+
+
+def test_online_mode_holds(plans):
+    out = validate_grasp(plans["medium_wrap"], online=True)
+    print(f"\nonline: {out.to_dict()}")
+    assert out.success, out.reason
+    assert out.slip < 0.01
+
+
+def test_repeated_trial_is_identical(plans, outcomes):
+    again = validate_grasp(plans["lateral_pinch"])
+    first = outcomes["lateral_pinch"]
+    assert again.reason == first.reason
+    assert again.slip == first.slip
+    assert np.array_equal(again.slip_history, first.slip_history)
+
+
+def test_station_ports_and_controller_gains(plans):
+    cfg = ValidationConfig()
+    diagram, scene = MakeValidationStation(plans["medium_wrap"], config=cfg)
+    inputs = {
+        diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())
+    }
+    assert inputs == {"hand_position_reference", "arm_desired_state"}
+    assert diagram.GetInputPort("hand_position_reference").size() == 24
+    plant = scene.plant
+    for i in range(plant.num_actuators()):
+        a = plant.get_joint_actuator(JointActuatorIndex(i))
+        assert a.has_controller(), a.name()
+        if a.joint().name().startswith("rh_FF"):
+            assert a.get_controller_gains().p == cfg.finger_kp
+            assert a.effort_limit() == cfg.finger_effort
+    # The coupled distal joints take the mean of J1 and J2 references.
+    G = scene.hand_matrix
+    row = [
+        plant.get_joint_actuator(a).joint().name()
+        for a in plant.GetJointActuatorIndices(scene.hand)
+    ].index("rh_FFJ2")
+    assert G[row, HAND_JOINT_NAMES.index("rh_FFJ1")] == 0.5
+    assert G[row, HAND_JOINT_NAMES.index("rh_FFJ2")] == 0.5
+
+
+def test_bad_input(plans, tmp_path):
+    plan = plans["medium_wrap"]
+    with pytest.raises(ValidationError, match="does not exist"):
+        MeshObject(path=str(tmp_path / "missing.obj"), mass=0.1)
+    corrupt = tmp_path / "corrupt.obj"
+    corrupt.write_text("v 0 0 0\nthis is not an obj file\n")
+    with pytest.raises(ValidationError, match="could not be read"):
+        validate_grasp(plan, MeshObject(path=str(corrupt), mass=0.1))
+    with pytest.raises(ValidationError, match="mass must be > 0"):
+        MeshObject(path=str(corrupt), mass=0.0)
+    with pytest.raises(ValueError, match="object_mass must be > 0"):
+        ValidationConfig(object_mass=-1.0)
+    bad = np.eye(4)
+    bad[0, 3] = np.nan
+    with pytest.raises(ValueError, match="X_PQ has non-finite entries"):
+        validate_grasp(plan, X_PQ=bad)
+    far = ValidationConfig(primitive_position=(2.5, 0.0))
+    with pytest.raises(ValidationError, match="unreachable for the UR10e"):
+        validate_grasp(plan, config=far)
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects not present")
+def test_mesh_object_can():
+    plan = plan_grasp(Cylinder(radius=0.025, length=0.08))
+    out = validate_grasp(plan, MeshObject(path=str(SHARED / "rs_can.obj"), mass=0.13))
+    print(f"\nrs_can: {out.to_dict()}")
+    assert out.success, out.reason
+    assert out.hydroelastic_contacts >= 2
+
+
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
+    )
+
+
+def test_cli_grasp_json():
+    r = _cli("grasp", "box", "--size", "0.025", "0.075", "0.075", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    for key in (
+        "grasp_type",
+        "success",
+        "reason",
+        "slip_m",
+        "tilt_deg",
+        "plan_wall_s",
+        "validation_sim_s",
+        "validation_wall_s",
+    ):
+        assert key in d, key
+    assert d["grasp_type"] == "lateral_pinch" and d["success"] is True
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            ("grasp", "sphere", "--radius", "0.03", "--offset", "nan", "0", "0"),
+            "--offset must be finite",
+        ),
+        (
+            (
+                "grasp",
+                "sphere",
+                "--radius",
+                "0.03",
+                "--object-mesh",
+                "/no/such.obj",
+                "--object-mass",
+                "0.1",
+            ),
+            "does not exist",
+        ),
+        (
+            ("grasp", "sphere", "--radius", "0.03", "--object-mass", "-2"),
+            "--object-mass must be > 0",
+        ),
+    ],
+)
+def test_cli_grasp_bad_input_exits_2(args, message):
+    r = _cli(*args)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr
+    assert "Traceback" not in r.stderr

@@ -1,0 +1,118 @@
+"""Benchmark of the VMC planner: virtual seconds per wall second, per grasp.
+
+    .venv/bin/python tools/bench_planner.py [--repeats 5]
+
+Prints, per grasp type at its middle planning size (median of --repeats
+runs, one core): the closure phase (dynamic, 10 ms steps) as virtual s per
+wall s, the settling phase (quasi-static, 1 s steps), the whole plan's wall
+time, and the per-step cost of each system of the diagram.
+"""
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+from pydrake.systems.analysis import Simulator  # noqa: E402
+
+from drake_vmc.planner import MakeGraspPlanner, plan_grasp  # noqa: E402
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere  # noqa: E402
+
+CASES = {
+    "medium_wrap": Cylinder(radius=0.025, length=0.12),
+    "power_sphere": Sphere(radius=0.0375),
+    "lateral_pinch": FlatBox(size=(0.025, 0.075, 0.075)),
+}
+
+
+def _per_call(fn, n=300) -> float:
+    fn()
+    t = time.perf_counter()
+    for _ in range(n):
+        fn()
+    return (time.perf_counter() - t) / n * 1e6
+
+
+def breakdown(prim) -> dict[str, float]:
+    """µs per call of each system's work at a mid-closure state."""
+    d = MakeGraspPlanner(prim)
+    sim = Simulator(d)
+    sim.Initialize()
+    sim.AdvanceTo(2.0)
+    root = sim.get_context()
+    hd = d.GetSubsystemByName("hand_dynamics")
+    vo = d.GetSubsystemByName("virtual_object")
+    vi = d.GetSubsystemByName("virtual_interface")
+    hctx, octx, ictx = (s.GetMyContextFromRoot(root) for s in (hd, vo, vi))
+    x = hctx.get_discrete_state(0).get_value().copy()
+    n = len(x) // 2
+    kin = hd._kin
+    out = {}
+    out["kinematics (48 points)"] = _per_call(lambda: kin.CalcFromState(x[:n], x[n:]))
+    k = kin.CalcFromState(x[:n], x[n:])
+    fo = vo.get_generalized_force_output_port().Allocate()
+    out["virtual object force"] = _per_call(lambda: vo._calc_force(octx, fo))
+    fi = vi.get_generalized_force_output_port().Allocate()
+    out["virtual interface force"] = _per_call(lambda: vi._calc_force(ictx, fi))
+    st = vi.AllocateDiscreteVariables()
+    out["interface terminal step"] = _per_call(lambda: vi._update(ictx, st))
+    sh = hd.AllocateDiscreteVariables()
+    out["hand dynamics step (M, solve)"] = _per_call(lambda: hd._update(hctx, sh))
+    del k
+    # One whole step of the diagram through the Simulator.
+    t0 = sim.get_context().get_time()
+    t = time.perf_counter()
+    sim.AdvanceTo(t0 + 1.0)
+    out["whole diagram step"] = (time.perf_counter() - t) / 100 * 1e6
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args(argv)
+    rows = []
+    for g, prim in CASES.items():
+        plans = [plan_grasp(prim) for _ in range(args.repeats)]
+        rt = statistics.median(p.closure_duration / p.closure_wall_time for p in plans)
+        settle_wall = statistics.median(
+            p.wall_time - p.closure_wall_time for p in plans
+        )
+        rows.append(
+            dict(
+                grasp=g,
+                closure_s=plans[0].closure_duration,
+                closure_wall=statistics.median(p.closure_wall_time for p in plans),
+                rt=rt,
+                settle_s=plans[0].settle_duration,
+                settle_wall=settle_wall,
+                total_wall=statistics.median(p.wall_time for p in plans),
+                converged=all(p.converged for p in plans),
+                identical=all(
+                    np.array_equal(p.q_final, plans[0].q_final) for p in plans
+                ),
+            )
+        )
+    print(f"\nVMC planner, median of {args.repeats} (target: closure >= 50x real time)")
+    print(
+        f"{'grasp':<14} {'closure':>8} {'wall':>7} {'x real':>7} {'settle':>8} "
+        f"{'wall':>6} {'plan wall':>9}  converged  bit-identical"
+    )
+    for r in rows:
+        print(
+            f"{r['grasp']:<14} {r['closure_s']:7.2f}s {r['closure_wall']:6.3f}s "
+            f"{r['rt']:6.1f}x {r['settle_s']:7.0f}s {r['settle_wall']:5.2f}s "
+            f"{r['total_wall']:8.2f}s  {str(r['converged']):<9}  {r['identical']}"
+        )
+    print("\nper-step cost (µs), medium wrap at t = 2 s of its closure")
+    for name, us in breakdown(CASES["medium_wrap"]).items():
+        print(f"  {name:<32} {us:7.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,69 @@
+"""Benchmark of grasp validation: wall time of full trials, per grasp.
+
+    .venv/bin/python tools/bench_validation.py [--repeats 3]
+
+Per grasp type at its middle planning size (object = primitive): wall time of
+the plan, of the validation trial (settle on the support, close, lift 10 cm,
+hold 5 s) and the real-time factor, median of --repeats; then the same trial
+at a 4x finer time step, to show the outcome (success, slip) is the same.
+"""
+
+import argparse
+import dataclasses
+import statistics
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from drake_vmc.planner import plan_grasp  # noqa: E402
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere  # noqa: E402
+from drake_vmc.validation import ValidationConfig, validate_grasp  # noqa: E402
+
+CASES = {
+    "medium_wrap": Cylinder(radius=0.025, length=0.12),
+    "power_sphere": Sphere(radius=0.0375),
+    "lateral_pinch": FlatBox(size=(0.025, 0.075, 0.075)),
+}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args(argv)
+    cfg = ValidationConfig()
+    fine = dataclasses.replace(cfg, time_step=cfg.time_step / 4)
+    rows = []
+    for g, prim in CASES.items():
+        plan = plan_grasp(prim)
+        outs = [validate_grasp(plan, config=cfg) for _ in range(args.repeats)]
+        ref = validate_grasp(plan, config=fine)
+        wall = statistics.median(o.wall_time for o in outs)
+        o = outs[0]
+        rows.append((g, plan.wall_time, wall, o.sim_time / wall, o, ref))
+    print(
+        f"\nvalidation trial, median of {args.repeats}, time step "
+        f"{cfg.time_step * 1e3:.0f} ms (target: <= 2 s wall per trial)"
+    )
+    print(
+        f"{'grasp':<14} {'plan wall':>9} {'trial wall':>10} {'x real':>7} "
+        f"{'plan+trial':>10}"
+    )
+    for g, pw, w, rt, _, _ in rows:
+        print(f"{g:<14} {pw:8.2f}s {w:9.2f}s {rt:6.1f}x {pw + w:9.2f}s")
+    print(f"\nsame outcome at a 4x finer step ({fine.time_step * 1e3:.1f} ms)?")
+    print(
+        f"{'grasp':<14} {'success':>9} {'fine':>6} {'slip mm':>8} {'fine':>6} "
+        f"{'|Δslip| mm':>10} {'fine wall':>9}"
+    )
+    for g, _, _, _, o, ref in rows:
+        print(
+            f"{g:<14} {str(o.success):>9} {str(ref.success):>6} "
+            f"{o.slip * 1e3:8.2f} {ref.slip * 1e3:6.2f} "
+            f"{abs(o.slip - ref.slip) * 1e3:10.2f} {ref.wall_time:8.2f}s"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
