@@ -98,6 +98,7 @@ class HandDynamics(LeafSystem):
         self.q_lower = plant.GetPositionLowerLimits()
         self.q_upper = plant.GetPositionUpperLimits()
         self._k_joint, self._q_rest = joint_springs(grasp_type, params)
+        self._diag_h = time_step * params.joint_damping + time_step**2 * self._k_joint
         # The first time and quantity that diverged (None while healthy).
         self.divergence: tuple[float, str] | None = None
         n = self._nq
@@ -152,11 +153,12 @@ class HandDynamics(LeafSystem):
         fi = self._vi_port.Eval(context)
         self._set_plant_state(x)
         prm, h = self._prm, self._h
-        M = self._plant.CalcMassMatrix(self._ctx)
+        A0 = self._plant.CalcMassMatrix(self._ctx)
         K = fo.K + fi.K
+        A0 += h * (fo.D + fi.D)
+        A0 += (h * h) * K
+        A0.flat[:: len(q) + 1] += self._diag_h
         u = fo.f + fi.f - self._k_joint * (q - self._q_rest) - prm.joint_damping * v
-        A0 = M + h * (fo.D + fi.D) + (h * h) * K
-        A0[np.diag_indices(n)] += h * prm.joint_damping + h * h * self._k_joint
         rhs0 = h * (u - h * (K @ v + self._k_joint * v))
         # Joint limits are ReLU dead-zone springs, piecewise linear: their
         # implicit step is exact once we know which joints end beyond a
@@ -165,6 +167,12 @@ class HandDynamics(LeafSystem):
         # period-2 cycle).
         k_lim = prm.joint_limit_stiffness
         q_pred = q + h * v
+        if not np.any(q_pred < self.q_lower) and not np.any(q_pred > self.q_upper):
+            v_new = v + np.linalg.solve(A0, rhs0)
+            q_new = q + h * v_new
+            if np.all(q_new >= self.q_lower) and np.all(q_new <= self.q_upper):
+                self._commit(context, state, q_new, v_new)
+                return
         for _ in range(4):
             limit = np.clip(q_pred, self.q_lower, self.q_upper)
             active = limit != q_pred
@@ -177,6 +185,9 @@ class HandDynamics(LeafSystem):
             if np.array_equal(active, beyond):
                 break
             q_pred = q_new
+        self._commit(context, state, q_new, v_new)
+
+    def _commit(self, context, state, q_new, v_new):
         x_new = np.concatenate([q_new, v_new])
         if not np.all(np.isfinite(x_new)) or np.abs(v_new).max() > 1e3:
             if self.divergence is None:

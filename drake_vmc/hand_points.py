@@ -172,13 +172,16 @@ class HandPointKinematics:
     """Vectorised forward kinematics and point Jacobians of the hand's tree.
 
     The tree data (each revolute joint's parent, fixed pose ``X_PF`` in its
-    parent body and axis) are read once from ``plant``; per call, all joint
-    rotations are built at once by Rodrigues' formula and the body poses are
-    composed level by level (7 levels for the Shadow hand), then every point's
-    Jacobian column is ``a_j × (p − o_j)`` for the ancestor joints j (axis
-    a_j through o_j). About 40 µs for 23 points, against ~170 µs for the
-    per-body MultibodyPlant queries of ``DrakePointKinematics``, with which
-    the tests check it agrees to round-off.
+    parent body and axis) are read once from ``plant``. The hand is a trunk
+    (forearm, wrist, palm) from which five serial chains hang (four fingers
+    and the thumb); joint transforms are stored trunk first, then the chains
+    depth by depth, longest chains first, so that each depth's bodies and
+    their parents are contiguous slices and one batched 4x4 product composes
+    a whole depth. Every point's Jacobian column is ``a_j × (p − o_j)`` for
+    its ancestor joints j (axis a_j through o_j). About 40 µs for 48 points,
+    against ~300 µs of per-body MultibodyPlant queries
+    (``DrakePointKinematics``), with which the tests check it agrees to
+    round-off.
 
     ``Calc(context)`` reads q and v from a plant context; ``CalcFromState(q,
     v)`` takes them directly (Shadow joint order = the plant's q order).
@@ -200,71 +203,115 @@ class HandPointKinematics:
                 raise ValueError("plant q order differs from Shadow joint order")
             if not j.frame_on_child().GetFixedPoseInBodyFrame().IsExactlyIdentity():
                 raise ValueError(f"{j.name()}: joint frame on child is not the body")
-        child_of = {j.child_body().name(): k for k, j in enumerate(joints)}
-        root_name = joints[0].parent_body().name()
+        n = len(joints)
+        by_child = {j.child_body().name(): k for k, j in enumerate(joints)}
+        children: dict[str, list[int]] = {}
+        for k, j in enumerate(joints):
+            children.setdefault(j.parent_body().name(), []).append(k)
+        root = joints[0].parent_body().name()
+        # Trunk: follow single children from the root to the first branching.
+        trunk, body = [], root
+        while len(children.get(body, [])) == 1:
+            k = children[body][0]
+            trunk.append(k)
+            body = joints[k].child_body().name()
+        chains = []
+        for k in children.get(body, []):
+            chain = [k]
+            while children.get(joints[chain[-1]].child_body().name()):
+                nxt = children[joints[chain[-1]].child_body().name()]
+                if len(nxt) != 1:
+                    raise ValueError("hand tree: a finger chain branches")
+                chain.append(nxt[0])
+            chains.append(chain)
+        chains.sort(key=len, reverse=True)
+        depth = max(len(c) for c in chains)
+        # Slot order: trunk joints, then chains depth by depth.
+        order = list(trunk)
+        self._levels = []  # (start, count, parent_start or -1 for the trunk end)
+        prev = None
+        for d in range(depth):
+            members = [c[d] for c in chains if len(c) > d]
+            start = len(order)
+            order += members
+            self._levels.append((start, len(members), prev))
+            prev = start
+        if sorted(order) != list(range(n)):
+            raise ValueError("hand tree: not a trunk with serial chains")
+        self._perm = np.array(order)  # slot -> joint index
+        self._inv = np.argsort(self._perm)  # joint index -> slot
+        self._n_trunk = len(trunk)
         ctx = plant.CreateDefaultContext()
         X_WR = plant.EvalBodyPoseInWorld(ctx, joints[0].parent_body())
-        self._R_root = X_WR.rotation().matrix()
-        self._p_root = X_WR.translation()
-        # Body 0 is the root (the forearm); body k + 1 is joint k's child.
-        parent = np.empty(len(joints), dtype=int)
-        depth = np.empty(len(joints), dtype=int)
-        for k, j in enumerate(joints):
-            pname = j.parent_body().name()
-            parent[k] = 0 if pname == root_name else child_of[pname] + 1
-            depth[k] = 0 if parent[k] == 0 else depth[parent[k] - 1] + 1
-        self._levels = []
-        for d in range(depth.max() + 1):
-            idx = np.flatnonzero(depth == d)
-            self._levels.append((idx, idx + 1, parent[idx]))
-        X_PF = [j.frame_on_parent().GetFixedPoseInBodyFrame() for j in joints]
+        X_PF = [joints[k].frame_on_parent().GetFixedPoseInBodyFrame() for k in order]
         self._R_PF = np.array([X.rotation().matrix() for X in X_PF])
-        self._p_PF = np.array([X.translation() for X in X_PF])
-        self._axis = np.array([j.revolute_axis() for j in joints])
-        self._K = np.array([_skew(a) for a in self._axis])
-        self._K2 = self._K @ self._K
-        # Ancestor joints of each body, then of each point.
-        anc = np.zeros((len(joints) + 1, len(joints)), dtype=bool)
-        for k in np.argsort(depth, kind="stable"):
-            anc[k + 1] = anc[parent[k]]
-            anc[k + 1, k] = True
-        body_index = {root_name: 0, **{n: k + 1 for n, k in child_of.items()}}
-        self._pt_body = np.array([body_index[p.body] for p in self.points])
-        self._p_BP = np.array([p.p_BP for p in self.points], dtype=float)
-        self._mask = anc[self._pt_body].astype(float)  # (N, nv)
-        self._I3 = np.eye(3)
-        n = len(joints)
+        self._axis = np.array([joints[k].revolute_axis() for k in order])
+        K = np.array([_skew(a) for a in self._axis])
+        # Rodrigues: R_PF·Rot(a, q) = R_PF + sin q·R_PF K + (1 − cos q)·R_PF K².
+        self._RK, self._RK2 = self._R_PF @ K, self._R_PF @ K @ K
         self._B = np.zeros((n, 4, 4))
-        self._B[:, :3, 3] = self._p_PF
+        self._B[:, :3, 3] = [X.translation() for X in X_PF]
         self._B[:, 3, 3] = 1.0
-        self._T = np.zeros((n + 1, 4, 4))
+        self._T = np.zeros((n + 1, 4, 4))  # slot s's body at T[s + 1]
         self._T[0] = X_WR.GetAsMatrix4()
-        self._S = np.zeros((n, 3, 3))
+        # Ancestor joints (in slot order) of each body.
+        slot_of_body = {
+            root: -1,
+            **{joints[k].child_body().name(): s for s, k in enumerate(order)},
+        }
+        anc = np.zeros((n + 1, n))
+        for s, k in enumerate(order):
+            parent = slot_of_body[joints[k].parent_body().name()]
+            anc[s + 1] = anc[parent + 1]
+            anc[s + 1, s] = 1.0
+        del by_child
+        self._pt_body = np.array([slot_of_body[p.body] + 1 for p in self.points])
+        self._p_BP = np.array([p.p_BP for p in self.points], dtype=float)
+        # Ancestor mask of each point, by joint in Shadow order.
+        self._mask = anc[self._pt_body][:, self._inv][:, None, :]  # (N, 1, nv)
+        self._Sp = np.zeros((3, 3, n))
 
     def CalcFromState(self, q: np.ndarray, v: np.ndarray) -> PointKinematics:
         nv = self.nv
-        s, c = np.sin(q), np.cos(q)
-        # Homogeneous joint transforms B_j = X_PF · Rot(axis_j, q_j).
+        qs = q[self._perm]
         B = self._B
-        B[:, :3, :3] = self._R_PF @ (
-            self._I3 + s[:, None, None] * self._K + (1.0 - c)[:, None, None] * self._K2
+        B[:, :3, :3] = (
+            self._R_PF
+            + np.sin(qs)[:, None, None] * self._RK
+            + (1.0 - np.cos(qs))[:, None, None] * self._RK2
         )
         T = self._T
-        for joint_idx, body_idx, par in self._levels:
-            T[body_idx] = T[par] @ B[joint_idx]
-        R, o = T[1:, :3, :3], T[1:, :3, 3]
-        a = R @ self._axis[:, :, None]  # joint axes in W, (nv, 3, 1)
+        for k in range(self._n_trunk):
+            T[k + 1] = T[k] @ B[k]
+        trunk_end = T[self._n_trunk]
+        for start, count, parent in self._levels:
+            if parent is None:
+                T[start + 1 : start + 1 + count] = trunk_end @ B[start : start + count]
+            else:
+                T[start + 1 : start + 1 + count] = (
+                    T[parent + 1 : parent + 1 + count] @ B[start : start + count]
+                )
+        Tj = T[1:][self._inv]  # joint child bodies, Shadow order
+        a = (Tj[:, :3, :3] @ self._axis[self._inv][:, :, None])[:, :, 0]  # (nv, 3)
+        o = Tj[:, :3, 3]
         Tb = T[self._pt_body]
         pts = (Tb[:, :3, :3] @ self._p_BP[:, :, None])[:, :, 0] + Tb[:, :3, 3]
-        # Column j of point i: a_j × (p_i − o_j) = [a_j]× p_i − a_j × o_j.
-        S = self._S
-        a0, a1, a2 = a[:, 0, 0], a[:, 1, 0], a[:, 2, 0]
-        S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -a2, a1, -a0
-        S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = a2, -a1, a0
-        ao = (S @ o[:, :, None])[:, :, 0]  # (nv, 3)
-        Jt = (S.reshape(3 * nv, 3) @ pts.T).reshape(nv, 3, -1) - ao[:, :, None]
-        J = Jt.transpose(2, 1, 0) * self._mask[:, None, :]
-        return PointKinematics(p=pts, v=J @ v, J=J)
+        # J[i, :, j] = a_j × (p_i − o_j) = [a_j]× p_i − a_j × o_j, as one
+        # (N, 3) x (3, 3 nv) product: Sp[c, r, j] = [a_j]×[r, c].
+        Sp = self._Sp
+        Sp[1, 0], Sp[2, 0] = -a[:, 2], a[:, 1]
+        Sp[0, 1], Sp[2, 1] = a[:, 2], -a[:, 0]
+        Sp[0, 2], Sp[1, 2] = -a[:, 1], a[:, 0]
+        J = (pts @ Sp.reshape(3, 3 * nv)).reshape(-1, 3, nv)
+        # a × o, written out: np.cross costs ~20 µs on these small arrays.
+        aox = a[:, 1] * o[:, 2] - a[:, 2] * o[:, 1]
+        aoy = a[:, 2] * o[:, 0] - a[:, 0] * o[:, 2]
+        aoz = a[:, 0] * o[:, 1] - a[:, 1] * o[:, 0]
+        J[:, 0, :] -= aox
+        J[:, 1, :] -= aoy
+        J[:, 2, :] -= aoz
+        J *= self._mask
+        return PointKinematics(p=pts, v=(J.reshape(-1, nv) @ v).reshape(-1, 3), J=J)
 
     def Calc(self, context: Context) -> PointKinematics:
         x = self._plant.GetPositionsAndVelocities(context)

@@ -145,7 +145,7 @@ class GraspPlan:
     closure_duration: float
     settle_duration: float
     wall_time: float
-    # Wall time of the closure phase alone (s).
+    # Wall time of the closure phase's integration alone (s).
     closure_wall_time: float
     # Per attractor: |z| − z_rest at the end (m); 0 means at its rest depth.
     attractor_depth_error: dict[str, float]
@@ -492,6 +492,7 @@ def plan_grasp(
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     dctx = diagram.GetMyContextFromRoot(context)
+    setup_wall = time.perf_counter() - wall0
     t = 0.0
     while t < config.max_closure_time - 1e-9:
         t = min(t + config.check_interval, config.max_closure_time)
@@ -507,7 +508,7 @@ def plan_grasp(
         meshcat.StopRecording()
         meshcat.PublishRecording()
     t_closure = t
-    closure_wall = time.perf_counter() - wall0
+    closure_wall = time.perf_counter() - wall0 - setup_wall
     log = logger.FindLog(context)
     times, samples = log.sample_times().copy(), log.data().copy()
     # Settling: the same mechanism, state carried over, a longer step.

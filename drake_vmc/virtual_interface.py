@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
 from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.hand_points import (
@@ -29,7 +29,7 @@ from drake_vmc.hand_points import (
     PointKinematics,
 )
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
-from drake_vmc.virtual_object import GeneralizedForce, rest_lengths
+from drake_vmc.virtual_object import GeneralizedForce, rest_lengths, row_norms
 
 NF, NP = 5, 3
 
@@ -91,11 +91,11 @@ class TerminalSurfaces:
         prim = self.primitive
         q = p.copy()
         if isinstance(prim, Cylinder):
-            rxy = np.linalg.norm(p[:, :2], axis=1)
+            rxy = row_norms(p[:, :2])
             rxy = np.where(rxy < 1e-12, 1.0, rxy)
             q[:, :2] *= (self.R / rxy)[:, None]
         elif isinstance(prim, Sphere):
-            q *= (self.R / np.maximum(np.linalg.norm(p, axis=1), 1e-12))[:, None]
+            q *= (self.R / np.maximum(row_norms(p), 1e-12))[:, None]
         else:
             q[:, self.axis] = self.side * self.R
         return q
@@ -111,11 +111,11 @@ class TerminalSurfaces:
             n = np.zeros_like(p)
             n[:, self.axis] = self.side
             return n
-        return n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
+        return n / np.maximum(row_norms(n), 1e-12)[:, None]
 
     def tangent(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
         n = self.normals(p)
-        return v - np.sum(v * n, axis=1)[:, None] * n
+        return v - np.einsum("ij,ij->i", v, n)[:, None] * n
 
 
 class VirtualInterface(LeafSystem):
@@ -179,6 +179,7 @@ class VirtualInterface(LeafSystem):
         self.p_T0 = self.surfaces.project(np.asarray(p0_attractors, dtype=float))
         n = len(self.point_idx)
         self.num_terminals = n
+        self._k3 = np.repeat(self.k, 3)
         # Extra damper on the thumb middle phalanx (point index in HAND_POINTS).
         self._thumb_middle = POINT_INDEX["th_middle"]
         # Corner ties of the lateral pinch.
@@ -210,6 +211,18 @@ class VirtualInterface(LeafSystem):
             prerequisites_of_calc={self.xd_ticket()},
         )
         self._state_port = self.DeclareStateOutputPort("terminal_state", self._state)
+        # The spring and damper terms are needed by both the force output and
+        # the terminal update at the same state: compute them once.
+        self._terms = self.DeclareCacheEntry(
+            description="interface spring and damper terms",
+            value_producer=ValueProducer(
+                allocate=AbstractValue.Make(()).Clone, calc=self._calc_terms
+            ),
+            prerequisites_of_calc={
+                self.xd_ticket(),
+                self.input_port_ticket(self._kin_port.get_index()),
+            },
+        )
 
     def get_point_kinematics_input_port(self):
         return self._kin_port
@@ -251,46 +264,46 @@ class VirtualInterface(LeafSystem):
         n = self.num_terminals
         return x[: 3 * n].reshape(n, 3), x[3 * n :].reshape(n, 3)
 
-    def _terminal_terms(self, p_T, v_T, p_P, v_P):
-        """Forces on the terminals and their scalar (c, k) for the implicit step."""
-        prm, prim = self._prm, self._prim
-        z = p_T - p_P
-        r = np.linalg.norm(z, axis=1)
-        c = interface_damping(r, prm.c0, prm.c1, prm.d)
-        F_T = -(self.k[:, None] * z + c[:, None] * (v_T - v_P))
-        c_tot = c + self._corner_c
-        k_tot = self.k + self._corner_k
-        F_T -= self._corner_k[:, None] * (p_T - self._corner_targets)
-        F_T -= self._corner_c[:, None] * v_T
-        if isinstance(prim, Cylinder):
-            F_T[:, 2] -= prm.axial_spring * (p_T[:, 2] - self.p_T0[:, 2])
-            F_T[:, 2] -= prm.terminal_damping * v_T[:, 2]
-            c_tot = c_tot + prm.terminal_damping
-            k_tot = k_tot + prm.axial_spring
-        elif isinstance(prim, FlatBox):
-            s = self.surfaces
-            F_T -= prm.anchor_spring * (p_T - self.p_T0)
-            k_tot = k_tot + prm.anchor_spring
-            F_T -= prm.terminal_damping * v_T
-            c_tot = c_tot + prm.terminal_damping
-            u = p_T[:, s.in_plane]
-            excess = np.abs(u) - s.edge
-            active = excess > 0
-            F_edge = -prm.edge_spring * np.where(active, excess, 0.0) * np.sign(u)
-            F_T[:, s.in_plane] += F_edge
-            k_tot = k_tot + prm.edge_spring * active.any(axis=1)
-        else:
-            F_T -= prm.anchor_spring * (p_T - self.p_T0)
-            k_tot = k_tot + prm.anchor_spring
-            F_T -= prm.terminal_damping * v_T
-            c_tot = c_tot + prm.terminal_damping
-        return F_T, c, c_tot, k_tot, z
-
-    def _update(self, context: Context, state):
+    def _calc_terms(self, context: Context, value) -> None:
         kin = self._kin_port.Eval(context)
         p_T, v_T = self._split(context.get_discrete_state(0).get_value())
         idx = self.point_idx
-        F_T, _, c_tot, k_tot, _ = self._terminal_terms(p_T, v_T, kin.p[idx], kin.v[idx])
+        z = p_T - kin.p[idx]
+        c = interface_damping(row_norms(z), self._prm.c0, self._prm.c1, self._prm.d)
+        # Eq. (4) spring and Eq. (5) damper: the force on each hand point.
+        F_P = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
+        value.set_value((kin, p_T, v_T, c, F_P))
+
+    def _terminal_forces(self, p_T, v_T, c, F_P):
+        """Forces on the terminals and their scalar (c, k) for the implicit step."""
+        prm, prim = self._prm, self._prim
+        F_T = -F_P
+        c_tot = c + self._corner_c
+        k_tot = self.k + self._corner_k
+        if self._corner_k.any():
+            F_T -= self._corner_k[:, None] * (p_T - self._corner_targets)
+            F_T -= self._corner_c[:, None] * v_T
+        if isinstance(prim, Cylinder):
+            F_T[:, 2] -= prm.axial_spring * (p_T[:, 2] - self.p_T0[:, 2])
+            F_T[:, 2] -= prm.terminal_damping * v_T[:, 2]
+            return F_T, c_tot + prm.terminal_damping, k_tot + prm.axial_spring
+        F_T -= prm.anchor_spring * (p_T - self.p_T0) + prm.terminal_damping * v_T
+        c_tot = c_tot + prm.terminal_damping
+        k_tot = k_tot + prm.anchor_spring
+        if isinstance(prim, FlatBox):
+            s = self.surfaces
+            u = p_T[:, s.in_plane]
+            excess = np.abs(u) - s.edge
+            active = excess > 0
+            F_T[:, s.in_plane] -= (
+                prm.edge_spring * np.where(active, excess, 0.0) * (np.sign(u))
+            )
+            k_tot = k_tot + prm.edge_spring * active.any(axis=1)
+        return F_T, c_tot, k_tot
+
+    def _update(self, context: Context, state):
+        _, p_T, v_T, c, F_P = self._terms.Eval(context)
+        F_T, c_tot, k_tot = self._terminal_forces(p_T, v_T, c, F_P)
         h, m = self._h, self._prm.terminal_mass
         # Linearly implicit Euler: (m + h c + h² k) Δv = h (F − h k v).
         m_eff = m + h * c_tot + h * h * k_tot
@@ -304,19 +317,11 @@ class VirtualInterface(LeafSystem):
         )
 
     def _calc_force(self, context: Context, output):
-        kin = self._kin_port.Eval(context)
-        p_T, v_T = self._split(context.get_discrete_state(0).get_value())
-        idx = self.point_idx
-        J = kin.J[idx]
-        z = p_T - kin.p[idx]
-        c = interface_damping(
-            np.linalg.norm(z, axis=1), self._prm.c0, self._prm.c1, self._prm.d
-        )
-        F = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
-        Jf = J.reshape(-1, self._nv)
+        kin, _, _, c, F = self._terms.Eval(context)
+        Jf = kin.J[self.point_idx].reshape(-1, self._nv)
         f = Jf.T @ F.ravel()
         D = (Jf.T * np.repeat(c, 3)) @ Jf
-        K = (Jf.T * np.repeat(self.k, 3)) @ Jf
+        K = (Jf.T * self._k3) @ Jf
         c_th = self._prm.thumb_middle_damping
         if c_th > 0:
             Jt = kin.J[self._thumb_middle]

@@ -19,6 +19,11 @@ from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
 _EPS = 1e-12
 
 
+def row_norms(z: np.ndarray) -> np.ndarray:
+    """|z| of each row (np.linalg.norm costs ~3x more on these small arrays)."""
+    return np.sqrt(np.einsum("ij,ij->i", z, z))
+
+
 @dataclasses.dataclass
 class GeneralizedForce:
     """A generalized force on the virtual hand with its linearisation.
@@ -45,7 +50,7 @@ def relu_spring_force(z: np.ndarray, z_rest, k_s: float) -> np.ndarray:
     the spring's tension): outward, along z, only when |z| < z_rest.
     """
     z = np.atleast_2d(z)
-    r = np.linalg.norm(z, axis=1)
+    r = row_norms(z)
     n = z / np.maximum(r, _EPS)[:, None]
     return (k_s * np.maximum(np.asarray(z_rest) - r, 0.0))[:, None] * n
 
@@ -79,7 +84,7 @@ def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
         h = primitive.half_extents()
         q = np.abs(p) - h
         q_out = np.maximum(q, 0.0)
-        d_out = np.linalg.norm(q_out, axis=1)
+        d_out = row_norms(q_out)
         outside = d_out > 0
         g = np.zeros_like(p)
         g[outside] = np.sign(p[outside]) * q_out[outside] / d_out[outside, None]
@@ -159,7 +164,7 @@ class VirtualObject(LeafSystem):
         """Per-point spring and damper forces, damping and stiffness gains."""
         prm = self._params
         z = core_vector(self._primitive, kin.p)
-        r = np.linalg.norm(z, axis=1)
+        r = row_norms(z)
         n = z / np.maximum(r, _EPS)[:, None]
         F_s = relu_spring_force(z, self.z_rest, prm.k_s)
         c = relu_damping(r, self.z_rest, prm.c_max, prm.gamma)
@@ -169,23 +174,33 @@ class VirtualObject(LeafSystem):
 
     def _calc_force(self, context: Context, output):
         kin = self._kin_port.Eval(context)
-        F, c, k, n = self.CalcPointForces(kin)
-        Jf = kin.J.reshape(-1, self._nv)  # (3N, nv)
+        prm, nv = self._params, self._nv
+        z = core_vector(self._primitive, kin.p)
+        r = row_norms(z)
+        # Only points inside the inflated primitive (γ z_rest) carry force.
+        act = np.flatnonzero(r < prm.gamma * self.z_rest)
+        if act.size == 0:
+            output.set_value(GeneralizedForce.Zero(nv))
+            return
+        z, r, z_rest = z[act], r[act], self.z_rest[act]
+        n = z / np.maximum(r, _EPS)[:, None]
+        compressed = np.maximum(z_rest - r, 0.0)
+        c = relu_damping(r, z_rest, prm.c_max, prm.gamma)
+        F = (prm.k_s * compressed)[:, None] * n - c[:, None] * kin.v[act]
+        J = kin.J[act]
+        Jf = J.reshape(-1, nv)
         f = Jf.T @ F.ravel()
         D = (Jf.T * np.repeat(c, 3)) @ Jf
         # Stiffness along the spring's direction only (the ReLU is radial).
-        active = k > 0
-        if active.any():
-            Jn = (n[active][:, None, :] @ kin.J[active])[:, 0, :]  # (Na, nv)
-            K = (Jn.T * k[active]) @ Jn
-        else:
-            K = np.zeros((self._nv, self._nv))
-        output.set_value(GeneralizedForce(f, D, K))
+        Jn = (
+            np.einsum("pi,pij->pj", n, J) * np.sqrt(prm.k_s * (compressed > 0))[:, None]
+        )
+        output.set_value(GeneralizedForce(f, D, Jn.T @ Jn))
 
     def CalcPotentialEnergy(self, context: Context) -> float:
         """Σ ½ k_s max(z_rest − |z|, 0)² (J)."""
         kin = self._kin_port.Eval(context)
-        r = np.linalg.norm(core_vector(self._primitive, kin.p), axis=1)
+        r = row_norms(core_vector(self._primitive, kin.p))
         return (
             0.5
             * self._params.k_s
