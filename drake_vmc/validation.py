@@ -19,6 +19,7 @@ from pydrake.geometry import (
     AddRigidHydroelasticProperties,
     Box,
     Convex,
+    HalfSpace,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
@@ -246,7 +247,7 @@ def hand_orientation(grasp_type: GraspType) -> RotationMatrix:
 
 
 def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind: str):
-    """(shape, X_WS) of the support whose top face is at height ``top``.
+    """[(shape, X_WS)] of the support on which the object rests at ``top``.
 
     ``half_extents_W`` are the object's half extents along the world axes.
     Power sphere: a thin post, narrow enough for the fingers to wrap under
@@ -256,8 +257,25 @@ def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind:
     x, y = p_WQ[0], p_WQ[1]
     h = 0.15
     if kind == "post":
-        r = 0.4 * float(min(half_extents_W[:2]))
-        return CylinderShape(r, h), RigidTransform([x, y, top - h / 2])
+        # A post ending in a three-point cradle that centres the object (a
+        # ball on a flat post top rolls off at the first sideways touch).
+        R = float(min(half_extents_W[:2]))
+        rc, rho = 0.006, 0.45 * R
+        zc = top + float(half_extents_W[2])  # the object's centre height
+        d = R + rc - 5e-4
+        dz = np.sqrt(d * d - rho * rho)
+        pieces = [(CylinderShape(0.4 * R, h), RigidTransform([x, y, zc - dz - h / 2]))]
+        for k in range(3):
+            ang = 2 * np.pi * k / 3
+            pieces.append(
+                (
+                    SphereShape(rc),
+                    RigidTransform(
+                        [x + rho * np.cos(ang), y + rho * np.sin(ang), zc - dz]
+                    ),
+                )
+            )
+        return pieces
     if kind == "pedestal":
         # 60 % of the object along its thin horizontal side, 80 % along the
         # other.
@@ -267,8 +285,8 @@ def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind:
             * half_extents_W[:2]
             * (np.array([0.6, 0.8]) if thin_first else np.array([0.8, 0.6]))
         )
-        return Box(w[0], w[1], h), RigidTransform([x, y, top - h / 2])
-    return Box(0.5, 0.6, 0.05), RigidTransform([x, y, top - 0.025])
+        return [(Box(w[0], w[1], h), RigidTransform([x, y, top - h / 2]))]
+    return [(Box(0.5, 0.6, 0.05), RigidTransform([x, y, top - 0.025]))]
 
 
 def _half_extents_W(shape, R_WQ: RotationMatrix) -> np.ndarray:
@@ -375,7 +393,7 @@ class Scene:
     object_body: object
     object_shape: object
     object_mass: float
-    support_id: object
+    support_ids: set
     X_WQ0: RigidTransform
     X_WP: RigidTransform
     X_WH: RigidTransform
@@ -502,23 +520,36 @@ def MakeValidationStation(
     kind = {GraspType.POWER_SPHERE: "post", GraspType.LATERAL_PINCH: "pedestal"}.get(
         grasp_type, "table"
     )
-    sup_shape, X_WS = _support_for(
-        _half_extents_W(shape, X_WQ.rotation()), p, support_top, kind
-    )
+    pieces = _support_for(_half_extents_W(shape, X_WQ.rotation()), p, support_top, kind)
     sprops = ProximityProperties()
     AddRigidHydroelasticProperties(0.02, sprops)
     AddContactMaterial(
         dissipation=5.0, friction=CoulombFriction(0.5, 0.5), properties=sprops
     )
-    support_id = plant.RegisterCollisionGeometry(
-        plant.world_body(), X_WS, sup_shape, "support", sprops
-    )
-    plant.RegisterVisualGeometry(
-        plant.world_body(),
-        X_WS,
-        sup_shape,
-        "support_visual",
-        np.array([0.55, 0.45, 0.35, 1.0]),
+    support_ids = set()
+    for k, (sup_shape, X_WS) in enumerate(pieces):
+        support_ids.add(
+            plant.RegisterCollisionGeometry(
+                plant.world_body(), X_WS, sup_shape, f"support_{k}", sprops
+            )
+        )
+        plant.RegisterVisualGeometry(
+            plant.world_body(),
+            X_WS,
+            sup_shape,
+            f"support_visual_{k}",
+            np.array([0.55, 0.45, 0.35, 1.0]),
+        )
+    # The floor, so that a dropped object comes to rest (the UR10e base is
+    # on it at z = 0).
+    support_ids.add(
+        plant.RegisterCollisionGeometry(
+            plant.world_body(),
+            HalfSpace.MakePose([0, 0, 1], [0, 0, 0]),
+            HalfSpace(),
+            "ground",
+            sprops,
+        )
     )
     plant.set_gravity_enabled(arm, False)
     _set_gains(plant, arm, hand, config)
@@ -554,7 +585,7 @@ def MakeValidationStation(
         object_body=body,
         object_shape=shape,
         object_mass=mass,
-        support_id=support_id,
+        support_ids=support_ids,
         X_WQ0=X_WQ,
         X_WP=X_WP,
         X_WH=X_WH,
@@ -598,6 +629,17 @@ def _set_gains(plant, arm, hand, config: ValidationConfig) -> None:
 Q_ARM_NOMINAL = np.array([0.0, -1.9, 2.0, -1.7, -1.57, 0.0])
 
 
+def _arm_seeds(p_WH: np.ndarray) -> list[np.ndarray]:
+    """IK seeds: the nominal posture turned towards the target, elbow up and
+    down, wrist either way."""
+    pan = float(np.arctan2(p_WH[1], p_WH[0]))
+    seeds = []
+    for lift, elbow in ((-1.9, 2.0), (-1.2, 1.6), (-2.4, 2.4), (-0.6, -1.6)):
+        for w1, w3 in ((-1.7, 0.0), (-1.7, np.pi / 2), (-0.2, -np.pi / 2)):
+            seeds.append(np.array([pan, lift, elbow, w1, -1.57, w3]))
+    return seeds
+
+
 def solve_arm_ik(
     plant: MultibodyPlant,
     arm,
@@ -607,10 +649,37 @@ def solve_arm_ik(
     position_tolerance: float = 1e-3,
     angle_tolerance: float = 2e-3,
 ) -> np.ndarray:
-    """UR10e joint positions that put the hand base at X_WH (Drake IK).
+    """UR10e joint positions that put the hand base at X_WH (Drake IK),
+    with the upper arm above the base plane and close to the seed (the
+    previous posture when given, so that a lift stays on the same branch).
 
-    Raises ValidationError when no solution within the tolerances exists.
+    Tries ``q_seed`` first, then a fixed set of postures turned towards the
+    target; raises ValidationError when none converges within tolerance.
     """
+    idx = np.array(
+        [plant.GetJointByName(n, arm).position_start() for n in UR10E_JOINT_NAMES]
+    )
+    seeds = ([np.asarray(q_seed)] if q_seed is not None else []) + _arm_seeds(
+        X_WH.translation()
+    )
+    last = None
+    for seed in seeds:
+        result, q = _solve_ik_once(
+            plant, idx, X_WH, seed, position_tolerance, angle_tolerance
+        )
+        if result.is_success():
+            return result.GetSolution(q)[idx]
+        last = result
+    p = X_WH.translation()
+    raise ValidationError(
+        "the approach pose is unreachable for the UR10e: no IK solution puts "
+        f"the hand base at p_WH = {np.round(p, 3).tolist()} with the grasp's "
+        f"orientation and the upper arm above the floor ({len(seeds)} seeds; "
+        f"{last.get_solver_id().name()}: {last.get_solution_result()})"
+    )
+
+
+def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
     ik = InverseKinematics(plant, with_joint_limits=True)
     frame_H = plant.GetFrameByName("rh_forearm")
     p = X_WH.translation()
@@ -622,28 +691,20 @@ def solve_arm_ik(
         frame_H, RotationMatrix(), plant.world_frame(), X_WH.rotation(), angle_tolerance
     )
     q = ik.q()
-    idx = np.array(
-        [plant.GetJointByName(n, arm).position_start() for n in UR10E_JOINT_NAMES]
-    )
-    seed = Q_ARM_NOMINAL if q_seed is None else np.asarray(q_seed)
     q0 = plant.GetPositions(plant.CreateDefaultContext())
     q0[idx] = seed
     prog = ik.get_mutable_prog()
     # Only the arm moves: hold every other joint at its default.
-    others = np.setdiff1d(np.arange(plant.num_positions()), idx)
-    for k in others:
+    for k in np.setdiff1d(np.arange(plant.num_positions()), idx):
         prog.AddBoundingBoxConstraint(q0[k], q0[k], q[k])
+    # The arm stands on the floor: its upper arm must stay above the base
+    # plane (shoulder lift in [-pi, 0]); otherwise IK may return a posture
+    # that passes through the floor.
+    k_lift = idx[UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
+    prog.AddBoundingBoxConstraint(-np.pi, 0.0, q[k_lift])
     prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q[idx])
     prog.SetInitialGuess(q, q0)
-    result = Solve(prog)
-    if not result.is_success():
-        raise ValidationError(
-            "the approach pose is unreachable for the UR10e: no IK solution puts "
-            f"the hand base at p_WH = {np.round(p, 3).tolist()} with the grasp's "
-            f"orientation ({result.get_solver_id().name()}: "
-            f"{result.get_solution_result()})"
-        )
-    return result.GetSolution(q)[idx]
+    return Solve(prog), q
 
 
 # --- The trial -------------------------------------------------------------
@@ -673,7 +734,7 @@ def _contact_summary(plant, scene: Scene, plant_context):
         if a not in obj_geoms and b not in obj_geoms:
             continue
         other = b if a in obj_geoms else a
-        if other == scene.support_id:
+        if other in scene.support_ids:
             touching_support = True
             continue
         n_hydro += 1
@@ -686,7 +747,7 @@ def _contact_summary(plant, scene: Scene, plant_context):
         a, b = info.point_pair().id_A, info.point_pair().id_B
         if a in obj_geoms or b in obj_geoms:
             other = b if a in obj_geoms else a
-            if other == scene.support_id:
+            if other in scene.support_ids:
                 touching_support = True
             else:
                 n_point += 1

@@ -213,3 +213,29 @@ def test_cli_grasp_bad_input_exits_2(args, message):
     assert r.returncode == 2, r.stderr
     assert message in r.stderr
     assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("g", list(MIDDLE))
+def test_approach_pose_is_collision_free(plans, g):
+    """At the IK approach pose no arm or hand geometry penetrates the floor,
+    the support or the object (the upper arm is kept above the base plane)."""
+    diagram, scene = MakeValidationStation(plans[g])
+    from drake_vmc.validation import solve_arm_ik
+
+    ctx = diagram.CreateDefaultContext()
+    plant = scene.plant
+    pctx = plant.GetMyMutableContextFromRoot(ctx)
+    q = solve_arm_ik(plant, scene.arm, scene.X_WH)
+    plant.SetPositions(pctx, scene.arm, q)
+    query = plant.get_geometry_query_input_port().Eval(pctx)
+    inspector = query.inspector()
+    robot = [
+        (inspector.GetName(p.id_A), inspector.GetName(p.id_B), p.depth)
+        for p in query.ComputePointPairPenetration()
+        if any(
+            inspector.GetName(i).startswith(("ur10e::", "shadow_hand::"))
+            for i in (p.id_A, p.id_B)
+        )
+        and p.depth > 1e-3
+    ]
+    assert not robot

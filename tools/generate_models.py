@@ -638,7 +638,9 @@ def ur10e() -> tuple[list[Link], list[Joint], list[tuple]]:
     parent = "base_link"
     # Collision/visual cylinders per link, in the link frame (a joint frame).
     shapes = [
-        [Geom("cylinder", (0.075, 0.18), (0, 0, 0))],  # shoulder (about z1)
+        # Shoulder housing: link 1 is DH frame 0 (the base origin) turned by
+        # joint 1; the housing sits at the shoulder height d1.
+        [Geom("cylinder", (0.075, 0.18), (0, 0, UR10E_D[0]))],
         [
             Geom("cylinder", (0.06, 0.6127), (-0.30635, 0, 0.176), (0, PI / 2, 0)),
             Geom("cylinder", (0.075, 0.19), (0, 0, 0.095)),

@@ -12,8 +12,8 @@
   </link>
   <link name="shoulder_link">
     <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="7.369"/><inertia ixx="0.0302589562" ixy="0" ixz="0" iyy="0.0302589562" iyz="0" izz="0.0207253125"/></inertial>
-    <visual name="shoulder_link_visual_0"><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.075" length="0.18"/></geometry><material name="ur_blue"/></visual>
-    <collision name="shoulder_link_collision_0"><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.075" length="0.18"/></geometry>
+    <visual name="shoulder_link_visual_0"><origin xyz="0 0 0.1807" rpy="0 0 0"/><geometry><cylinder radius="0.075" length="0.18"/></geometry><material name="ur_blue"/></visual>
+    <collision name="shoulder_link_collision_0"><origin xyz="0 0 0.1807" rpy="0 0 0"/><geometry><cylinder radius="0.075" length="0.18"/></geometry>
       <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mesh_resolution_hint value="0.05"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
