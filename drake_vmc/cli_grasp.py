@@ -150,7 +150,7 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
 
     primitive = _primitive_from_args(args)
     obj = _object_from_args(args)
-    X_PQ = RigidTransform(
+    X_PO = RigidTransform(
         RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
     )
     config = ValidationConfig(
@@ -159,7 +159,7 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     meshcat = get_meshcat() if (args.meshcat or args.html) else None
     plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args))
     outcome = validate_grasp(
-        plan, obj, X_PQ=X_PQ, config=config, meshcat=meshcat, online=args.online
+        plan, obj, X_PO=X_PO, config=config, meshcat=meshcat, online=args.online
     )
     if args.html:
         write_static_html(meshcat, args.html)

@@ -2,10 +2,10 @@
 Shadow Hand on a UR10e closes on the object, lifts it and holds it.
 
 Frames: W world, B the UR10e base, H the hand base (``rh_forearm``), P the
-primitive the grasp was planned on (its frame O in the planner), Q the real
-object, C the palm (``rh_palm``). ``X_PQ`` is the pose error between the
-primitive used to plan and the real object (identity: the object is where
-and as the planner believed).
+primitive the grasp was planned on (the frame the planner calls O), O the
+real object, C the palm (``rh_palm``). ``X_PO`` is the pose error between
+the primitive used to plan and the real object (identity: the object is
+where and as the planner believed).
 """
 
 import dataclasses
@@ -73,7 +73,7 @@ class MeshObject:
     """A real object given as a triangle mesh (OBJ; STL with trimesh).
 
     Its collision geometry is the mesh's convex hull, compliant
-    hydroelastic; the mesh frame is the object frame Q, centred as the file
+    hydroelastic; the mesh frame is the object frame O, centred as the file
     is. It rests on the support of the grasp it is validated with.
     """
 
@@ -246,7 +246,7 @@ def hand_orientation(grasp_type: GraspType) -> RotationMatrix:
     return RotationMatrix(np.array([x, y, z], dtype=float).T)
 
 
-def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind: str):
+def _support_for(half_extents_W: np.ndarray, p_WO: np.ndarray, top: float, kind: str):
     """[(shape, X_WS)] of the support on which the object rests at ``top``.
 
     ``half_extents_W`` are the object's half extents along the world axes.
@@ -254,7 +254,7 @@ def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind:
     the object's equator. Lateral pinch: a pedestal narrower than the object,
     so that index and thumb pass beside it. Otherwise a table.
     """
-    x, y = p_WQ[0], p_WQ[1]
+    x, y = p_WO[0], p_WO[1]
     h = 0.15
     if kind == "post":
         # A post ending in a three-point cradle that centres the object (a
@@ -289,9 +289,9 @@ def _support_for(half_extents_W: np.ndarray, p_WQ: np.ndarray, top: float, kind:
     return [(Box(0.5, 0.6, 0.05), RigidTransform([x, y, top - 0.025]))]
 
 
-def _half_extents_W(shape, R_WQ: RotationMatrix) -> np.ndarray:
+def _half_extents_W(shape, R_WO: RotationMatrix) -> np.ndarray:
     """Half extents of the shape's bounding box along the world axes."""
-    R = R_WQ.matrix()
+    R = R_WO.matrix()
     if isinstance(shape, Convex):
         hull = shape.GetConvexHull()
         V = np.array([hull.vertex(i) for i in range(hull.num_vertices())]) @ R.T
@@ -305,21 +305,21 @@ def _half_extents_W(shape, R_WQ: RotationMatrix) -> np.ndarray:
     return np.abs(R) @ (0.5 * np.array([shape.width(), shape.depth(), shape.height()]))
 
 
-def _lowest_point(shape, R_WQ: RotationMatrix) -> float:
-    """Distance from Q's origin down to the shape's lowest point."""
+def _lowest_point(shape, R_WO: RotationMatrix) -> float:
+    """Distance from O's origin down to the shape's lowest point."""
     if isinstance(shape, Convex):
         hull = shape.GetConvexHull()
         V = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
-        return float(-(V @ R_WQ.matrix().T)[:, 2].min())
+        return float(-(V @ R_WO.matrix().T)[:, 2].min())
     if isinstance(shape, SphereShape):
         return shape.radius()
     if isinstance(shape, CylinderShape):
-        axis = R_WQ.matrix()[:, 2]
+        axis = R_WO.matrix()[:, 2]
         c = abs(axis[2])
         return 0.5 * shape.length() * c + shape.radius() * np.sqrt(max(0.0, 1 - c * c))
     if isinstance(shape, Box):
         h = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
-        return float(np.abs(R_WQ.matrix()[2, :]) @ h)
+        return float(np.abs(R_WO.matrix()[2, :]) @ h)
     raise TypeError(type(shape).__name__)
 
 
@@ -394,7 +394,7 @@ class Scene:
     object_shape: object
     object_mass: float
     support_ids: set
-    X_WQ0: RigidTransform
+    X_WO0: RigidTransform
     X_WP: RigidTransform
     X_WH: RigidTransform
     hand_matrix: np.ndarray
@@ -427,7 +427,7 @@ def MakeValidationStation(
     plan_or_primitive: GraspPlan | Primitive,
     obj: Primitive | MeshObject | None = None,
     *,
-    X_PQ: RigidTransform | None = None,
+    X_PO: RigidTransform | None = None,
     config: ValidationConfig | None = None,
     grasp_type: GraspType | None = None,
     X_OH: RigidTransform | None = None,
@@ -442,7 +442,7 @@ def MakeValidationStation(
     ``obj`` is the real object (a primitive of any size, or a MeshObject);
     None means the primitive the grasp was planned on. The planned primitive
     is placed at ``config.primitive_position`` with the hand's orientation
-    of ``hand_orientation``; the real object at X_WP · X_PQ, resting on its
+    of ``hand_orientation``; the real object at X_WP · X_PO, resting on its
     support (a table for cylinders and meshes, a post for spheres, a narrow
     pedestal for flat boxes).
     """
@@ -455,7 +455,7 @@ def MakeValidationStation(
         primitive = plan_or_primitive
         if grasp_type is None or X_OH is None:
             raise ValueError("MakeValidationStation(primitive) needs grasp_type, X_OH")
-    X_PQ = RigidTransform() if X_PQ is None else as_rigid_transform(X_PQ, "X_PQ")
+    X_PO = RigidTransform() if X_PO is None else as_rigid_transform(X_PO, "X_PO")
     obj = primitive if obj is None else obj
     mesh_volume = None
     if isinstance(obj, MeshObject):
@@ -478,14 +478,14 @@ def MakeValidationStation(
     z_P = config.support_height + _lowest_point(prim_shape, R_WP)
     X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
     X_WH = X_WP @ X_OH
-    X_WQ = X_WP @ X_PQ
+    X_WO = X_WP @ X_PO
     # The real object rests on its own support, 0.5 mm into it (a face lying
     # exactly on compliant geometry at t = 0 aborts Drake).
-    lowest = _lowest_point(shape, X_WQ.rotation())
-    p = X_WQ.translation().copy()
+    lowest = _lowest_point(shape, X_WO.rotation())
+    p = X_WO.translation().copy()
     support_top = config.support_height + (p[2] - z_P) * 0.0
     p[2] = support_top + lowest - 5e-4
-    X_WQ = RigidTransform(X_WQ.rotation(), p)
+    X_WO = RigidTransform(X_WO.rotation(), p)
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
@@ -520,7 +520,7 @@ def MakeValidationStation(
     kind = {GraspType.POWER_SPHERE: "post", GraspType.LATERAL_PINCH: "pedestal"}.get(
         grasp_type, "table"
     )
-    pieces = _support_for(_half_extents_W(shape, X_WQ.rotation()), p, support_top, kind)
+    pieces = _support_for(_half_extents_W(shape, X_WO.rotation()), p, support_top, kind)
     sprops = ProximityProperties()
     AddRigidHydroelasticProperties(0.02, sprops)
     AddContactMaterial(
@@ -554,7 +554,7 @@ def MakeValidationStation(
     plant.set_gravity_enabled(arm, False)
     _set_gains(plant, arm, hand, config)
     plant.Finalize()
-    plant.SetDefaultFloatingBaseBodyPose(body, X_WQ)
+    plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
 
     G = _hand_reference_matrix(plant, hand)
     hand_gain = builder.AddNamedSystem("hand_reference_to_desired_state", MatrixGain(G))
@@ -586,7 +586,7 @@ def MakeValidationStation(
         object_shape=shape,
         object_mass=mass,
         support_ids=support_ids,
-        X_WQ0=X_WQ,
+        X_WO0=X_WO,
         X_WP=X_WP,
         X_WH=X_WH,
         hand_matrix=G,
@@ -770,12 +770,12 @@ def _approach_overlap(plant, scene: Scene, plant_context) -> float:
     return depth
 
 
-def _tilt_deg(scene: Scene, R_WQ: RotationMatrix) -> float:
-    R0 = scene.X_WQ0.rotation()
+def _tilt_deg(scene: Scene, R_WO: RotationMatrix) -> float:
+    R0 = scene.X_WO0.rotation()
     if isinstance(scene.object_shape, CylinderShape):
-        a0, a1 = R0.matrix()[:, 2], R_WQ.matrix()[:, 2]
+        a0, a1 = R0.matrix()[:, 2], R_WO.matrix()[:, 2]
         return float(np.degrees(np.arccos(np.clip(abs(a0 @ a1), -1, 1))))
-    R = R0.inverse() @ R_WQ
+    R = R0.inverse() @ R_WO
     return float(np.degrees(R.ToAngleAxis().angle()))
 
 
@@ -802,7 +802,7 @@ def validate_grasp(
     plan: GraspPlan,
     obj: Primitive | MeshObject | None = None,
     *,
-    X_PQ: RigidTransform | None = None,
+    X_PO: RigidTransform | None = None,
     config: ValidationConfig | None = None,
     meshcat: Meshcat | None = None,
     online: bool = False,
@@ -824,7 +824,7 @@ def validate_grasp(
     config = config or ValidationConfig()
     wall0 = time.perf_counter()
     diagram, scene = MakeValidationStation(
-        plan, obj, X_PQ=X_PQ, config=config, meshcat=meshcat, extend=extend
+        plan, obj, X_PO=X_PO, config=config, meshcat=meshcat, extend=extend
     )
     plant, arm = scene.plant, scene.arm
     q_app = solve_arm_ik(plant, arm, scene.X_WH)
@@ -879,7 +879,7 @@ def validate_grasp(
         plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
     )
     plant.SetPositions(pctx, scene.hand, q_hand0)
-    plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WQ0)
+    plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
     simulator.Initialize()
     overlap = _approach_overlap(plant, scene, pctx)
     if overlap > config.approach_tolerance:
@@ -905,29 +905,29 @@ def validate_grasp(
 
     def rel_position():
         X_WC = plant.EvalBodyPoseInWorld(pctx, palm)
-        X_WQ = plant.EvalBodyPoseInWorld(pctx, scene.object_body)
-        return (X_WC.inverse() @ X_WQ).translation(), X_WQ
+        X_WO = plant.EvalBodyPoseInWorld(pctx, scene.object_body)
+        return (X_WC.inverse() @ X_WO).translation(), X_WO
 
     simulator.AdvanceTo(t_lift1)
-    p_rel0, X_WQ = rel_position()
-    z0 = scene.X_WQ0.translation()[2]
+    p_rel0, X_WO = rel_position()
+    z0 = scene.X_WO0.translation()[2]
     hist = []
     dt = 0.05
     t = t_lift1
     while t < t_end - 1e-9:
         t = min(t + dt, t_end)
         simulator.AdvanceTo(t)
-        p_rel, X_WQ = rel_position()
+        p_rel, X_WO = rel_position()
         hist.append(p_rel - p_rel0)
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()
     hist = np.array(hist)
     slip = float(np.linalg.norm(hist, axis=1).max()) if hist.size else 0.0
-    lift = float(X_WQ.translation()[2] - z0)
+    lift = float(X_WO.translation()[2] - z0)
     counts, grip, touching, n_hydro, n_point = _contact_summary(plant, scene, pctx)
     support_top = config.support_height
-    above = X_WQ.translation()[2] - _lowest_below(scene, X_WQ) - support_top
+    above = X_WO.translation()[2] - _lowest_below(scene, X_WO) - support_top
     if lift < 0.5 * config.lift_height:
         reason = "dropped" if sum(counts.values()) == 0 else "not_lifted"
     elif touching or above < config.clearance:
@@ -940,7 +940,7 @@ def validate_grasp(
         success=reason == "held",
         reason=reason,
         slip=slip,
-        tilt_deg=_tilt_deg(scene, X_WQ.rotation()),
+        tilt_deg=_tilt_deg(scene, X_WO.rotation()),
         lift=lift,
         contacts=counts,
         grip_force=grip,
@@ -955,5 +955,5 @@ def validate_grasp(
     )
 
 
-def _lowest_below(scene: Scene, X_WQ: RigidTransform) -> float:
-    return _lowest_point(scene.object_shape, X_WQ.rotation())
+def _lowest_below(scene: Scene, X_WO: RigidTransform) -> float:
+    return _lowest_point(scene.object_shape, X_WO.rotation())

@@ -324,3 +324,19 @@ def test_cli_unknown_subcommand_exits_2():
     r = _run_cli("frobnicate")
     assert r.returncode == 2
     assert "invalid choice: 'frobnicate'" in r.stderr
+
+
+def test_hand_mass_matches_shadow_urdf():
+    # Sum of link masses in Shadow's sr_hand.urdf (forearm 3.0, wrist 0.1,
+    # palm 0.3, 4 x knuckle 0.008, 4 x (0.030 + 0.017 + 0.012) phalanges,
+    # metacarpal 0.030, thumb 0.010 + 0.040 + 0.005 + 0.020 + 0.016), without
+    # its 1 g fingertip marker links.
+    urdf_total = 3.0 + 0.1 + 0.3 + 4 * 0.008 + 4 * 0.059 + 0.030 + 0.091
+    plant = MultibodyPlant(0.0)
+    hand = AddShadowHand(plant, coupled=False, X_WA=RigidTransform())
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    total = plant.CalcTotalMass(ctx, [hand])
+    assert total == pytest.approx(urdf_total, rel=0.01)
+    palm = plant.GetBodyByName("rh_palm").default_spatial_inertia()
+    np.testing.assert_allclose(palm.get_com(), [0, 0, 0.035])

@@ -142,8 +142,8 @@ def test_bad_input(plans, tmp_path):
         ValidationConfig(object_mass=-1.0)
     bad = np.eye(4)
     bad[0, 3] = np.nan
-    with pytest.raises(ValueError, match="X_PQ has non-finite entries"):
-        validate_grasp(plan, X_PQ=bad)
+    with pytest.raises(ValueError, match="X_PO has non-finite entries"):
+        validate_grasp(plan, X_PO=bad)
     far = ValidationConfig(primitive_position=(2.5, 0.0))
     with pytest.raises(ValidationError, match="unreachable for the UR10e"):
         validate_grasp(plan, config=far)
