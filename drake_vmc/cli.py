@@ -59,7 +59,9 @@ def _cmd_models(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive(name: str) -> Callable[[str], float]:
+def number(name: str, *, positive: bool = True) -> Callable[[str], float]:
+    """An argparse type: a finite float, and > 0 when ``positive``."""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
@@ -67,11 +69,19 @@ def _positive(name: str) -> Callable[[str], float]:
             raise argparse.ArgumentTypeError(
                 f"{name} must be a number, got {text!r}"
             ) from None
-        if not np.isfinite(value) or value <= 0:
+        if not np.isfinite(value):
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {'> 0' if positive else 'finite'}, got {text}"
+            )
+        if positive and value <= 0:
             raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
         return value
 
     return parse
+
+
+def _positive(name: str) -> Callable[[str], float]:
+    return number(name)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 
 
@@ -101,18 +100,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _finite(name: str):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be a number, got {text!r}"
-            ) from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text}")
-        return v
+    from drake_vmc.cli import number
 
-    return parse
+    return number(name, positive=False)
 
 
 def _object_from_args(args: argparse.Namespace):

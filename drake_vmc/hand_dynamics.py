@@ -117,9 +117,7 @@ class HandDynamics(LeafSystem):
         )
         self._kin_port = self.DeclareAbstractOutputPort(
             "point_kinematics",
-            lambda: AbstractValue.Make(
-                PointKinematics(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, n)))
-            ),
+            lambda: AbstractValue.Make(PointKinematics.Empty(n)),
             self._calc_kinematics,
             prerequisites_of_calc={self.xd_ticket()},
         )

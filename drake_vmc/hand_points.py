@@ -126,6 +126,11 @@ class PointKinematics:
     v: np.ndarray
     J: np.ndarray
 
+    @staticmethod
+    def Empty(nv: int) -> PointKinematics:
+        """The model value of a ``point_kinematics`` port."""
+        return PointKinematics(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, nv)))
+
 
 class DrakePointKinematics:
     """Point kinematics through MultibodyPlant queries, one Jacobian call per

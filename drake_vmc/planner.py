@@ -394,6 +394,8 @@ def MakeGraspPlanner(
         vis = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, vis_params)
         vis.set_name("meshcat_visualizer")
         meshcat.SetTransform("planner", primitive.X_WO)
+        target = primitive.X_WO.translation()
+        meshcat.SetCameraPose(target + np.array([0.3, -0.3, 0.25]), target)
         tv = builder.AddNamedSystem(
             "terminal_visualizer",
             TerminalVisualizer(meshcat, vi.num_terminals, primitive.X_WO),

@@ -19,7 +19,6 @@ from pydrake.geometry import (
     AddRigidHydroelasticProperties,
     Box,
     Convex,
-    HalfSpace,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
@@ -541,12 +540,12 @@ def MakeValidationStation(
             np.array([0.55, 0.45, 0.35, 1.0]),
         )
     # The floor, so that a dropped object comes to rest (the UR10e base is
-    # on it at z = 0).
+    # on it at z = 0): a thin box, since Drake warns on rigid half-spaces.
     support_ids.add(
         plant.RegisterCollisionGeometry(
             plant.world_body(),
-            HalfSpace.MakePose([0, 0, 1], [0, 0, 0]),
-            HalfSpace(),
+            RigidTransform([0, 0, -0.05]),
+            Box(6.0, 6.0, 0.1),
             "ground",
             sprops,
         )
@@ -900,6 +899,9 @@ def validate_grasp(
             approach_overlap=overlap,
         )
     if meshcat is not None:
+        # Look at the object from beside the robot.
+        target = scene.X_WO0.translation()
+        meshcat.SetCameraPose(target + np.array([-0.25, -0.75, 0.35]), target)
         meshcat.StartRecording(set_visualizations_while_recording=False)
     palm = plant.GetBodyByName("rh_palm")
 

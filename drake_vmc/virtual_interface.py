@@ -193,11 +193,7 @@ class VirtualInterface(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
         self._kin_port = self.DeclareAbstractInputPort(
             "point_kinematics",
-            AbstractValue.Make(
-                PointKinematics(
-                    np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, nv))
-                )
-            ),
+            AbstractValue.Make(PointKinematics.Empty(nv)),
         )
         self._force_port = self.DeclareAbstractOutputPort(
             "generalized_force",

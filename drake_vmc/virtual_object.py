@@ -142,11 +142,7 @@ class VirtualObject(LeafSystem):
         self.z_rest = rest_lengths(primitive, HAND_POINTS, params.squeeze_depth)
         self._kin_port = self.DeclareAbstractInputPort(
             "point_kinematics",
-            AbstractValue.Make(
-                PointKinematics(
-                    np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3, nv))
-                )
-            ),
+            AbstractValue.Make(PointKinematics.Empty(nv)),
         )
         self._force_port = self.DeclareAbstractOutputPort(
             "generalized_force",
