@@ -28,9 +28,10 @@ from drake_vmc.models import AddShadowHand
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
 
 # m; the reference used r + 0.01. With our pad geometry the middle phalanges
-# of a small cylinder's wrap end > 5 mm proud of the surface at 0.01, and
-# within it at 0.015 (measured for r = 1.5 cm); larger cylinders are
-# insensitive to it (tests/test_planner.py).
+# of a small cylinder's wrap end 8 mm proud of the surface at 0.01, and
+# within 5 mm at 0.015 (r = 1.5 cm); from r = 2.5 cm on, every middle
+# phalanx ends within 2 mm of its rest depth with either value
+# (tests/test_planner.py::test_clearance_choice).
 CYLINDER_CLEARANCE = 0.015
 # m; the cylinder centre is kept no lower (along H's z) than this below the
 # index knuckle, so that small cylinders lie under the proximal phalanges

@@ -340,3 +340,25 @@ def test_cli_plan_bad_input_exits_2(args, message):
     assert r.returncode == 2
     assert message in r.stderr
     assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("radius", [0.025, 0.035])
+def test_clearance_choice(radius, monkeypatch):
+    """The placement's tangent-circle clearance (ours 1.5 cm, the reference's
+    1 cm) does not change the grasp's contacts from r = 2.5 cm on."""
+    from drake_vmc import placement
+
+    errors = []
+    for clearance in (0.01, 0.015):
+        monkeypatch.setattr(placement, "CYLINDER_CLEARANCE", clearance)
+        plan = plan_grasp(Cylinder(radius=radius, length=0.12))
+        assert plan.converged
+        errors.append(
+            max(
+                abs(plan.attractor_depth_error[f"{f}_{s}"])
+                for f in FINGERS
+                for s in ("distal", "middle")
+            )
+        )
+    print(f"\nr = {radius}: worst finger contact error {np.round(errors, 4)} m")
+    assert max(errors) < 2e-3

@@ -27,8 +27,9 @@ PAD_MODULUS = 3.0e5  # Pa
 PALM_MODULUS = 1.0e6  # Pa
 HC_DISSIPATION = 5.0  # s/m
 PAD_MU = 1.0  # rubber-like pad on a 3D-printed part
-PAD_RESOLUTION = 0.008  # m; a finger diameter: 4 mm meshes cost 2x in validation
-# time for the same outcome (slip within 0.1 mm, tests/test_validation.py)
+# m; a finger diameter. Measured on the three middle-size trials: 4 mm meshes
+# took ~2x the validation wall time for the same verdicts, slip within 0.1 mm.
+PAD_RESOLUTION = 0.008
 
 
 def _f(x: float) -> str:
