@@ -394,6 +394,8 @@ class Scene:
     object_mass: float
     support_ids: set
     X_WO0: RigidTransform
+    # Height of the top of the object's support (m).
+    support_top: float
     X_WP: RigidTransform
     X_WH: RigidTransform
     hand_matrix: np.ndarray
@@ -443,7 +445,8 @@ def MakeValidationStation(
     is placed at ``config.primitive_position`` with the hand's orientation
     of ``hand_orientation``; the real object at X_WP · X_PO, resting on its
     support (a table for cylinders and meshes, a post for spheres, a narrow
-    pedestal for flat boxes).
+    pedestal for flat boxes). ``extend(builder, plant, scene_graph)``, when
+    given, is called before the diagram is built (to add cameras, say).
     """
     config = config or ValidationConfig()
     if isinstance(plan_or_primitive, GraspPlan):
@@ -478,12 +481,14 @@ def MakeValidationStation(
     X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
     X_WH = X_WP @ X_OH
     X_WO = X_WP @ X_PO
-    # The real object rests on its own support, 0.5 mm into it (a face lying
-    # exactly on compliant geometry at t = 0 aborts Drake).
+    # The real object is where X_PO puts it, resting on a support that
+    # meets its lowest point (so a vertical offset raises or lowers the
+    # support), 0.5 mm into it: a face lying exactly on compliant geometry
+    # at t = 0 aborts Drake.
     lowest = _lowest_point(shape, X_WO.rotation())
     p = X_WO.translation().copy()
-    support_top = config.support_height + (p[2] - z_P) * 0.0
-    p[2] = support_top + lowest - 5e-4
+    support_top = p[2] - lowest
+    p[2] -= 5e-4
     X_WO = RigidTransform(X_WO.rotation(), p)
 
     builder = DiagramBuilder()
@@ -504,7 +509,15 @@ def MakeValidationStation(
         "object", obj_model, _object_inertia(shape, mass, mesh_volume)
     )
     props = ProximityProperties()
-    res = 0.5 * min(_shape_dims(shape)) if mesh_volume is None else 0.01
+    # Resolution of the object's tetrahedral mesh: half its smallest
+    # dimension; for a ball half its radius (meshed coarser, a ball is a
+    # polyhedron that rolls off its cradle: seen at R = 3 cm with 2.5 cm).
+    if mesh_volume is not None:
+        res = 0.01
+    elif isinstance(shape, SphereShape):
+        res = 0.5 * shape.radius()
+    else:
+        res = 0.5 * min(_shape_dims(shape))
     AddCompliantHydroelasticProperties(res, config.object_modulus, props)
     AddContactMaterial(
         dissipation=config.object_dissipation,
@@ -527,9 +540,19 @@ def MakeValidationStation(
     )
     support_ids = set()
     for k, (sup_shape, X_WS) in enumerate(pieces):
+        piece_props = sprops
+        if isinstance(sup_shape, SphereShape):
+            # The cradle's small spheres need a mesh finer than their size.
+            piece_props = ProximityProperties()
+            AddRigidHydroelasticProperties(0.5 * sup_shape.radius(), piece_props)
+            AddContactMaterial(
+                dissipation=5.0,
+                friction=CoulombFriction(0.5, 0.5),
+                properties=piece_props,
+            )
         support_ids.add(
             plant.RegisterCollisionGeometry(
-                plant.world_body(), X_WS, sup_shape, f"support_{k}", sprops
+                plant.world_body(), X_WS, sup_shape, f"support_{k}", piece_props
             )
         )
         plant.RegisterVisualGeometry(
@@ -586,6 +609,7 @@ def MakeValidationStation(
         object_mass=mass,
         support_ids=support_ids,
         X_WO0=X_WO,
+        support_top=support_top,
         X_WP=X_WP,
         X_WH=X_WH,
         hand_matrix=G,
@@ -806,7 +830,6 @@ def validate_grasp(
     meshcat: Meshcat | None = None,
     online: bool = False,
     extend=None,
-    observer=None,
 ) -> GraspOutcome:
     """Runs one trial: approach pose, close, lift, hold; returns the verdict.
 
@@ -818,7 +841,9 @@ def validate_grasp(
 
     Success: during the hold the object moves less than ``slip_bound``
     relative to the palm, and at the end it is at least ``clearance`` above
-    its support and not touching it.
+    its support and not touching it. A hand that at its approach pose already
+    enters the object deeper than ``approach_tolerance`` fails at once
+    ("approach_collision"). ``extend`` is passed to MakeValidationStation.
     """
     config = config or ValidationConfig()
     wall0 = time.perf_counter()
@@ -928,8 +953,7 @@ def validate_grasp(
     slip = float(np.linalg.norm(hist, axis=1).max()) if hist.size else 0.0
     lift = float(X_WO.translation()[2] - z0)
     counts, grip, touching, n_hydro, n_point = _contact_summary(plant, scene, pctx)
-    support_top = config.support_height
-    above = X_WO.translation()[2] - _lowest_below(scene, X_WO) - support_top
+    above = X_WO.translation()[2] - _lowest_below(scene, X_WO) - scene.support_top
     if lift < 0.5 * config.lift_height:
         reason = "dropped" if sum(counts.values()) == 0 else "not_lifted"
     elif touching or above < config.clearance:

@@ -239,3 +239,35 @@ def test_approach_pose_is_collision_free(plans, g):
         and p.depth > 1e-3
     ]
     assert not robot
+
+
+@pytest.mark.parametrize("radius", [0.02, 0.045])
+@pytest.mark.parametrize("time_step", [0.01, 0.0025])
+def test_ball_rests_on_its_cradle(radius, time_step):
+    """With the hand away, a ball stays on its cradle (it would roll off a
+    flat post, or a coarse-meshed ball off anything)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_vmc.validation import solve_arm_ik
+
+    plan = plan_grasp(Sphere(radius=radius))
+    station, scene = MakeValidationStation(
+        plan, config=ValidationConfig(time_step=time_step)
+    )
+    builder = DiagramBuilder()
+    st = builder.AddSystem(station)
+    q = solve_arm_ik(scene.plant, scene.arm, scene.X_WH)
+    q[0] += 0.8  # swing the arm away
+    hand = builder.AddSystem(ConstantVectorSource(np.zeros(24)))
+    arm = builder.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(6)])))
+    builder.Connect(hand.get_output_port(), st.GetInputPort("hand_position_reference"))
+    builder.Connect(arm.get_output_port(), st.GetInputPort("arm_desired_state"))
+    sim = Simulator(builder.Build())
+    pctx = scene.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    scene.plant.SetPositions(pctx, scene.arm, q)
+    scene.plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
+    sim.AdvanceTo(2.0)
+    X = scene.plant.EvalBodyPoseInWorld(pctx, scene.object_body)
+    assert np.linalg.norm(X.translation() - scene.X_WO0.translation()) < 5e-3

@@ -53,7 +53,6 @@ def breakdown(prim) -> dict[str, float]:
     kin = hd._kin
     out = {}
     out["kinematics (48 points)"] = _per_call(lambda: kin.CalcFromState(x[:n], x[n:]))
-    k = kin.CalcFromState(x[:n], x[n:])
     fo = vo.get_generalized_force_output_port().Allocate()
     out["virtual object force"] = _per_call(lambda: vo._calc_force(octx, fo))
     fi = vi.get_generalized_force_output_port().Allocate()
@@ -62,7 +61,6 @@ def breakdown(prim) -> dict[str, float]:
     out["interface terminal step"] = _per_call(lambda: vi._update(ictx, st))
     sh = hd.AllocateDiscreteVariables()
     out["hand dynamics step (M, solve)"] = _per_call(lambda: hd._update(hctx, sh))
-    del k
     # One whole step of the diagram through the Simulator.
     t0 = sim.get_context().get_time()
     t = time.perf_counter()
