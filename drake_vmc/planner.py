@@ -81,9 +81,11 @@ class PlannerConfig:
     # Virtual time cap of the settling phase (s), > 0.
     max_settle_time: float = 5000.0
     # Converged when every joint moves slower than this (rad/s), > 0 ...
-    max_joint_speed: float = 2e-4
+    # (bounds 2.5x tighter change no finger's contact depth by more than
+    # 0.3 mm on the planning sizes and cost up to 2x the settling time).
+    max_joint_speed: float = 5e-4
     # ... and every terminal slides slower than this (m/s), > 0.
-    max_terminal_speed: float = 5e-6
+    max_terminal_speed: float = 1.25e-5
     # Closure convergence is checked every this much virtual time (s), > 0.
     check_interval: float = 0.05
     # Closure trajectory samples are logged this often (s), > 0.
