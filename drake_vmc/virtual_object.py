@@ -156,18 +156,6 @@ class VirtualObject(LeafSystem):
     def get_generalized_force_output_port(self):
         return self._force_port
 
-    def CalcPointForces(self, kin: PointKinematics):
-        """Per-point spring and damper forces, damping and stiffness gains."""
-        prm = self._params
-        z = core_vector(self._primitive, kin.p)
-        r = row_norms(z)
-        n = z / np.maximum(r, _EPS)[:, None]
-        F_s = relu_spring_force(z, self.z_rest, prm.k_s)
-        c = relu_damping(r, self.z_rest, prm.c_max, prm.gamma)
-        F = F_s - c[:, None] * kin.v
-        k = np.where(r < self.z_rest, prm.k_s, 0.0)
-        return F, c, k, n
-
     def _calc_force(self, context: Context, output):
         kin = self._kin_port.Eval(context)
         prm, nv = self._params, self._nv
@@ -179,18 +167,18 @@ class VirtualObject(LeafSystem):
             output.set_value(GeneralizedForce.Zero(nv))
             return
         z, r, z_rest = z[act], r[act], self.z_rest[act]
-        n = z / np.maximum(r, _EPS)[:, None]
-        compressed = np.maximum(z_rest - r, 0.0)
+        # Eq. (2) spring and Eq. (3) damper on the active points.
+        F_s = relu_spring_force(z, z_rest, prm.k_s)
         c = relu_damping(r, z_rest, prm.c_max, prm.gamma)
-        F = (prm.k_s * compressed)[:, None] * n - c[:, None] * kin.v[act]
+        F = F_s - c[:, None] * kin.v[act]
+        n = z / np.maximum(r, _EPS)[:, None]
         J = kin.J[act]
         Jf = J.reshape(-1, nv)
         f = Jf.T @ F.ravel()
         D = (Jf.T * np.repeat(c, 3)) @ Jf
         # Stiffness along the spring's direction only (the ReLU is radial).
-        Jn = (
-            np.einsum("pi,pij->pj", n, J) * np.sqrt(prm.k_s * (compressed > 0))[:, None]
-        )
+        k = prm.k_s * (r < z_rest)
+        Jn = np.einsum("pi,pij->pj", n, J) * np.sqrt(k)[:, None]
         output.set_value(GeneralizedForce(f, D, Jn.T @ Jn))
 
     def CalcPotentialEnergy(self, context: Context) -> float:
