@@ -310,20 +310,13 @@ def _lowest_point(shape, R_WO: RotationMatrix) -> float:
         hull = shape.GetConvexHull()
         V = np.array([hull.vertex(i) for i in range(hull.num_vertices())])
         return float(-(V @ R_WO.matrix().T)[:, 2].min())
-    if isinstance(shape, SphereShape):
-        return shape.radius()
-    if isinstance(shape, CylinderShape):
-        axis = R_WO.matrix()[:, 2]
-        c = abs(axis[2])
-        return 0.5 * shape.length() * c + shape.radius() * np.sqrt(max(0.0, 1 - c * c))
-    if isinstance(shape, Box):
-        h = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
-        return float(np.abs(R_WO.matrix()[2, :]) @ h)
-    raise TypeError(type(shape).__name__)
+    # The primitives are centred on O: half their world-aligned extent.
+    return float(_half_extents_W(shape, R_WO)[2])
 
 
-def _convex_from_mesh(path: str) -> tuple[Convex, float]:
-    """A Convex hull shape from a mesh file and its volume (m³)."""
+def _convex_from_mesh(path: str) -> tuple[Convex, SpatialInertia]:
+    """A Convex hull shape from a mesh file and its spatial inertia at unit
+    density (its mass is the volume, m³)."""
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in (".obj", ".stl", ".ply", ".vtk", ".gltf"):
@@ -354,24 +347,24 @@ def _convex_from_mesh(path: str) -> tuple[Convex, float]:
         raise ValidationError(f"object mesh {path!r} could not be read: {e}") from None
     if not np.isfinite(volume) or volume <= 0:
         raise ValidationError(f"object mesh {path!r} has no volume (is it closed?)")
-    return shape, volume
+    return shape, M
 
 
-def _object_inertia(shape, mass: float, mesh_volume: float | None) -> SpatialInertia:
+def _object_inertia(
+    shape, mass: float, mesh_unit: SpatialInertia | None
+) -> SpatialInertia:
+    """The object's inertia; a mesh's from its unit-density inertia."""
+    if mesh_unit is not None:
+        return SpatialInertia(mass, mesh_unit.get_com(), mesh_unit.get_unit_inertia())
     if isinstance(shape, SphereShape):
         return SpatialInertia.SolidSphereWithMass(mass, shape.radius())
     if isinstance(shape, CylinderShape):
         return SpatialInertia.SolidCylinderWithMass(
             mass, shape.radius(), shape.length(), [0, 0, 1]
         )
-    if isinstance(shape, Box):
-        return SpatialInertia.SolidBoxWithMass(
-            mass, shape.width(), shape.depth(), shape.height()
-        )
-    from pydrake.multibody.tree import CalcSpatialInertia
-
-    M = CalcSpatialInertia(shape, mass / mesh_volume)
-    return SpatialInertia(mass, M.get_com(), M.get_unit_inertia())
+    return SpatialInertia.SolidBoxWithMass(
+        mass, shape.width(), shape.depth(), shape.height()
+    )
 
 
 def _shape_volume(shape) -> float:
@@ -459,9 +452,9 @@ def MakeValidationStation(
             raise ValueError("MakeValidationStation(primitive) needs grasp_type, X_OH")
     X_PO = RigidTransform() if X_PO is None else as_rigid_transform(X_PO, "X_PO")
     obj = primitive if obj is None else obj
-    mesh_volume = None
+    mesh_unit = None
     if isinstance(obj, MeshObject):
-        shape, mesh_volume = _convex_from_mesh(obj.path)
+        shape, mesh_unit = _convex_from_mesh(obj.path)
         mass = obj.mass
     elif isinstance(obj, (Cylinder, Sphere, FlatBox)):
         shape = primitive_shape(obj)
@@ -506,13 +499,13 @@ def MakeValidationStation(
     # Object.
     obj_model = plant.AddModelInstance("object")
     body = plant.AddRigidBody(
-        "object", obj_model, _object_inertia(shape, mass, mesh_volume)
+        "object", obj_model, _object_inertia(shape, mass, mesh_unit)
     )
     props = ProximityProperties()
     # Resolution of the object's tetrahedral mesh: half its smallest
     # dimension; for a ball half its radius (meshed coarser, a ball is a
     # polyhedron that rolls off its cradle: seen at R = 3 cm with 2.5 cm).
-    if mesh_volume is not None:
+    if mesh_unit is not None:
         res = 0.01
     elif isinstance(shape, SphereShape):
         res = 0.5 * shape.radius()
@@ -810,15 +803,14 @@ def _arm_trajectory(q_approach, q_lift, t_lift0, t_lift1, t_end):
 
 
 def _hand_trajectory(plan: GraspPlan, t0: float, close_time: float):
-    """The plan's references replayed from t0 over close_time, then held."""
+    """The plan's references held until t0, then replayed over close_time
+    (its own breakpoints, time-scaled), then held."""
     traj = plan.q_trajectory
-    T = traj.end_time() - traj.start_time()
-    n = 60
-    s = np.linspace(0.0, 1.0, n)
-    times = np.concatenate([[0.0], t0 + s * close_time])
-    samples = [traj.value(traj.start_time() + 0.0).ravel()]
-    samples += [traj.value(traj.start_time() + x * T).ravel() for x in s]
-    return PiecewisePolynomial.FirstOrderHold(times, np.column_stack(samples))
+    breaks = np.array(traj.get_segment_times())
+    T = breaks[-1] - breaks[0]
+    times = np.concatenate([[0.0], t0 + (breaks - breaks[0]) * (close_time / T)])
+    samples = np.column_stack([traj.value(breaks[0])] + [traj.value(b) for b in breaks])
+    return PiecewisePolynomial.FirstOrderHold(times, samples)
 
 
 def validate_grasp(
@@ -953,7 +945,8 @@ def validate_grasp(
     slip = float(np.linalg.norm(hist, axis=1).max()) if hist.size else 0.0
     lift = float(X_WO.translation()[2] - z0)
     counts, grip, touching, n_hydro, n_point = _contact_summary(plant, scene, pctx)
-    above = X_WO.translation()[2] - _lowest_below(scene, X_WO) - scene.support_top
+    lowest = _lowest_point(scene.object_shape, X_WO.rotation())
+    above = X_WO.translation()[2] - lowest - scene.support_top
     if lift < 0.5 * config.lift_height:
         reason = "dropped" if sum(counts.values()) == 0 else "not_lifted"
     elif touching or above < config.clearance:
@@ -979,7 +972,3 @@ def validate_grasp(
         approach_overlap=overlap,
         slip_history=hist,
     )
-
-
-def _lowest_below(scene: Scene, X_WO: RigidTransform) -> float:
-    return _lowest_point(scene.object_shape, X_WO.rotation())
