@@ -9,14 +9,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
-
-
-class CliError(Exception):
-    """Bad user input, reported as a one-line message and exit code 2."""
 
 
 def _cmd_models(args: argparse.Namespace) -> int:
@@ -59,31 +53,6 @@ def _cmd_models(args: argparse.Namespace) -> int:
     return 0
 
 
-def number(name: str, *, positive: bool = True) -> Callable[[str], float]:
-    """An argparse type: a finite float, and > 0 when ``positive``."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be a number, got {text!r}"
-            ) from None
-        if not np.isfinite(value):
-            raise argparse.ArgumentTypeError(
-                f"{name} must be {'> 0' if positive else 'finite'}, got {text}"
-            )
-        if positive and value <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
-        return value
-
-    return parse
-
-
-def _positive(name: str) -> Callable[[str], float]:
-    return number(name)
-
-
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="drake-vmc",
@@ -97,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_models)
     from drake_vmc import cli_grasp
 
-    cli_grasp.add_subcommands(sub, _positive)
+    cli_grasp.add_subcommands(sub)
     return ap
 
 
@@ -106,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         return args.func(args)
-    except (CliError, ValueError, FileNotFoundError) as e:
+    except (ValueError, FileNotFoundError) as e:
         print(f"drake-vmc {args.command}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
@@ -117,13 +86,6 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
-
-
-def write_json(obj: dict, path: str | None) -> None:
-    text = json.dumps(obj, indent=2)
-    if path:
-        Path(path).write_text(text)
-    print(text)
 
 
 if __name__ == "__main__":

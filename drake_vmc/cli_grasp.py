@@ -4,7 +4,30 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
+from collections.abc import Callable
+
+
+def number(name: str, *, positive: bool = True) -> Callable[[str], float]:
+    """An argparse type: a finite float, and > 0 when ``positive``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a number, got {text!r}"
+            ) from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {'> 0' if positive else 'finite'}, got {text}"
+            )
+        if positive and value <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
+        return value
+
+    return parse
 
 
 def _primitive_from_args(args: argparse.Namespace, prefix: str = ""):
@@ -26,15 +49,15 @@ def _primitive_from_args(args: argparse.Namespace, prefix: str = ""):
     return FlatBox(size=tuple(get("size")))
 
 
-def _add_primitive_args(p: argparse.ArgumentParser, positive) -> None:
+def _add_primitive_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "shape", choices=["cylinder", "sphere", "box"], help="the primitive to plan on"
     )
-    p.add_argument("--radius", type=positive("--radius"), help="m")
-    p.add_argument("--length", type=positive("--length"), help="m (cylinder)")
+    p.add_argument("--radius", type=number("--radius"), help="m")
+    p.add_argument("--length", type=number("--length"), help="m (cylinder)")
     p.add_argument(
         "--size",
-        type=positive("--size"),
+        type=number("--size"),
         nargs=3,
         metavar=("X", "Y", "Z"),
         help="full edge lengths of a box (m)",
@@ -97,12 +120,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.meshcat and not args.html:
         input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
     return 0
-
-
-def _finite(name: str):
-    from drake_vmc.cli import number
-
-    return number(name, positive=False)
 
 
 def _object_from_args(args: argparse.Namespace):
@@ -215,9 +232,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_subcommands(sub, positive) -> None:
+def add_subcommands(sub) -> None:
     p = sub.add_parser("plan", help="plan a grasp on a primitive by VMC")
-    _add_primitive_args(p, positive)
+    _add_primitive_args(p)
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
     p.add_argument("--out", help="write the plan to this .npz file")
     vis = p.add_mutually_exclusive_group()
@@ -225,22 +242,22 @@ def add_subcommands(sub, positive) -> None:
     vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
     p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("grasp", help="plan a grasp and validate it in simulation")
-    _add_primitive_args(p, positive)
+    _add_primitive_args(p)
     g = p.add_argument_group("the real object (default: the primitive itself)")
-    g.add_argument("--object-radius", type=positive("--object-radius"), help="m")
-    g.add_argument("--object-length", type=positive("--object-length"), help="m")
+    g.add_argument("--object-radius", type=number("--object-radius"), help="m")
+    g.add_argument("--object-length", type=number("--object-length"), help="m")
     g.add_argument(
         "--object-size",
-        type=positive("--object-size"),
+        type=number("--object-size"),
         nargs=3,
         metavar=("X", "Y", "Z"),
         help="m",
     )
     g.add_argument("--object-mesh", help="an .obj/.stl mesh (convex hull collision)")
-    g.add_argument("--object-mass", type=positive("--object-mass"), help="kg")
+    g.add_argument("--object-mass", type=number("--object-mass"), help="kg")
     p.add_argument(
         "--offset",
-        type=_finite("--offset"),
+        type=number("--offset", positive=False),
         nargs=3,
         default=[0, 0, 0],
         metavar=("DX", "DY", "DZ"),
@@ -248,7 +265,7 @@ def add_subcommands(sub, positive) -> None:
     )
     p.add_argument(
         "--rotate",
-        type=_finite("--rotate"),
+        type=number("--rotate", positive=False),
         nargs=3,
         default=[0, 0, 0],
         metavar=("RX", "RY", "RZ"),
@@ -265,6 +282,6 @@ def add_subcommands(sub, positive) -> None:
     vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
     p.set_defaults(func=_cmd_grasp)
     p = sub.add_parser("demo", help="load the UR10e + hand and step a short simulation")
-    p.add_argument("--duration", type=positive("--duration"), default=0.5)
+    p.add_argument("--duration", type=number("--duration"), default=0.5)
     p.add_argument("--html", help="write a Meshcat HTML replay to this file")
     p.set_defaults(func=_cmd_demo)
