@@ -140,6 +140,13 @@ class HandDynamics(LeafSystem):
     def plant(self) -> MultibodyPlant:
         return self._plant
 
+    def CalcPointKinematics(
+        self, q: np.ndarray, v: np.ndarray | None = None
+    ) -> PointKinematics:
+        """HAND_POINTS kinematics at (q, v), in the primitive frame O."""
+        v = np.zeros(self._nq) if v is None else v
+        return self._kin.CalcFromState(np.asarray(q, float), np.asarray(v, float))
+
     def _set_plant_state(self, x: np.ndarray) -> None:
         self._plant.SetPositionsAndVelocities(self._ctx, x)
 

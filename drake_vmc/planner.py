@@ -16,6 +16,7 @@ from pydrake.geometry import (
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     ProximityProperties,
+    Rgba,
     Role,
     SceneGraph,
 )
@@ -42,7 +43,7 @@ from drake_vmc.primitives import (
     Sphere,
     as_rigid_transform,
 )
-from drake_vmc.virtual_interface import VirtualInterface
+from drake_vmc.virtual_interface import VirtualInterface, active_attractors
 from drake_vmc.virtual_object import VirtualObject, core_vector, rest_lengths
 
 
@@ -276,8 +277,6 @@ class TerminalVisualizer(LeafSystem):
         )
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
         self.DeclareInitializationPublishEvent(self._publish)
-        from pydrake.geometry import Rgba
-
         for k in range(num_terminals):
             meshcat.SetObject(
                 f"{prefix}/{k}", SphereShape(0.004), Rgba(0.1, 0.8, 0.2, 1)
@@ -356,13 +355,9 @@ def MakeGraspPlanner(
         "hand_dynamics",
         HandDynamics(plant, g, params, q0, time_step=h),
     )
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q0)
-    kin0 = HandPointKinematics(plant).Calc(ctx)
     vo = builder.AddNamedSystem("virtual_object", VirtualObject(primitive, params))
-    from drake_vmc.virtual_interface import active_attractors
-
-    p0 = kin0.p[list(active_attractors(g))]
+    # Terminals start at the projections of their points at the preshape.
+    p0 = hand.CalcPointKinematics(q0).p[list(active_attractors(g))]
     vi = builder.AddNamedSystem(
         "virtual_interface",
         VirtualInterface(primitive, g, params, p0, time_step=h),

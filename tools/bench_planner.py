@@ -50,9 +50,10 @@ def breakdown(prim) -> dict[str, float]:
     hctx, octx, ictx = (s.GetMyContextFromRoot(root) for s in (hd, vo, vi))
     x = hctx.get_discrete_state(0).get_value().copy()
     n = len(x) // 2
-    kin = hd._kin
     out = {}
-    out["kinematics (48 points)"] = _per_call(lambda: kin.CalcFromState(x[:n], x[n:]))
+    out["kinematics (48 points)"] = _per_call(
+        lambda: hd.CalcPointKinematics(x[:n], x[n:])
+    )
     fo = vo.get_generalized_force_output_port().Allocate()
     out["virtual object force"] = _per_call(lambda: vo._calc_force(octx, fo))
     fi = vi.get_generalized_force_output_port().Allocate()
