@@ -5,6 +5,8 @@ import enum
 import math
 from pathlib import Path
 
+from drake_vmc.checks import check_numeric_fields
+
 
 class GraspType(enum.Enum):
     """The grasp paired with each primitive (cylinder, sphere, flat box)."""
@@ -107,7 +109,7 @@ class GraspParams:
     )
 
     def __post_init__(self):
-        positive = (
+        positive = {
             "k_s",
             "k0",
             "alpha",
@@ -115,19 +117,9 @@ class GraspParams:
             "d",
             "terminal_mass",
             "joint_limit_stiffness",
-        )
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name == "preshape":
-                continue
-            if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(
-                    f"GraspParams.{f.name} must be a finite number, got {v!r}"
-                )
-            if f.name in positive and v <= 0:
-                raise ValueError(f"GraspParams.{f.name} must be > 0, got {v!r}")
-            if v < 0:
-                raise ValueError(f"GraspParams.{f.name} must be >= 0, got {v!r}")
+        }
+        fields = {f.name for f in dataclasses.fields(self)} - {"preshape"}
+        check_numeric_fields(self, zero_ok=fields - positive, skip=("preshape",))
         if self.gamma < 1:
             raise ValueError(f"GraspParams.gamma must be >= 1, got {self.gamma!r}")
         if self.squeeze_depth > 0.015:

@@ -31,6 +31,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_vmc.checks import check_numeric_fields
 from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.hand_dynamics import HandDynamics
 from drake_vmc.hand_points import HAND_POINTS, HandPointKinematics
@@ -97,12 +98,7 @@ class PlannerConfig:
     settle_display_time: float = 0.5
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
-                raise ValueError(
-                    f"PlannerConfig.{f.name} must be finite and >= 0, got {v!r}"
-                )
+        check_numeric_fields(self, zero_ok=("min_closure_time",))
         if not 0 < self.time_step <= 0.05:
             raise ValueError(
                 f"PlannerConfig.time_step must be in (0, 0.05] s, got {self.time_step}"
@@ -112,18 +108,6 @@ class PlannerConfig:
                 "PlannerConfig.settle_time_step must be in [time_step, 5] s, "
                 f"got {self.settle_time_step}"
             )
-        for name in (
-            "max_closure_time",
-            "closure_joint_speed",
-            "max_settle_time",
-            "max_joint_speed",
-            "max_terminal_speed",
-            "check_interval",
-            "log_period",
-            "settle_display_time",
-        ):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"PlannerConfig.{name} must be > 0")
 
 
 @dataclasses.dataclass

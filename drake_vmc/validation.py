@@ -46,6 +46,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_vmc.checks import check_numeric_fields
 from drake_vmc.grasps import GraspType
 from drake_vmc.models import (
     COUPLED_JOINTS,
@@ -95,15 +96,16 @@ class ValidationConfig:
 
     Object material: a 3D-printed part (PLA at ~20 % infill): density 400
     kg/m³ unless ``object_mass`` is given, friction 0.6 against the pads'
-    1.0 (Drake combines them to 0.75), compliant hydroelastic modulus 1e7 Pa
-    (much stiffer than the 3e5 Pa finger pads, so the pads do the yielding).
-    Hand control: joint PD as the reference's MuJoCo twin (kp 2 N·m/rad for
-    the fingers, within its 1.2-2.5; 10 for the wrist; kd 0.1 / 0.5),
-    computed implicitly by SAP. Finger torque limit 0.9 N·m: the reference's
-    0.35 N·m held only its lighter objects in our trials; the Shadow's
-    finger motors reach ~0.9 N·m at stall. The arm is position controlled
-    with stiff gains and, as the UR10e's own controller does, carries its
-    own links' weight (gravity off for the arm's bodies only).
+    1.0 (Drake combines them to 0.75), compliant hydroelastic modulus 1e6 Pa
+    (stiffer than the 3e5 Pa finger pads; at 1e7 Pa a standing cylinder
+    toppled on its own at 10 ms steps). Hand control: joint PD as the
+    reference's MuJoCo twin (kp 2 N·m/rad for the fingers, within its
+    1.2-2.5; 10 for the wrist; kd 0.1 / 0.5), computed implicitly by SAP.
+    Finger torque limit 0.9 N·m, the limit of the capsule-hand calibration in
+    DESIGN.md 5 (the reference's twin used 0.35 N·m; not compared here). The
+    arm is position controlled with stiff gains and, as the UR10e's own
+    controller does, carries its own links' weight (gravity off for the
+    arm's bodies only).
     """
 
     # Discrete time step (s), in (0, 0.02]; at 0.01 the outcomes match 4x
@@ -151,18 +153,18 @@ class ValidationConfig:
     approach_tolerance: float = 0.001
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if f.name in ("object_mass", "primitive_position"):
-                continue
-            if not isinstance(v, (int, float)) or not np.isfinite(v):
-                raise ValueError(f"ValidationConfig.{f.name} must be finite, got {v!r}")
-            if v < 0 or (
-                v == 0
-                and f.name
-                not in ("object_dissipation", "support_height", "approach_time")
-            ):
-                raise ValueError(f"ValidationConfig.{f.name} must be > 0, got {v!r}")
+        check_numeric_fields(
+            self,
+            zero_ok=("object_dissipation", "approach_time", "approach_tolerance"),
+            negative_ok=("support_height",),
+            skip=("object_mass", "primitive_position"),
+        )
+        xy = tuple(self.primitive_position)
+        if len(xy) != 2 or not all(np.isfinite(float(c)) for c in xy):
+            raise ValueError(
+                "ValidationConfig.primitive_position must be two finite "
+                f"coordinates (m), got {self.primitive_position!r}"
+            )
         if self.object_mass is not None and not (
             np.isfinite(self.object_mass) and self.object_mass > 0
         ):

@@ -85,3 +85,18 @@ def test_params_validation_and_yaml(tmp_path):
     assert (p.k0, p.alpha, p.preshape) == (0.07, 1.2, {"rh_THJ4": 1.0})
     assert p.k_s == 5.0  # untouched fields keep the defaults
     assert GraspParams(d=0.01).tau == pytest.approx(-0.01 / math.log(0.2))
+
+
+def test_config_validation_names_the_field():
+    from drake_vmc.planner import PlannerConfig
+    from drake_vmc.validation import ValidationConfig
+
+    with pytest.raises(ValueError, match="PlannerConfig.log_period must be > 0"):
+        PlannerConfig(log_period=-1.0)
+    with pytest.raises(ValueError, match="PlannerConfig.max_settle_time must be a"):
+        PlannerConfig(max_settle_time=math.nan)
+    with pytest.raises(ValueError, match="ValidationConfig.hold_time must be > 0"):
+        ValidationConfig(hold_time=0.0)
+    with pytest.raises(ValueError, match="ValidationConfig.primitive_position"):
+        ValidationConfig(primitive_position=(math.nan, 0.0))
+    assert ValidationConfig(support_height=-0.1).support_height == -0.1
