@@ -67,7 +67,8 @@ class HandDynamics(LeafSystem):
     that end the step beyond a limit (an active set iterated to consistency),
     which makes their implicit step exact at any step length. Treating the
     virtual dampers and springs implicitly keeps the step stable on the
-    light distal links at tens of ms (an explicit step needs < 8 ms) without
+    light distal links at tens of ms (by estimate, an explicit step on their
+    full Eq. (3) damping would need < 8 ms) without
     changing the equilibrium.
 
     M(q) and the point Jacobians come from ``plant`` (the independent-J1/J2

@@ -60,14 +60,16 @@ class PlannerConfig:
     integrated at ``time_step``: the fingers move, arrive in the order α and
     the Eq. (5) dampers set, and the trajectory is recorded in virtual time.
     It ends once every joint is slower than ``closure_joint_speed``. What
-    follows is the *settling*: with Table I's damping the last millimetres
-    of each phalanx creep in over hundreds of virtual seconds (the dampers
-    are ~10x the springs' forces there), a quasi-static motion through which
-    inertia no longer matters. It is integrated with the same linearly
-    implicit step at ``settle_time_step`` (stable and passive at any step;
-    the equilibrium does not depend on it, tests/test_planner.py) until every
-    joint is slower than ``max_joint_speed`` and every terminal slower than
-    ``max_terminal_speed``.
+    follows is the *settling*: with Table I's parameters the last
+    millimetres of each phalanx creep in over hundreds of virtual seconds, a
+    quasi-static motion through which inertia no longer matters. It is
+    integrated with the same linearly implicit step at ``settle_time_step``
+    until every joint is slower than ``max_joint_speed`` and every terminal
+    slower than ``max_terminal_speed``. At the default 1 s the settling is
+    passive and agrees with 0.25 s steps within 0.02 rad (on a sphere, where
+    a thumb tip can roll on the ball, in its contacts within 1 mm:
+    tests/test_planner.py); at 2-5 s steps a box grasp fell into a period-2
+    cycle, hence the 5 s cap and the default.
     """
 
     # Closure-phase integration step (s), in (0, 0.05].
