@@ -178,12 +178,15 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
         print(json.dumps(d, indent=2))
     else:
         verdict = "HELD" if outcome.success else f"FAILED ({outcome.reason})"
-        print(
-            f"{d['grasp_type']} on {args.shape}: {verdict}; slip "
-            f"{outcome.slip * 1e3:.1f} mm, tilt {outcome.tilt_deg:.1f} deg, lift "
-            f"{outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, contacts "
-            f"{outcome.contacts}"
-        )
+        if outcome.reason == "diverged":
+            print(f"{d['grasp_type']} on {args.shape}: {verdict} {outcome.detail}")
+        else:
+            print(
+                f"{d['grasp_type']} on {args.shape}: {verdict}; slip "
+                f"{outcome.slip * 1e3:.1f} mm, tilt {outcome.tilt_deg:.1f} deg, "
+                f"lift {outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, "
+                f"contacts {outcome.contacts}"
+            )
         print(
             f"plan {plan.wall_time:.2f} s wall; validation {outcome.sim_time:.1f} s "
             f"simulated in {outcome.wall_time:.2f} s wall"

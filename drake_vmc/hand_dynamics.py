@@ -172,25 +172,23 @@ class HandDynamics(LeafSystem):
         # fixed active set lets a long step jump across a limit and back, a
         # period-2 cycle).
         k_lim = prm.joint_limit_stiffness
+        lo, hi = self.q_lower, self.q_upper
         q_pred = q + h * v
-        if not np.any(q_pred < self.q_lower) and not np.any(q_pred > self.q_upper):
-            v_new = v + np.linalg.solve(A0, rhs0)
-            q_new = q + h * v_new
-            if np.all(q_new >= self.q_lower) and np.all(q_new <= self.q_upper):
-                self._commit(context, state, q_new, v_new)
-                return
+        active = (q_pred < lo) | (q_pred > hi)
         for _ in range(4):
-            limit = np.clip(q_pred, self.q_lower, self.q_upper)
-            active = limit != q_pred
-            A = A0.copy()
-            A[np.diag_indices(n)] += (h * h * k_lim) * active
-            rhs = rhs0 - (h * k_lim) * active * (q + h * v - limit)
+            if active.any():
+                A = A0.copy()
+                A.flat[:: n + 1] += (h * h * k_lim) * active
+                limit = np.clip(q_pred, lo, hi)
+                rhs = rhs0 - (h * k_lim) * active * (q + h * v - limit)
+            else:
+                A, rhs = A0, rhs0
             v_new = v + np.linalg.solve(A, rhs)
             q_new = q + h * v_new
-            beyond = np.clip(q_new, self.q_lower, self.q_upper) != q_new
+            beyond = (q_new < lo) | (q_new > hi)
             if np.array_equal(active, beyond):
                 break
-            q_pred = q_new
+            q_pred, active = q_new, beyond
         self._commit(context, state, q_new, v_new)
 
     def _commit(self, context, state, q_new, v_new):

@@ -272,6 +272,11 @@ class HandPointKinematics:
         del by_child
         self._pt_body = np.array([slot_of_body[p.body] + 1 for p in self.points])
         self._p_BP = np.array([p.p_BP for p in self.points], dtype=float)
+        # Homogeneous points (N, 4, 1) and joint axes in Shadow order (nv, 3, 1).
+        self._p_BP1 = np.concatenate(
+            [self._p_BP, np.ones((self.num_points, 1))], axis=1
+        )[:, :, None]
+        self._axis_j = self._axis[self._inv][:, :, None]
         # Ancestor mask of each point, by joint in Shadow order.
         self._mask = anc[self._pt_body][:, self._inv][:, None, :]  # (N, 1, nv)
         self._Sp = np.zeros((3, 3, n))
@@ -296,25 +301,21 @@ class HandPointKinematics:
                 T[start + 1 : start + 1 + count] = (
                     T[parent + 1 : parent + 1 + count] @ B[start : start + count]
                 )
-        Tj = T[1:][self._inv]  # joint child bodies, Shadow order
-        a = (Tj[:, :3, :3] @ self._axis[self._inv][:, :, None])[:, :, 0]  # (nv, 3)
+        Tj = T[self._inv + 1]  # joint child bodies, Shadow order
+        a = (Tj[:, :3, :3] @ self._axis_j)[:, :, 0]  # (nv, 3)
         o = Tj[:, :3, 3]
-        Tb = T[self._pt_body]
-        pts = (Tb[:, :3, :3] @ self._p_BP[:, :, None])[:, :, 0] + Tb[:, :3, 3]
+        pts = (T[self._pt_body] @ self._p_BP1)[:, :3, 0]
         # J[i, :, j] = a_j × (p_i − o_j) = [a_j]× p_i − a_j × o_j, as one
         # (N, 3) x (3, 3 nv) product: Sp[c, r, j] = [a_j]×[r, c].
         Sp = self._Sp
         Sp[1, 0], Sp[2, 0] = -a[:, 2], a[:, 1]
         Sp[0, 1], Sp[2, 1] = a[:, 2], -a[:, 0]
         Sp[0, 2], Sp[1, 2] = -a[:, 1], a[:, 0]
-        J = (pts @ Sp.reshape(3, 3 * nv)).reshape(-1, 3, nv)
-        # a × o, written out: np.cross costs ~20 µs on these small arrays.
-        aox = a[:, 1] * o[:, 2] - a[:, 2] * o[:, 1]
-        aoy = a[:, 2] * o[:, 0] - a[:, 0] * o[:, 2]
-        aoz = a[:, 0] * o[:, 1] - a[:, 1] * o[:, 0]
-        J[:, 0, :] -= aox
-        J[:, 1, :] -= aoy
-        J[:, 2, :] -= aoz
+        # a × o = [a]× o with the same skew matrices (one einsum; np.cross
+        # costs ~20 µs on these small arrays).
+        Sp2 = Sp.reshape(3, 3 * nv)
+        ao = np.einsum("crj,jc->rj", Sp, o).reshape(1, 3 * nv)
+        J = (pts @ Sp2 - ao).reshape(-1, 3, nv)
         J *= self._mask
         return PointKinematics(p=pts, v=(J.reshape(-1, nv) @ v).reshape(-1, 3), J=J)
 

@@ -108,9 +108,12 @@ class ValidationConfig:
     arm's bodies only).
     """
 
-    # Discrete time step (s), in (0, 0.02]; at 0.01 the outcomes match 4x
-    # finer steps (slip within 1 mm, tools/bench_validation.py).
-    time_step: float = 0.01
+    # Discrete time step (s), in (0, 0.02]. 15 ms (a choice): on the
+    # planning sizes the verdicts match 3.75 ms steps, slip within 0.25 mm
+    # and tilt within 1.4° (tools/bench_validation.py, tests); at 20 ms a
+    # 1.5 cm cylinder pops out of the closing hand, at 10 ms a trial costs
+    # 1.5x as much.
+    time_step: float = 0.015
     # Finger / thumb joint PD gains (N·m/rad, N·m·s/rad), > 0.
     finger_kp: float = 2.0
     finger_kd: float = 0.1
@@ -182,10 +185,11 @@ class GraspOutcome:
     success: bool
     # "held", or why not: "dropped", "slipped", "touching_support",
     # "not_lifted", "approach_collision" (the hand at its approach pose
-    # already overlaps the object: a real hand would have struck it).
+    # already overlaps the object: a real hand would have struck it),
+    # "diverged" (the physics simulation failed; ``detail`` says how).
     reason: str
     # Largest displacement of the object relative to the palm during the
-    # hold (m).
+    # hold (m); NaN when the simulation diverged.
     slip: float
     # Final rotation of the object relative to its planned orientation (deg):
     # the axis tilt for a cylinder, the full rotation angle otherwise.
@@ -211,12 +215,15 @@ class GraspOutcome:
     approach_overlap: float = 0.0
     # Object position relative to the palm over the hold (samples, m).
     slip_history: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    # For "diverged": the simulator's message and the time it failed at.
+    detail: str = ""
 
     def to_dict(self) -> dict:
         return dict(
             success=self.success,
             reason=self.reason,
-            slip_m=self.slip,
+            # NaN (no slip measured: the simulation diverged) -> null.
+            slip_m=self.slip if np.isfinite(self.slip) else None,
             tilt_deg=self.tilt_deg,
             lift_m=self.lift,
             contacts=self.contacts,
@@ -227,6 +234,7 @@ class GraspOutcome:
             validation_sim_s=self.sim_time,
             validation_wall_s=self.wall_time,
             approach_overlap_m=self.approach_overlap,
+            detail=self.detail,
         )
 
 
@@ -900,11 +908,12 @@ def validate_grasp(
     plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
     simulator.Initialize()
     overlap = _approach_overlap(plant, scene, pctx)
-    if overlap > config.approach_tolerance:
+
+    def failed(reason: str, sim_time: float, detail: str = "") -> GraspOutcome:
         return GraspOutcome(
             success=False,
-            reason="approach_collision",
-            slip=0.0,
+            reason=reason,
+            slip=0.0 if reason == "approach_collision" else float("nan"),
             tilt_deg=0.0,
             lift=0.0,
             contacts={d: 0 for d in ("ff", "mf", "rf", "lf", "th", "palm")},
@@ -912,11 +921,15 @@ def validate_grasp(
             hydroelastic_contacts=0,
             point_contacts=0,
             object_mass=scene.object_mass,
-            sim_time=0.0,
+            sim_time=sim_time,
             wall_time=time.perf_counter() - wall0,
             plan_wall_time=plan.wall_time,
             approach_overlap=overlap,
+            detail=detail,
         )
+
+    if overlap > config.approach_tolerance:
+        return failed("approach_collision", 0.0)
     if meshcat is not None:
         # Look at the object from beside the robot.
         target = scene.X_WO0.translation()
@@ -929,20 +942,27 @@ def validate_grasp(
         X_WO = plant.EvalBodyPoseInWorld(pctx, scene.object_body)
         return (X_WC.inverse() @ X_WO).translation(), X_WO
 
-    simulator.AdvanceTo(t_lift1)
-    p_rel0, X_WO = rel_position()
     z0 = scene.X_WO0.translation()[2]
     hist = []
     dt = 0.05
     t = t_lift1
-    while t < t_end - 1e-9:
-        t = min(t + dt, t_end)
-        simulator.AdvanceTo(t)
-        p_rel, X_WO = rel_position()
-        hist.append(p_rel - p_rel0)
-    if meshcat is not None:
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
+    try:
+        simulator.AdvanceTo(t_lift1)
+        p_rel0, X_WO = rel_position()
+        while t < t_end - 1e-9:
+            t = min(t + dt, t_end)
+            simulator.AdvanceTo(t)
+            p_rel, X_WO = rel_position()
+            hist.append(p_rel - p_rel0)
+    except RuntimeError as e:
+        # A NaN pose or a contact solver that gives up: the trial has no
+        # verdict from physics; record it as failed, with the message.
+        t_fail = ctx.get_time()
+        return failed("diverged", t_fail, f"at t = {t_fail:.3f} s: {e}")
+    finally:
+        if meshcat is not None:
+            meshcat.StopRecording()
+            meshcat.PublishRecording()
     hist = np.array(hist)
     slip = float(np.linalg.norm(hist, axis=1).max()) if hist.size else 0.0
     lift = float(X_WO.translation()[2] - z0)

@@ -87,6 +87,24 @@ class TerminalSurfaces:
             h = primitive.half_extents()
             self.edge = np.maximum(h[self.in_plane] - params.edge_margin, 0.0)
 
+    def project_with_normals(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``project(p)`` and the surface normals there, sharing the norms."""
+        prim = self.primitive
+        q = p.copy()
+        if isinstance(prim, Cylinder):
+            n = p.copy()
+            n[:, 2] = 0.0
+            n /= np.maximum(row_norms(n), 1e-12)[:, None]
+            q[:, :2] = self.R[:, None] * n[:, :2]
+        elif isinstance(prim, Sphere):
+            n = p / np.maximum(row_norms(p), 1e-12)[:, None]
+            q = self.R[:, None] * n
+        else:
+            n = np.zeros_like(p)
+            n[:, self.axis] = self.side
+            q[:, self.axis] = self.side * self.R
+        return q, n
+
     def project(self, p: np.ndarray) -> np.ndarray:
         prim = self.primitive
         q = p.copy()
@@ -306,8 +324,8 @@ class VirtualInterface(LeafSystem):
         dv = h * (F_T - h * k_tot[:, None] * v_T) / m_eff[:, None]
         s = self.surfaces
         v_new = s.tangent(p_T, v_T + dv)
-        p_new = s.project(p_T + h * v_new)
-        v_new = s.tangent(p_new, v_new)
+        p_new, n = s.project_with_normals(p_T + h * v_new)
+        v_new -= np.einsum("ij,ij->i", v_new, n)[:, None] * n
         state.get_mutable_vector(0).SetFromVector(
             np.concatenate([p_new.ravel(), v_new.ravel()])
         )

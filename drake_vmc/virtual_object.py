@@ -17,6 +17,7 @@ from drake_vmc.hand_points import HAND_POINTS, HandPoint, PointKinematics
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
 
 _EPS = 1e-12
+_AXES = np.eye(3)
 
 
 def row_norms(z: np.ndarray) -> np.ndarray:
@@ -81,16 +82,17 @@ def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
         # |z| = φ + t with φ the box's signed distance, along ∇φ: on a large
         # face |z| is the per-axis distance from the mid-plane, at an edge
         # or corner the Euclidean distance from it plus t; continuous.
-        h = primitive.half_extents()
-        q = np.abs(p) - h
+        q = np.abs(p) - primitive.half_extents()
         q_out = np.maximum(q, 0.0)
         d_out = row_norms(q_out)
-        outside = d_out > 0
-        g = np.zeros_like(p)
-        g[outside] = np.sign(p[outside]) * q_out[outside] / d_out[outside, None]
-        k = np.argmax(q, axis=1)
-        rows = np.flatnonzero(~outside)
-        g[rows, k[rows]] = np.where(p[rows, k[rows]] >= 0, 1.0, -1.0)
+        # Outside: ∇φ = q_out/|q_out|; inside: the normal of the nearest face
+        # (the axis of the largest q). Both with the point's octant signs.
+        g = np.where(
+            (d_out > 0)[:, None],
+            q_out / np.maximum(d_out, _EPS)[:, None],
+            _AXES[np.argmax(q, axis=1)],
+        )
+        g *= np.where(p >= 0, 1.0, -1.0)
         phi = d_out + np.minimum(q.max(axis=1), 0.0)
         return g * (phi + primitive.half_thickness)[:, None]
     raise TypeError(f"unsupported primitive {type(primitive).__name__}")
@@ -140,6 +142,7 @@ class VirtualObject(LeafSystem):
         self._params = params
         self._nv = nv
         self.z_rest = rest_lengths(primitive, HAND_POINTS, params.squeeze_depth)
+        self._reach = params.gamma * self.z_rest
         self._kin_port = self.DeclareAbstractInputPort(
             "point_kinematics",
             AbstractValue.Make(PointKinematics.Empty(nv)),
@@ -156,30 +159,46 @@ class VirtualObject(LeafSystem):
     def get_generalized_force_output_port(self):
         return self._force_port
 
+    def _box_lower_bound(self, p: np.ndarray) -> np.ndarray:
+        """A lower bound of the box's |z| per point: its signed distance is at
+        least the largest per-axis excess over the half extents."""
+        prim = self._primitive
+        return (np.abs(p) - prim.half_extents()).max(axis=1) + prim.half_thickness
+
     def _calc_force(self, context: Context, output):
         kin = self._kin_port.Eval(context)
         prm, nv = self._params, self._nv
-        z = core_vector(self._primitive, kin.p)
-        r = row_norms(z)
         # Only points inside the inflated primitive (γ z_rest) carry force.
-        act = np.flatnonzero(r < prm.gamma * self.z_rest)
+        # For the box, screen with a cheap lower bound of |z| first (its
+        # exact z costs a dozen array operations).
+        p = kin.p
+        cand = None
+        if isinstance(self._primitive, FlatBox):
+            cand = np.flatnonzero(self._box_lower_bound(p) < self._reach)
+            p = p[cand]
+        z = core_vector(self._primitive, p)
+        r = row_norms(z)
+        inside = np.flatnonzero(
+            r < (self._reach if cand is None else self._reach[cand])
+        )
+        act = inside if cand is None else cand[inside]
         if act.size == 0:
             output.set_value(GeneralizedForce.Zero(nv))
             return
-        z, r, z_rest = z[act], r[act], self.z_rest[act]
+        z, r, z_rest = z[inside], r[inside], self.z_rest[act]
         # Eq. (2) spring and Eq. (3) damper on the active points.
         F_s = relu_spring_force(z, z_rest, prm.k_s)
         c = relu_damping(r, z_rest, prm.c_max, prm.gamma)
         F = F_s - c[:, None] * kin.v[act]
-        n = z / np.maximum(r, _EPS)[:, None]
         J = kin.J[act]
         Jf = J.reshape(-1, nv)
-        f = Jf.T @ F.ravel()
-        D = (Jf.T * np.repeat(c, 3)) @ Jf
-        # Stiffness along the spring's direction only (the ReLU is radial).
-        k = prm.k_s * (r < z_rest)
-        Jn = np.einsum("pi,pij->pj", n, J) * np.sqrt(k)[:, None]
-        output.set_value(GeneralizedForce(f, D, Jn.T @ Jn))
+        f = F.reshape(-1) @ Jf
+        cJ = Jf * np.repeat(c, 3)[:, None]
+        # Stiffness along the spring's direction only (the ReLU is radial):
+        # rows n·J of the compressed springs, scaled by sqrt(k_s) / |z|.
+        w = np.where(r < z_rest, np.sqrt(prm.k_s) / np.maximum(r, _EPS), 0.0)
+        Jn = np.einsum("pi,pij->pj", z * w[:, None], J)
+        output.set_value(GeneralizedForce(f, Jf.T @ cJ, Jn.T @ Jn))
 
     def CalcPotentialEnergy(self, context: Context) -> float:
         """Σ ½ k_s max(z_rest − |z|, 0)² (J)."""

@@ -63,6 +63,33 @@ def _open_hand(plan):
     return dataclasses.replace(plan, q_trajectory=traj, q_final=q0)
 
 
+@pytest.mark.parametrize("g", list(MIDDLE))
+def test_outcome_matches_four_times_finer_step(plans, outcomes, g):
+    """The default step is not what decides a verdict: at a 4x finer step the
+    trial ends the same way, its slip within 1 mm and its tilt within 2°."""
+    cfg = ValidationConfig()
+    fine = validate_grasp(
+        plans[g], config=dataclasses.replace(cfg, time_step=cfg.time_step / 4)
+    )
+    out = outcomes[g]
+    print(
+        f"\n{g}: slip {out.slip * 1e3:.2f} / {fine.slip * 1e3:.2f} mm, tilt "
+        f"{out.tilt_deg:.1f} / {fine.tilt_deg:.1f} deg (default / 4x finer)"
+    )
+    assert (out.success, out.reason) == (fine.success, fine.reason)
+    assert abs(out.slip - fine.slip) < 1e-3
+    assert abs(out.tilt_deg - fine.tilt_deg) < 2.0
+
+
+def test_thin_cylinder_holds_at_the_default_step():
+    """The step choice's limit case: at 20 ms this 1.5 cm cylinder pops out of
+    the closing hand (ValidationConfig.time_step); at the default it holds
+    as at 3.75 ms."""
+    out = validate_grasp(plan_grasp(Cylinder(radius=0.015, length=0.12)))
+    assert out.success, out.reason
+    assert out.slip < 1e-3
+
+
 def test_open_hand_drops_the_object(plans):
     out = validate_grasp(_open_hand(plans["medium_wrap"]))
     print(f"\nopen hand: {out.to_dict()}")
@@ -242,7 +269,7 @@ def test_approach_pose_is_collision_free(plans, g):
 
 
 @pytest.mark.parametrize("radius", [0.02, 0.045])
-@pytest.mark.parametrize("time_step", [0.01, 0.0025])
+@pytest.mark.parametrize("time_step", [0.015, 0.00375])
 def test_ball_rests_on_its_cradle(radius, time_step):
     """With the hand away, a ball stays on its cradle (it would roll off a
     flat post, or a coarse-meshed ball off anything)."""

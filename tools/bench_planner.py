@@ -3,7 +3,7 @@
     .venv/bin/python tools/bench_planner.py [--repeats 5]
 
 Prints, per grasp type at its middle planning size (median of --repeats
-runs, one core): the closure phase (dynamic, 10 ms steps) as virtual s per
+runs, one core): the closure phase (dynamic, PlannerConfig.time_step) as virtual s per
 wall s, the settling phase (quasi-static, 1 s steps), the whole plan's wall
 time, and the per-step cost of each system of the diagram.
 """
@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 from pydrake.systems.analysis import Simulator  # noqa: E402
 
-from drake_vmc.planner import MakeGraspPlanner, plan_grasp  # noqa: E402
+from drake_vmc.planner import MakeGraspPlanner, PlannerConfig, plan_grasp  # noqa: E402
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere  # noqa: E402
 
 CASES = {
@@ -66,7 +66,8 @@ def breakdown(prim) -> dict[str, float]:
     t0 = sim.get_context().get_time()
     t = time.perf_counter()
     sim.AdvanceTo(t0 + 1.0)
-    out["whole diagram step"] = (time.perf_counter() - t) / 100 * 1e6
+    steps = round(1.0 / PlannerConfig().time_step)
+    out["whole diagram step"] = (time.perf_counter() - t) / steps * 1e6
     return out
 
 
@@ -107,7 +108,10 @@ def main(argv=None) -> int:
             f"{r['rt']:6.1f}x {r['settle_s']:7.0f}s {r['settle_wall']:5.2f}s "
             f"{r['total_wall']:8.2f}s  {str(r['converged']):<9}  {r['identical']}"
         )
-    print("\nper-step cost (µs), medium wrap at t = 2 s of its closure")
+    print(
+        f"\nper-step cost (µs, {PlannerConfig().time_step * 1e3:g} ms step), "
+        "medium wrap at t = 2 s of its closure"
+    )
     for name, us in breakdown(CASES["medium_wrap"]).items():
         print(f"  {name:<32} {us:7.1f}")
     return 0
