@@ -90,6 +90,30 @@ def test_thin_cylinder_holds_at_the_default_step():
     assert out.slip < 1e-3
 
 
+def test_diverging_simulation_is_a_failed_outcome(plans):
+    """A trial whose physics fails (here a NaN force pushed on the object)
+    is recorded as failed with the simulator's message, not raised."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+    from pydrake.systems.primitives import ConstantValueSource
+
+    def push_nan(builder, plant, scene_graph):
+        f = ExternallyAppliedSpatialForce()
+        f.body_index = plant.GetBodyByName("object").index()
+        f.F_Bq_W = SpatialForce(np.zeros(3), np.full(3, np.nan))
+        src = builder.AddSystem(ConstantValueSource(AbstractValue.Make([f])))
+        builder.Connect(
+            src.get_output_port(), plant.get_applied_spatial_force_input_port()
+        )
+
+    out = validate_grasp(plans["lateral_pinch"], extend=push_nan)
+    assert (out.success, out.reason) == (False, "diverged")
+    assert "NaN" in out.detail
+    assert out.to_dict()["slip_m"] is None
+    json.dumps(out.to_dict(), allow_nan=False)
+
+
 def test_open_hand_drops_the_object(plans):
     out = validate_grasp(_open_hand(plans["medium_wrap"]))
     print(f"\nopen hand: {out.to_dict()}")
