@@ -184,10 +184,12 @@ class GraspParams:
                 spread_stiffness=1e-3,
                 terminal_damping=0.0,
             )
-        # Lateral pinch. Preshape all zero: the reference's THJ4 = 1.2 points
-        # the thumb down past the box, and swinging up it strikes a supported
-        # box from below (seen in validation); from 0 the thumb starts beside
-        # the outer face and the plan ends in the same grasp.
+        # Lateral pinch. Preshape THJ2 = -0.2, the rest 0: the reference's
+        # THJ4 = 1.2 points the thumb down past the box, and swinging up it
+        # strikes a supported box from below (seen in validation); from 0 the
+        # thumb starts beside the outer face, but its tip is 1.3 mm inside a
+        # 4 cm box; bent back 0.2 rad it clears every planning size, and the
+        # plans end in the same grasps (thumb joints within 0.01 rad).
         return cls(
             k_s=5.0,
             c_max=5.0,
@@ -203,7 +205,7 @@ class GraspParams:
             corner_damping=0.05,
             terminal_damping=0.05,
             anchor_spring=0.01,
-            preshape={},
+            preshape={"rh_THJ2": -0.2},
         )
 
     @classmethod

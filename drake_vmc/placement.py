@@ -10,8 +10,8 @@ primitive's size rather than hard-coded:
   axis line and to the thumb's axis line at the preshape (the cylinder sits
   in the V between index and opposed thumb, ``clearance`` off both axes),
   but no lower than ``KNUCKLE_DROP`` below the index knuckle;
-- power sphere: centre at (0, −R − 0.021, 0.33) in H, i.e. on the palm face
-  below the knuckles;
+- power sphere: centre at (0, −R − SPHERE_PALM_OFFSET, 0.33) in H, i.e. on
+  the palm face below the knuckles;
 - lateral pinch: thin axis along H's x, the inner face 1 mm beyond the
   index finger's radial side: centre (0.042 + t, −0.03, z) with
   z = max(0.37, 0.335 + half-height) so that the box clears the palm.
@@ -37,6 +37,12 @@ CYLINDER_CLEARANCE = 0.015
 # index knuckle, so that small cylinders lie under the proximal phalanges
 # instead of deep in the V between thumb and palm.
 KNUCKLE_DROP = 0.01
+# m; the reference put the sphere's centre R + 0.021 off the hand's y = 0
+# plane. Our palm box's front face is at y = −0.022 and its top edge just
+# below the sphere's centre height, so that rule started every power-sphere
+# trial with the ball 0.5–0.8 mm inside the palm edge (an approach that
+# would strike the ball); 0.023 leaves ~1 mm.
+SPHERE_PALM_OFFSET = 0.023
 
 
 def preshape_vector(params: GraspParams) -> np.ndarray:
@@ -89,7 +95,7 @@ def default_X_OH(
     if grasp_type is GraspType.POWER_SPHERE:
         if not isinstance(primitive, Sphere):
             raise ValueError("power_sphere placement needs a Sphere primitive")
-        return RigidTransform([0.0, primitive.radius + 0.021, -0.33])
+        return RigidTransform([0.0, primitive.radius + SPHERE_PALM_OFFSET, -0.33])
     if not isinstance(primitive, FlatBox):
         raise ValueError("lateral_pinch placement needs a FlatBox primitive")
     k = primitive.thin_axis

@@ -108,11 +108,12 @@ class ValidationConfig:
     arm's bodies only).
     """
 
-    # Discrete time step (s), in (0, 0.02]. 15 ms (a choice): on the
-    # planning sizes the verdicts match 3.75 ms steps, slip within 0.25 mm
-    # and tilt within 1.4° (tools/bench_validation.py, tests); at 20 ms a
-    # 1.5 cm cylinder pops out of the closing hand, at 10 ms a trial costs
-    # 1.5x as much.
+    # Discrete time step (s), in (0, 0.02]. 15 ms (a choice): on the nine
+    # planning sizes the verdicts match 3.75 ms steps (seven held, the 4.5 cm
+    # ball and the 4 cm box dropped), slips of the held within 0.2 mm, tilts
+    # within 1° (tools/bench_validation.py, tests); at 20 ms a 1 cm box
+    # slipped 1.7 mm against 0.4 mm at 5 ms and a 4 cm box's trial diverged;
+    # at 10 ms a trial costs 1.5x as much.
     time_step: float = 0.015
     # Finger / thumb joint PD gains (N·m/rad, N·m·s/rad), > 0.
     finger_kp: float = 2.0
@@ -486,12 +487,13 @@ def MakeValidationStation(
     X_WO = X_WP @ X_PO
     # The real object is where X_PO puts it, resting on a support that
     # meets its lowest point (so a vertical offset raises or lowers the
-    # support), 0.5 mm into it: a face lying exactly on compliant geometry
-    # at t = 0 aborts Drake.
+    # support), 20 µm into it: a face lying exactly on compliant geometry
+    # at t = 0 aborts Drake, and 0.5 mm into it (the first choice) pushed a
+    # 1 cm thin box up with ~90 N at t = 0 and toppled it off its pedestal.
     lowest = _lowest_point(shape, X_WO.rotation())
     p = X_WO.translation().copy()
     support_top = p[2] - lowest
-    p[2] -= 5e-4
+    p[2] -= 2e-5
     X_WO = RigidTransform(X_WO.rotation(), p)
 
     builder = DiagramBuilder()
@@ -672,8 +674,8 @@ def solve_arm_ik(
     X_WH: RigidTransform,
     q_seed: np.ndarray | None = None,
     *,
-    position_tolerance: float = 1e-3,
-    angle_tolerance: float = 2e-3,
+    position_tolerance: float = 1e-4,
+    angle_tolerance: float = 2e-4,
 ) -> np.ndarray:
     """UR10e joint positions that put the hand base at X_WH (Drake IK),
     with the upper arm above the base plane and close to the seed (the

@@ -81,11 +81,15 @@ def test_outcome_matches_four_times_finer_step(plans, outcomes, g):
     assert abs(out.tilt_deg - fine.tilt_deg) < 2.0
 
 
-def test_thin_cylinder_holds_at_the_default_step():
-    """The step choice's limit case: at 20 ms this 1.5 cm cylinder pops out of
-    the closing hand (ValidationConfig.time_step); at the default it holds
-    as at 3.75 ms."""
-    out = validate_grasp(plan_grasp(Cylinder(radius=0.015, length=0.12)))
+@pytest.mark.parametrize(
+    "prim",
+    [Cylinder(radius=0.015, length=0.12), FlatBox(size=(0.01, 0.075, 0.075))],
+    ids=["cylinder_1.5cm", "box_1cm"],
+)
+def test_smallest_planning_sizes_hold(prim):
+    """The light ends of the planning range (34 g, 22 g): a 1.5 cm cylinder
+    and a 1 cm box are lifted and held, as at 4x finer steps."""
+    out = validate_grasp(plan_grasp(prim))
     assert out.success, out.reason
     assert out.slip < 1e-3
 
@@ -292,18 +296,67 @@ def test_approach_pose_is_collision_free(plans, g):
     assert not robot
 
 
-@pytest.mark.parametrize("radius", [0.02, 0.045])
+PLANNING_SIZES = [
+    Cylinder(radius=0.015, length=0.12),
+    Cylinder(radius=0.025, length=0.12),
+    Cylinder(radius=0.035, length=0.12),
+    Sphere(radius=0.03),
+    Sphere(radius=0.0375),
+    Sphere(radius=0.045),
+    FlatBox(size=(0.01, 0.075, 0.075)),
+    FlatBox(size=(0.025, 0.075, 0.075)),
+    FlatBox(size=(0.04, 0.075, 0.075)),
+]
+
+
+PLANNING_IDS = [
+    f"{type(p).__name__}_{getattr(p, 'radius', None) or min(p.size) / 2}"
+    for p in PLANNING_SIZES
+]
+
+
+@pytest.mark.parametrize("prim", PLANNING_SIZES, ids=PLANNING_IDS)
+def test_hand_clears_the_object_at_the_approach_pose(prim):
+    """On every planning size the hand at its approach pose (preshape, arm
+    by IK to 0.1 mm) does not touch the object it is about to grasp (the
+    reference's sphere placement put the ball 0.5-0.8 mm into our palm; the
+    pinch's all-zero preshape put the thumb into a 4 cm box)."""
+    from drake_vmc.validation import _approach_overlap, solve_arm_ik
+
+    plan = plan_grasp(prim)
+    diagram, scene = MakeValidationStation(plan)
+    ctx = diagram.CreateDefaultContext()
+    plant = scene.plant
+    pctx = plant.GetMyMutableContextFromRoot(ctx)
+    plant.SetPositions(pctx, scene.arm, solve_arm_ik(plant, scene.arm, scene.X_WH))
+    q0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
+    plant.SetPositions(pctx, scene.hand, plan.coupled_reference(q0))
+    plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
+    assert _approach_overlap(plant, scene, pctx) == 0.0
+
+
+@pytest.mark.parametrize(
+    ("prim", "sag", "turn_deg"),
+    [
+        (Sphere(radius=0.02), 5e-3, 180.0),
+        (Sphere(radius=0.045), 5e-3, 180.0),
+        (FlatBox(size=(0.01, 0.075, 0.075)), 1e-3, 1.0),
+    ],
+    ids=["ball_2cm", "ball_4.5cm", "box_1cm"],
+)
 @pytest.mark.parametrize("time_step", [0.015, 0.00375])
-def test_ball_rests_on_its_cradle(radius, time_step):
-    """With the hand away, a ball stays on its cradle (it would roll off a
-    flat post, or a coarse-meshed ball off anything)."""
+def test_object_stays_on_its_support(prim, sag, turn_deg, time_step):
+    """With the hand away, the object stays where it was put: a ball on its
+    cradle, sinking 1-2.5 mm into it (it would roll off a flat post, or a
+    coarse-meshed ball off anything), a 1 cm box standing upright on its
+    narrow pedestal (it toppled when it started 0.5 mm into it)."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
     from drake_vmc.validation import solve_arm_ik
 
-    plan = plan_grasp(Sphere(radius=radius))
+    plan = plan_grasp(prim)
     station, scene = MakeValidationStation(
         plan, config=ValidationConfig(time_step=time_step)
     )
@@ -321,4 +374,6 @@ def test_ball_rests_on_its_cradle(radius, time_step):
     scene.plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
     sim.AdvanceTo(2.0)
     X = scene.plant.EvalBodyPoseInWorld(pctx, scene.object_body)
-    assert np.linalg.norm(X.translation() - scene.X_WO0.translation()) < 5e-3
+    assert np.linalg.norm(X.translation() - scene.X_WO0.translation()) < sag
+    R = X.rotation().inverse() @ scene.X_WO0.rotation()
+    assert np.degrees(R.ToAngleAxis().angle()) < turn_deg
