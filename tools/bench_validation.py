@@ -6,6 +6,7 @@ Per grasp type at its middle planning size (object = primitive): wall time of
 the plan, of the validation trial (settle on the support, close, lift 10 cm,
 hold 5 s) and the real-time factor, median of --repeats; then the same trial
 at a 4x finer time step, to show the outcome (success, slip) is the same.
+``--all-sizes`` runs that comparison on all nine planning sizes (~1 min).
 """
 
 import argparse
@@ -25,16 +26,34 @@ CASES = {
     "power_sphere": Sphere(radius=0.0375),
     "lateral_pinch": FlatBox(size=(0.025, 0.075, 0.075)),
 }
+# The planning sizes of the published experiments (DESIGN.md, E1).
+ALL_SIZES = {
+    **{
+        f"cylinder r={r * 100:g} cm": Cylinder(radius=r, length=0.12)
+        for r in (0.015, 0.025, 0.035)
+    },
+    **{f"sphere R={r * 100:g} cm": Sphere(radius=r) for r in (0.03, 0.0375, 0.045)},
+    **{
+        f"box t={t * 100:g} cm": FlatBox(size=(2 * t, 0.075, 0.075))
+        for t in (0.005, 0.0125, 0.02)
+    },
+}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument(
+        "--all-sizes",
+        action="store_true",
+        help="compare with the 4x finer step on all nine planning sizes",
+    )
     args = ap.parse_args(argv)
     cfg = ValidationConfig()
     fine = dataclasses.replace(cfg, time_step=cfg.time_step / 4)
     rows = []
-    for g, prim in CASES.items():
+    cases = ALL_SIZES if args.all_sizes else CASES
+    for g, prim in cases.items():
         plan = plan_grasp(prim)
         outs = [validate_grasp(plan, config=cfg) for _ in range(args.repeats)]
         ref = validate_grasp(plan, config=fine)
@@ -46,21 +65,22 @@ def main(argv=None) -> int:
         f"{cfg.time_step * 1e3:.0f} ms (target: <= 2 s wall per trial)"
     )
     print(
-        f"{'grasp':<14} {'plan wall':>9} {'trial wall':>10} {'x real':>7} "
+        f"{'case':<18} {'plan wall':>9} {'trial wall':>10} {'x real':>7} "
         f"{'plan+trial':>10}"
     )
     for g, pw, w, rt, _, _ in rows:
-        print(f"{g:<14} {pw:8.2f}s {w:9.2f}s {rt:6.1f}x {pw + w:9.2f}s")
+        print(f"{g:<18} {pw:8.2f}s {w:9.2f}s {rt:6.1f}x {pw + w:9.2f}s")
     print(f"\nsame outcome at a 4x finer step ({fine.time_step * 1e3:.1f} ms)?")
     print(
-        f"{'grasp':<14} {'success':>9} {'fine':>6} {'slip mm':>8} {'fine':>6} "
-        f"{'|Δslip| mm':>10} {'fine wall':>9}"
+        f"{'case':<18} {'reason':>16} {'fine':>16} {'slip mm':>8} {'fine':>6} "
+        f"{'|Δslip| mm':>10} {'|Δtilt|°':>8} {'fine wall':>9}"
     )
     for g, _, _, _, o, ref in rows:
+        dslip = abs(o.slip - ref.slip) * 1e3 if o.success else float("nan")
         print(
-            f"{g:<14} {str(o.success):>9} {str(ref.success):>6} "
-            f"{o.slip * 1e3:8.2f} {ref.slip * 1e3:6.2f} "
-            f"{abs(o.slip - ref.slip) * 1e3:10.2f} {ref.wall_time:8.2f}s"
+            f"{g:<18} {o.reason:>16} {ref.reason:>16} "
+            f"{o.slip * 1e3:8.2f} {ref.slip * 1e3:6.2f} {dslip:10.2f} "
+            f"{abs(o.tilt_deg - ref.tilt_deg):8.1f} {ref.wall_time:8.2f}s"
         )
     return 0
 
