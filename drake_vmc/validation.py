@@ -97,8 +97,14 @@ class ValidationConfig:
     Object material: a 3D-printed part (PLA at ~20 % infill): density 400
     kg/m³ unless ``object_mass`` is given, friction 0.6 against the pads'
     1.0 (Drake combines them to 0.75), compliant hydroelastic modulus 1e6 Pa
-    (stiffer than the 3e5 Pa finger pads; at 1e7 Pa a standing cylinder
-    toppled on its own at 10 ms steps). Hand control: joint PD as the
+    (stiffer than the 3e5 Pa finger pads). The modulus is a modelling
+    choice: a hydroelastic body's surface stiffness goes as modulus / size,
+    so large objects are the softer. At 1e7 Pa the 4.5 cm ball, which
+    creeps out of the hand at 1e6, holds, but a 1.5 cm cylinder squeezed by
+    the closing fingers pops out at 15 ms steps (not at 3.75 ms); at 3e6
+    Pa the 1.5 cm cylinder and the 1 cm box fail at 15 ms steps only. At
+    1e6 every planning size's verdict is the same at both steps. Hand
+    control: joint PD as the
     reference's MuJoCo twin (kp 2 N·m/rad for the fingers, within its
     1.2-2.5; 10 for the wrist; kd 0.1 / 0.5), computed implicitly by SAP.
     Finger torque limit 0.9 N·m, the limit of the capsule-hand calibration in
