@@ -106,17 +106,7 @@ class TerminalSurfaces:
         return q, n
 
     def project(self, p: np.ndarray) -> np.ndarray:
-        prim = self.primitive
-        q = p.copy()
-        if isinstance(prim, Cylinder):
-            rxy = row_norms(p[:, :2])
-            rxy = np.where(rxy < 1e-12, 1.0, rxy)
-            q[:, :2] *= (self.R / rxy)[:, None]
-        elif isinstance(prim, Sphere):
-            q *= (self.R / np.maximum(row_norms(p), 1e-12))[:, None]
-        else:
-            q[:, self.axis] = self.side * self.R
-        return q
+        return self.project_with_normals(p)[0]
 
     def normals(self, p: np.ndarray) -> np.ndarray:
         prim = self.primitive
