@@ -182,3 +182,20 @@ def make_primitive(kind: str, **kwargs) -> Primitive:
             f"primitive kind {kind!r} is not one of {', '.join(sorted(table))}"
         )
     return table[kind](**kwargs)
+
+
+def planning_primitives() -> dict[str, Primitive]:
+    """The primitive sizes the published experiments planned on (DESIGN.md
+    1.4, E1), by name: cylinders r = 1.5/2.5/3.5 cm (12 cm long), spheres
+    R = 3.0/3.75/4.5 cm, 7.5 cm flat boxes of half-thickness 0.5/1.25/2.0 cm."""
+    return {
+        "cylinder_1.5": Cylinder(radius=0.015, length=0.12),
+        "cylinder_2.5": Cylinder(radius=0.025, length=0.12),
+        "cylinder_3.5": Cylinder(radius=0.035, length=0.12),
+        "sphere_3.0": Sphere(radius=0.03),
+        "sphere_3.75": Sphere(radius=0.0375),
+        "sphere_4.5": Sphere(radius=0.045),
+        "box_0.5": FlatBox(size=(0.01, 0.075, 0.075)),
+        "box_1.25": FlatBox(size=(0.025, 0.075, 0.075)),
+        "box_2.0": FlatBox(size=(0.04, 0.075, 0.075)),
+    }

@@ -18,22 +18,12 @@ from drake_vmc.planner import (
     attractor_arrival_times,
     plan_grasp,
 )
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 
 FINGERS = ("ff", "mf", "rf", "lf")
 
 # The planning sizes of DESIGN.md 1.4 (E1).
-PLANNING = {
-    "cylinder_1.5": Cylinder(radius=0.015, length=0.12),
-    "cylinder_2.5": Cylinder(radius=0.025, length=0.12),
-    "cylinder_3.5": Cylinder(radius=0.035, length=0.12),
-    "sphere_3.0": Sphere(radius=0.03),
-    "sphere_3.75": Sphere(radius=0.0375),
-    "sphere_4.5": Sphere(radius=0.045),
-    "box_0.5": FlatBox(size=(0.01, 0.075, 0.075)),
-    "box_1.25": FlatBox(size=(0.025, 0.075, 0.075)),
-    "box_2.0": FlatBox(size=(0.04, 0.075, 0.075)),
-}
+PLANNING = planning_primitives()
 
 
 @pytest.fixture(scope="module")

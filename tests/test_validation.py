@@ -13,7 +13,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_vmc.models import HAND_JOINT_NAMES
 from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.validation import (
     MakeValidationStation,
     MeshObject,
@@ -88,7 +88,7 @@ def test_outcome_matches_four_times_finer_step(plans, outcomes, g):
 )
 def test_smallest_planning_sizes_hold(prim):
     """The light ends of the planning range (34 g, 22 g): a 1.5 cm cylinder
-    and a 1 cm box are lifted and held, as at 4x finer steps."""
+    and a 1 cm box are lifted and held."""
     out = validate_grasp(plan_grasp(prim))
     assert out.success, out.reason
     assert out.slip < 1e-3
@@ -296,26 +296,10 @@ def test_approach_pose_is_collision_free(plans, g):
     assert not robot
 
 
-PLANNING_SIZES = [
-    Cylinder(radius=0.015, length=0.12),
-    Cylinder(radius=0.025, length=0.12),
-    Cylinder(radius=0.035, length=0.12),
-    Sphere(radius=0.03),
-    Sphere(radius=0.0375),
-    Sphere(radius=0.045),
-    FlatBox(size=(0.01, 0.075, 0.075)),
-    FlatBox(size=(0.025, 0.075, 0.075)),
-    FlatBox(size=(0.04, 0.075, 0.075)),
-]
+PLANNING = planning_primitives()
 
 
-PLANNING_IDS = [
-    f"{type(p).__name__}_{getattr(p, 'radius', None) or min(p.size) / 2}"
-    for p in PLANNING_SIZES
-]
-
-
-@pytest.mark.parametrize("prim", PLANNING_SIZES, ids=PLANNING_IDS)
+@pytest.mark.parametrize("prim", list(PLANNING.values()), ids=list(PLANNING))
 def test_hand_clears_the_object_at_the_approach_pose(prim):
     """On every planning size the hand at its approach pose (preshape, arm
     by IK to 0.1 mm) does not touch the object it is about to grasp (the

@@ -18,25 +18,18 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from drake_vmc.planner import plan_grasp  # noqa: E402
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere  # noqa: E402
+from drake_vmc.primitives import (  # noqa: E402
+    Cylinder,
+    FlatBox,
+    Sphere,
+    planning_primitives,
+)
 from drake_vmc.validation import ValidationConfig, validate_grasp  # noqa: E402
 
 CASES = {
     "medium_wrap": Cylinder(radius=0.025, length=0.12),
     "power_sphere": Sphere(radius=0.0375),
     "lateral_pinch": FlatBox(size=(0.025, 0.075, 0.075)),
-}
-# The planning sizes of the published experiments (DESIGN.md, E1).
-ALL_SIZES = {
-    **{
-        f"cylinder r={r * 100:g} cm": Cylinder(radius=r, length=0.12)
-        for r in (0.015, 0.025, 0.035)
-    },
-    **{f"sphere R={r * 100:g} cm": Sphere(radius=r) for r in (0.03, 0.0375, 0.045)},
-    **{
-        f"box t={t * 100:g} cm": FlatBox(size=(2 * t, 0.075, 0.075))
-        for t in (0.005, 0.0125, 0.02)
-    },
 }
 
 
@@ -52,7 +45,7 @@ def main(argv=None) -> int:
     cfg = ValidationConfig()
     fine = dataclasses.replace(cfg, time_step=cfg.time_step / 4)
     rows = []
-    cases = ALL_SIZES if args.all_sizes else CASES
+    cases = planning_primitives() if args.all_sizes else CASES
     for g, prim in cases.items():
         plan = plan_grasp(prim)
         outs = [validate_grasp(plan, config=cfg) for _ in range(args.repeats)]
