@@ -1,7 +1,11 @@
-"""Validation of numeric configuration fields, with errors naming the field."""
+"""Validation of configuration: numeric fields and YAML files, with errors
+that name the field."""
+
+from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 
 def check_numeric_fields(obj, *, zero_ok=(), negative_ok=(), skip=()) -> None:
@@ -24,3 +28,52 @@ def check_numeric_fields(obj, *, zero_ok=(), negative_ok=(), skip=()) -> None:
         if v < 0 or (v == 0 and f.name not in zero_ok):
             bound = ">= 0" if f.name in zero_ok else "> 0"
             raise ValueError(f"{owner}.{f.name} must be {bound}, got {v!r}")
+
+
+def revalidate(obj):
+    """``obj`` rebuilt through its constructor, nested dataclasses first, so
+    that every ``__post_init__`` check runs. Drake's ``yaml_load_typed``
+    fills fields into a copy of its defaults without calling them."""
+    if not dataclasses.is_dataclass(obj) or isinstance(obj, type):
+        return obj
+    changes = {}
+    for f in dataclasses.fields(obj):
+        if not f.init:
+            continue
+        v = getattr(obj, f.name)
+        if dataclasses.is_dataclass(v) and not isinstance(v, type):
+            changes[f.name] = revalidate(v)
+    return dataclasses.replace(obj, **changes)
+
+
+def load_yaml_config(
+    schema: type,
+    path: str | Path | None = None,
+    *,
+    data: str | None = None,
+    child_name: str | None = None,
+    defaults=None,
+):
+    """``yaml_load_typed`` of ``schema`` from a file (or ``data``), then
+    every field check. Unknown fields, wrong types, NaN and out-of-range
+    values all raise ValueError naming the file and the field."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    where = f"{path}" if path is not None else "YAML data"
+    if path is not None and not Path(path).is_file():
+        raise ValueError(f"config file {path} does not exist")
+    kwargs = dict(schema=schema, child_name=child_name)
+    if defaults is not None:
+        kwargs["defaults"] = defaults
+    if path is not None:
+        kwargs["filename"] = str(path)
+    else:
+        kwargs["data"] = data
+    try:
+        loaded = yaml_load_typed(**kwargs)
+    except (RuntimeError, ValueError, TypeError, KeyError) as e:
+        raise ValueError(f"{where}: {schema.__name__}: {e}") from None
+    try:
+        return revalidate(loaded)
+    except (ValueError, TypeError) as e:
+        raise ValueError(f"{where}: {e}") from None

@@ -16,7 +16,7 @@ import numpy as np
 def _cmd_models(args: argparse.Namespace) -> int:
     from pydrake.multibody.plant import MultibodyPlant
 
-    from drake_vmc.models import HAND_JOINT_NAMES, UR10E_JOINT_NAMES, AddUr10eWithHand
+    from drake_vmc.robots import HAND_JOINT_NAMES, UR10E_JOINT_NAMES, AddUr10eWithHand
 
     plant = MultibodyPlant(time_step=0.001)
     arm, hand = AddUr10eWithHand(plant)

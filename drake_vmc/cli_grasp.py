@@ -206,7 +206,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_vmc.meshcat_utils import get_meshcat, write_static_html
-    from drake_vmc.models import AddUr10eWithHand
+    from drake_vmc.robots import AddUr10eWithHand
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(

@@ -1,11 +1,14 @@
-"""Grasp types and the parameters of their virtual mechanisms (Table I)."""
+"""Grasp types, the primitive each is planned on, and the parameters of
+their virtual mechanisms (Table I)."""
 
+# No `from __future__ import annotations`: yaml_load_typed and
+# yaml_dump_typed read the field types, which must not be strings.
 import dataclasses
 import enum
 import math
 from pathlib import Path
 
-from drake_vmc.checks import check_numeric_fields
+from drake_vmc.checks import check_numeric_fields, load_yaml_config
 
 
 class GraspType(enum.Enum):
@@ -27,8 +30,36 @@ class GraspType(enum.Enum):
         raise ValueError(f"grasp_type {value!r} is not one of: {allowed}")
 
 
-def _field(default, **kw):
-    return dataclasses.field(default=default, **kw)
+# The one pairing table (DESIGN.md 1.1): primitive kind -> its grasp type.
+GRASP_FOR_PRIMITIVE: dict[str, GraspType] = {
+    "cylinder": GraspType.MEDIUM_WRAP,
+    "sphere": GraspType.POWER_SPHERE,
+    "box": GraspType.LATERAL_PINCH,
+}
+PRIMITIVE_FOR_GRASP: dict[GraspType, str] = {
+    g: kind for kind, g in GRASP_FOR_PRIMITIVE.items()
+}
+
+
+def resolve_grasp_type(primitive, grasp_type: GraspType | str | None) -> GraspType:
+    """``grasp_type`` parsed, or the primitive's pairing when None; raises
+    ValueError when the grasp is not planned on that kind of primitive."""
+    kind = getattr(primitive, "kind", None)
+    if kind not in GRASP_FOR_PRIMITIVE:
+        raise ValueError(
+            "primitive must be a Cylinder, Sphere or FlatBox, got "
+            f"{type(primitive).__name__}"
+        )
+    if grasp_type is None or grasp_type == "":
+        return GRASP_FOR_PRIMITIVE[kind]
+    g = GraspType.parse(grasp_type)
+    if PRIMITIVE_FOR_GRASP[g] != kind:
+        names = {"cylinder": "Cylinder", "sphere": "Sphere", "box": "FlatBox"}
+        raise ValueError(
+            f"grasp_type {g.value} is planned on a "
+            f"{names[PRIMITIVE_FOR_GRASP[g]]}, not a {type(primitive).__name__}"
+        )
+    return g
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -132,7 +163,7 @@ class GraspParams:
                 f"GraspParams.spread_angle must be in [0, 0.35] rad, "
                 f"got {self.spread_angle!r}"
             )
-        from drake_vmc.models import HAND_JOINT_NAMES
+        from drake_vmc.robots import HAND_JOINT_NAMES
 
         for name, q in dict(self.preshape).items():
             if name not in HAND_JOINT_NAMES:
@@ -149,7 +180,7 @@ class GraspParams:
         return -self.d / math.log(0.2)
 
     @classmethod
-    def default(cls, grasp_type: "GraspType | str") -> "GraspParams":
+    def default(cls, grasp_type: GraspType | str) -> "GraspParams":
         """Table I of the published work plus the reference's extras."""
         g = GraspType.parse(grasp_type)
         if g is GraspType.MEDIUM_WRAP:
@@ -209,12 +240,18 @@ class GraspParams:
         )
 
     @classmethod
-    def load(cls, path: str | Path, *, child_name: str | None = None) -> "GraspParams":
-        """Loads from YAML; fields not given keep this class's defaults."""
-        from pydrake.common.yaml import yaml_load_typed
-
-        return yaml_load_typed(
-            schema=cls, filename=str(path), child_name=child_name, defaults=cls()
+    def load(
+        cls,
+        path: str | Path,
+        *,
+        child_name: str | None = None,
+        defaults: "GraspParams | None" = None,
+    ) -> "GraspParams":
+        """Loads from YAML; fields not given keep ``defaults`` (this class's
+        when None; pass ``GraspParams.default(g)`` for a grasp's Table I row).
+        Raises ValueError naming the file and the field on any problem."""
+        return load_yaml_config(
+            cls, path, child_name=child_name, defaults=defaults or cls()
         )
 
     def replace(self, **changes) -> "GraspParams":

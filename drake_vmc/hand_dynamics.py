@@ -4,13 +4,52 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.geometry import ProximityProperties, SceneGraph
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
+from drake_vmc.forces import GeneralizedForce
 from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.hand_points import HandPointKinematics, PointKinematics
-from drake_vmc.models import HAND_JOINT_NAMES
-from drake_vmc.virtual_object import GeneralizedForce
+from drake_vmc.objects import primitive_shape
+from drake_vmc.primitives import Primitive
+from drake_vmc.robots import HAND_JOINT_NAMES, AddShadowHand
+
+
+def make_virtual_hand_plant(
+    primitive: Primitive, X_PH: RigidTransform, scene_graph: SceneGraph | None = None
+) -> MultibodyPlant:
+    """The independent-J1/J2 hand welded at X_PH, with the primitive's shape
+    registered (anchored at P) for visualisation and penetration queries."""
+    plant = MultibodyPlant(0.0)
+    if scene_graph is not None:
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
+    AddShadowHand(plant, coupled=False, X_WH=X_PH, hydroelastic=False)
+    for i in range(plant.num_actuators()):
+        plant.get_mutable_joint_actuator(
+            JointActuatorIndex(i)
+        ).set_default_rotor_inertia(0.0)
+    if scene_graph is not None:
+        shape = primitive_shape(primitive)
+        plant.RegisterVisualGeometry(
+            plant.world_body(),
+            RigidTransform(),
+            shape,
+            "primitive",
+            np.array([0.9, 0.5, 0.1, 0.35]),
+        )
+        plant.RegisterCollisionGeometry(
+            plant.world_body(),
+            RigidTransform(),
+            shape,
+            "primitive",
+            ProximityProperties(),
+        )
+    plant.set_gravity_enabled(plant.GetModelInstanceByName("shadow_hand"), False)
+    plant.Finalize()
+    return plant
 
 
 def joint_springs(
@@ -39,6 +78,11 @@ def joint_springs(
             k[idx[f"rh_{f}J4"]] = params.spread_stiffness
             q_rest[idx[f"rh_{f}J4"]] = sign * params.spread_angle
     return k, q_rest
+
+
+# A virtual joint faster than this (rad/s) has diverged: the closure moves
+# at < 10 rad/s.
+MAX_JOINT_SPEED = 1e3
 
 
 class HandDynamics(LeafSystem):
@@ -72,7 +116,7 @@ class HandDynamics(LeafSystem):
     changing the equilibrium.
 
     M(q) and the point Jacobians come from ``plant`` (the independent-J1/J2
-    hand welded at X_OH in the primitive frame O, its rotor inertias zeroed:
+    hand welded at X_PH in the primitive frame P, its rotor inertias zeroed:
     the replica carries the link inertias only, as the reference did).
     ``hand_position_reference`` is q clamped to the joint limits.
     ``point_kinematics`` (a ``PointKinematics`` of HAND_POINTS) depends on
@@ -100,8 +144,6 @@ class HandDynamics(LeafSystem):
         self.q_upper = plant.GetPositionUpperLimits()
         self._k_joint, self._q_rest = joint_springs(grasp_type, params)
         self._diag_h = time_step * params.joint_damping + time_step**2 * self._k_joint
-        # The first time and quantity that diverged (None while healthy).
-        self.divergence: tuple[float, str] | None = None
         n = self._nq
         x0 = np.concatenate([np.asarray(q0, dtype=float), np.zeros(n)])
         self._state = self.DeclareDiscreteState(BasicVector(x0))
@@ -144,7 +186,7 @@ class HandDynamics(LeafSystem):
     def CalcPointKinematics(
         self, q: np.ndarray, v: np.ndarray | None = None
     ) -> PointKinematics:
-        """HAND_POINTS kinematics at (q, v), in the primitive frame O."""
+        """HAND_POINTS kinematics at (q, v), in the primitive frame P."""
         v = np.zeros(self._nq) if v is None else v
         return self._kin.CalcFromState(np.asarray(q, float), np.asarray(v, float))
 
@@ -189,19 +231,24 @@ class HandDynamics(LeafSystem):
             if np.array_equal(active, beyond):
                 break
             q_pred, active = q_new, beyond
-        self._commit(context, state, q_new, v_new)
+        state.get_mutable_vector(0).SetFromVector(np.concatenate([q_new, v_new]))
 
-    def _commit(self, context, state, q_new, v_new):
-        x_new = np.concatenate([q_new, v_new])
-        if not np.all(np.isfinite(x_new)) or np.abs(v_new).max() > 1e3:
-            if self.divergence is None:
-                bad = int(np.argmax(~np.isfinite(v_new) | (np.abs(v_new) > 1e3)))
-                self.divergence = (
-                    context.get_time(),
-                    f"velocity of {HAND_JOINT_NAMES[bad]} = {v_new[bad]:.3g} rad/s",
-                )
-            return  # freeze the last finite state; the planner reports it
-        state.get_mutable_vector(0).SetFromVector(x_new)
+    def DescribeDivergence(self, context: Context) -> str | None:
+        """What diverged in this system's state (a non-finite entry or a
+        joint faster than ``MAX_JOINT_SPEED``), or None while healthy. The
+        planner's Simulator monitor turns it into a failure status."""
+        x = context.get_discrete_state(0).get_value()
+        v = x[self._nq :]
+        if np.isfinite(x).all() and np.abs(v).max() <= MAX_JOINT_SPEED:
+            return None
+        bad = ~np.isfinite(x[: self._nq]) | ~np.isfinite(v)
+        bad |= np.abs(np.nan_to_num(v, nan=np.inf)) > MAX_JOINT_SPEED
+        k = int(np.argmax(bad))
+        q = x[: self._nq]
+        return (
+            f"virtual hand diverged at t = {context.get_time():.3f} s: velocity "
+            f"of {HAND_JOINT_NAMES[k]} = {v[k]:.3g} rad/s (q = {q[k]:.3g} rad)"
+        )
 
     def _calc_reference(self, context: Context, output):
         q = context.get_discrete_state(0).get_value()[: self._nq]

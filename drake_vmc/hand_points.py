@@ -20,7 +20,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import Context
 
-from drake_vmc.models import HAND_JOINT_NAMES
+from drake_vmc.robots import HAND_JOINT_NAMES
 
 FINGER_RADIUS = 0.009
 THUMB_RADIUS = 0.010

@@ -1,7 +1,8 @@
 """Default hand placement relative to the primitive, per grasp type.
 
-Frames: O the primitive, H the hand base (``rh_forearm``; the palm faces H's
-−y, the fingers point along H's +z, the thumb is on H's +x side). The rules
+Frames (the package key): P the primitive, H the hand base (``rh_forearm``;
+the palm faces H's −y, the fingers point along H's +z, the thumb is on H's
++x side). The rules
 follow the reference implementation (DESIGN.md 1.4), computed from the
 primitive's size rather than hard-coded:
 
@@ -24,8 +25,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.models import AddShadowHand
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.robots import HAND_JOINT_NAMES, AddShadowHand
 
 # m; the reference used r + 0.01. With our pad geometry the middle phalanges
 # of a small cylinder's wrap end 8 mm proud of the surface at 0.01, and
@@ -46,8 +47,7 @@ SPHERE_PALM_OFFSET = 0.023
 
 
 def preshape_vector(params: GraspParams) -> np.ndarray:
-    from drake_vmc.models import HAND_JOINT_NAMES
-
+    """The preshape as a 24-vector in Shadow order (unnamed joints at 0)."""
     q = np.zeros(len(HAND_JOINT_NAMES))
     for name, value in params.preshape.items():
         q[HAND_JOINT_NAMES.index(name)] = value
@@ -55,8 +55,9 @@ def preshape_vector(params: GraspParams) -> np.ndarray:
 
 
 def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
+    """p_HQ of the named frames' origins at joint positions q."""
     plant = MultibodyPlant(0.0)
-    AddShadowHand(plant, coupled=False, X_WA=RigidTransform())
+    AddShadowHand(plant, coupled=False, X_WH=RigidTransform(), hydroelastic=False)
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q)
@@ -65,7 +66,7 @@ def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
     }
 
 
-def default_X_OH(
+def default_X_PH(
     primitive: Primitive, grasp_type: GraspType, params: GraspParams
 ) -> RigidTransform:
     """The hand base pose in the primitive frame for ``grasp_type``."""
@@ -89,9 +90,9 @@ def default_X_OH(
             raise ValueError("thumb line parallel to the index line; change preshape")
         c_z = b[1] + (side * rho + d[1] * (c_y - b[0])) / d[0]
         c_z = max(c_z, k[1] - KNUCKLE_DROP)
-        p_HO = np.array([0.0, c_y, c_z])
-        R_HO = RotationMatrix(np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float))
-        return RigidTransform(R_HO, p_HO).inverse()
+        p_HP = np.array([0.0, c_y, c_z])
+        R_HP = RotationMatrix(np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float))
+        return RigidTransform(R_HP, p_HP).inverse()
     if grasp_type is GraspType.POWER_SPHERE:
         if not isinstance(primitive, Sphere):
             raise ValueError("power_sphere placement needs a Sphere primitive")
@@ -103,5 +104,5 @@ def default_X_OH(
     R[0, k] = R[1, (k + 1) % 3] = R[2, (k + 2) % 3] = 1.0
     h = primitive.half_extents()
     t = primitive.half_thickness
-    p_HO = np.array([0.042 + t, -0.03, max(0.37, 0.335 + h[(k + 2) % 3])])
-    return RigidTransform(RotationMatrix(R), p_HO).inverse()
+    p_HP = np.array([0.042 + t, -0.03, max(0.37, 0.335 + h[(k + 2) % 3])])
+    return RigidTransform(RotationMatrix(R), p_HP).inverse()

@@ -1,7 +1,9 @@
 """Shape primitives: the minimal object information a grasp is planned from.
 
-Frames: W world, O the primitive (its centre; a cylinder's axis is O's z axis;
-a flat box's edges are along O's x, y, z with ``size`` in that order).
+Frames (the package key): W world, P the primitive (its centre; a cylinder's
+axis is P's z axis; a flat box's edges are along P's x, y, z with ``size`` in
+that order). ``kind`` names the primitive in YAML, the CLI and the grasp
+pairing table (``drake_vmc.grasps.GRASP_FOR_PRIMITIVE``).
 """
 
 from __future__ import annotations
@@ -11,8 +13,6 @@ import math
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
-
-from drake_vmc.grasps import GraspType
 
 # Plausible sizes for a human-sized hand (m).
 MIN_SIZE = 0.005
@@ -35,7 +35,7 @@ def _check_length(owner: str, name: str, value, lo: float, hi: float) -> float:
     return v
 
 
-def as_rigid_transform(value, field: str = "X_WO") -> RigidTransform:
+def as_rigid_transform(value, field: str = "X_WP") -> RigidTransform:
     """A RigidTransform from a RigidTransform or a 4x4 homogeneous matrix.
 
     Raises ValueError naming ``field`` when the rotation is not orthonormal
@@ -68,16 +68,14 @@ def as_rigid_transform(value, field: str = "X_WO") -> RigidTransform:
 
 @dataclasses.dataclass(kw_only=True)
 class Cylinder:
-    """A cylinder of ``radius`` and ``length`` (m) about O's z axis."""
+    """A cylinder of ``radius`` and ``length`` (m) about P's z axis."""
 
     # Radius (m), in [0.005, 0.15].
     radius: float
     # Length along the axis (m), in [0.005, 0.40].
     length: float
     # Pose of the primitive in the world.
-    X_WO: RigidTransform = dataclasses.field(default_factory=RigidTransform)
-
-    default_grasp_type = GraspType.MEDIUM_WRAP
+    X_WP: RigidTransform = dataclasses.field(default_factory=RigidTransform)
 
     def __post_init__(self):
         self.radius = _check_length(
@@ -86,7 +84,7 @@ class Cylinder:
         self.length = _check_length(
             "Cylinder", "length", self.length, MIN_SIZE, MAX_LENGTH
         )
-        self.X_WO = as_rigid_transform(self.X_WO, "Cylinder.X_WO")
+        self.X_WP = as_rigid_transform(self.X_WP, "Cylinder.X_WP")
 
     @property
     def kind(self) -> str:
@@ -98,18 +96,16 @@ class Cylinder:
 
 @dataclasses.dataclass(kw_only=True)
 class Sphere:
-    """A sphere of ``radius`` (m) centred at O."""
+    """A sphere of ``radius`` (m) centred at P."""
 
     # Radius (m), in [0.005, 0.15].
     radius: float
     # Pose of the primitive in the world.
-    X_WO: RigidTransform = dataclasses.field(default_factory=RigidTransform)
-
-    default_grasp_type = GraspType.POWER_SPHERE
+    X_WP: RigidTransform = dataclasses.field(default_factory=RigidTransform)
 
     def __post_init__(self):
         self.radius = _check_length("Sphere", "radius", self.radius, MIN_SIZE, MAX_SIZE)
-        self.X_WO = as_rigid_transform(self.X_WO, "Sphere.X_WO")
+        self.X_WP = as_rigid_transform(self.X_WP, "Sphere.X_WP")
 
     @property
     def kind(self) -> str:
@@ -121,19 +117,17 @@ class Sphere:
 
 @dataclasses.dataclass(kw_only=True)
 class FlatBox:
-    """A box with full edge lengths ``size`` = (x, y, z) (m) along O's axes.
+    """A box with full edge lengths ``size`` = (x, y, z) (m) along P's axes.
 
     The smallest edge is the thickness; the two others must each be at least
     as long as it (ties are allowed: a cube is a "flat" box of aspect 1).
     """
 
-    # Full edge lengths (m) along O's x, y, z; thickness in [0.002, 0.15],
+    # Full edge lengths (m) along P's x, y, z; thickness in [0.002, 0.15],
     # the two long edges in [0.005, 0.40].
     size: tuple[float, float, float]
     # Pose of the primitive in the world.
-    X_WO: RigidTransform = dataclasses.field(default_factory=RigidTransform)
-
-    default_grasp_type = GraspType.LATERAL_PINCH
+    X_WP: RigidTransform = dataclasses.field(default_factory=RigidTransform)
 
     def __post_init__(self):
         try:
@@ -153,7 +147,7 @@ class FlatBox:
                 f"FlatBox.size thickness {min(vals):g} m exceeds {MAX_SIZE:g} m"
             )
         self.size = tuple(vals)
-        self.X_WO = as_rigid_transform(self.X_WO, "FlatBox.X_WO")
+        self.X_WP = as_rigid_transform(self.X_WP, "FlatBox.X_WP")
 
     @property
     def kind(self) -> str:

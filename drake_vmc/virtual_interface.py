@@ -21,6 +21,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
+from drake_vmc.forces import GeneralizedForce, row_norms
 from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.hand_points import (
     ATTRACTORS,
@@ -29,7 +30,7 @@ from drake_vmc.hand_points import (
     PointKinematics,
 )
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
-from drake_vmc.virtual_object import GeneralizedForce, rest_lengths, row_norms
+from drake_vmc.virtual_object import rest_lengths
 
 NF, NP = 5, 3
 
@@ -139,11 +140,11 @@ class VirtualInterface(LeafSystem):
         - terminal_positions
         - terminal_state
 
-    For attractor P (finger i, phalanx j) and its terminal T, with
-    z = p_T − p_P:
+    For attractor Q (finger i, phalanx j) and its terminal T, with
+    z = p_T − p_Q:
 
-    - Eq. (4) spring ``F_P = k_ij·z``;
-    - Eq. (5) damper ``F_P = c(|z|)·(v_T − v_P)``, ``c = c0 + c1·exp(−|z|/τ)``;
+    - Eq. (4) spring ``F_Q = k_ij·z``;
+    - Eq. (5) damper ``F_Q = c(|z|)·(v_T − v_Q)``, ``c = c0 + c1·exp(−|z|/τ)``;
 
     and the opposite force on T. Grasp-specific elements: an extra damper on
     the thumb middle phalanx (``thumb_middle_damping``, to the primitive);
@@ -152,7 +153,7 @@ class VirtualInterface(LeafSystem):
     kept ``edge_margin`` inside the edges by dead-zone springs; in the lateral
     pinch the index proximal and tip terminals are tied to opposite corners
     of the index face (``corner_stiffness``, ``corner_damping``) to maximise
-    the span. Terminal state: positions then velocities (3 each, in O),
+    the span. Terminal state: positions then velocities (3 each, in P),
     updated every ``time_step`` by a linearly implicit Euler step.
     """
 
@@ -275,13 +276,13 @@ class VirtualInterface(LeafSystem):
         z = p_T - kin.p[idx]
         c = interface_damping(row_norms(z), self._prm.c0, self._prm.c1, self._prm.d)
         # Eq. (4) spring and Eq. (5) damper: the force on each hand point.
-        F_P = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
-        value.set_value((kin, p_T, v_T, c, F_P))
+        F_Q = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
+        value.set_value((kin, p_T, v_T, c, F_Q))
 
-    def _terminal_forces(self, p_T, v_T, c, F_P):
+    def _terminal_forces(self, p_T, v_T, c, F_Q):
         """Forces on the terminals and their scalar (c, k) for the implicit step."""
         prm, prim = self._prm, self._prim
-        F_T = -F_P
+        F_T = -F_Q
         c_tot = c + self._corner_c
         k_tot = self.k + self._corner_k
         if self._corner_k.any():
@@ -306,8 +307,8 @@ class VirtualInterface(LeafSystem):
         return F_T, c_tot, k_tot
 
     def _update(self, context: Context, state):
-        _, p_T, v_T, c, F_P = self._terms.Eval(context)
-        F_T, c_tot, k_tot = self._terminal_forces(p_T, v_T, c, F_P)
+        _, p_T, v_T, c, F_Q = self._terms.Eval(context)
+        F_T, c_tot, k_tot = self._terminal_forces(p_T, v_T, c, F_Q)
         h, m = self._h, self._prm.terminal_mass
         # Linearly implicit Euler: (m + h c + h² k) Δv = h (F − h k v).
         m_eff = m + h * c_tot + h * h * k_tot

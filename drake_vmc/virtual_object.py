@@ -1,47 +1,22 @@
 """The virtual object: ReLU repulsive springs and dampers, Eqs. (2) and (3).
 
-All quantities are expressed in the primitive frame O, which is the world of
-the virtual mechanism (the virtual hand is welded at ``X_OH``).
+All quantities are expressed in the primitive frame P, which is the world of
+the virtual mechanism (the virtual hand is welded at ``X_PH``).
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import Context, LeafSystem
 
+from drake_vmc.forces import GeneralizedForce, row_norms
 from drake_vmc.grasps import GraspParams
 from drake_vmc.hand_points import HAND_POINTS, HandPoint, PointKinematics
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
 
 _EPS = 1e-12
 _AXES = np.eye(3)
-
-
-def row_norms(z: np.ndarray) -> np.ndarray:
-    """|z| of each row (np.linalg.norm costs ~3x more on these small arrays)."""
-    return np.sqrt(np.einsum("ij,ij->i", z, z))
-
-
-@dataclasses.dataclass
-class GeneralizedForce:
-    """A generalized force on the virtual hand with its linearisation.
-
-    ``f`` (nv,) is the force at the current state; ``D`` (nv, nv) is −∂f/∂v and
-    ``K`` (nv, nv) approximates −∂f/∂q (geometric terms omitted), both
-    symmetric positive semi-definite, for the linearly implicit step of
-    HandDynamics.
-    """
-
-    f: np.ndarray
-    D: np.ndarray
-    K: np.ndarray
-
-    @staticmethod
-    def Zero(nv: int) -> GeneralizedForce:
-        return GeneralizedForce(np.zeros(nv), np.zeros((nv, nv)), np.zeros((nv, nv)))
 
 
 def relu_spring_force(z: np.ndarray, z_rest, k_s: float) -> np.ndarray:
@@ -62,8 +37,8 @@ def relu_damping(r, z_rest, c_max: float, gamma: float):
     return c_max / (gamma * z_rest) * np.maximum(gamma * z_rest - np.asarray(r), 0.0)
 
 
-def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
-    """The vector z from the primitive's core to each point (rows of p_OP).
+def core_vector(primitive: Primitive, p_PQ: np.ndarray) -> np.ndarray:
+    """The vector z from the primitive's core to each point Q (rows of p_PQ).
 
     Cylinder: radial vector from the (infinite) axis. Sphere: vector from the
     centre. Flat box: ``|z| = φ + t`` along ∇φ, φ the box's signed distance
@@ -71,7 +46,7 @@ def core_vector(primitive: Primitive, p_OP: np.ndarray) -> np.ndarray:
     distance from the mid-plane beside the large faces, and the rest length
     is ``t + rho − squeeze_depth`` everywhere on the box.
     """
-    p = np.atleast_2d(p_OP)
+    p = np.atleast_2d(p_PQ)
     if isinstance(primitive, Cylinder):
         z = p.copy()
         z[:, 2] = 0.0
@@ -124,16 +99,16 @@ class VirtualObject(LeafSystem):
         output_ports:
         - generalized_force
 
-    For each repelled point P with core vector z (see ``core_vector``), rest
+    For each repelled point Q with core vector z (see ``core_vector``), rest
     length ``z_rest = surface + rho − squeeze_depth``:
 
     - Eq. (2) spring ``F_s = k_s·max(z_rest − |z|, 0)·z/|z|`` (outward);
     - Eq. (3) damper ``F_d = −c(|z|)·ż``, ``c = c_max/(γ z_rest)·max(γ z_rest −
       |z|, 0)``, acting from |z| < γ z_rest, i.e. just before the spring;
 
-    mapped to the hand by Eq. (1), ``u = Σ J_Pᵀ (F_s + F_d)``. The output is a
+    mapped to the hand by Eq. (1), ``u = Σ J_Qᵀ (F_s + F_d)``. The output is a
     ``GeneralizedForce`` carrying ``u`` and its damping/stiffness matrices.
-    ``point_kinematics`` is a ``PointKinematics`` of ``HAND_POINTS`` in O.
+    ``point_kinematics`` is a ``PointKinematics`` of ``HAND_POINTS`` in P.
     """
 
     def __init__(self, primitive: Primitive, params: GraspParams, nv: int = 24):

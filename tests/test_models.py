@@ -18,14 +18,14 @@ from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_vmc.models import (
+from drake_vmc.robots import (
     COUPLED_JOINTS,
     HAND_COUPLED_URL,
     HAND_JOINT_NAMES,
     HAND_URL,
     UR10E_JOINT_NAMES,
     UR10E_URL,
-    X_FA,
+    X_FH,
     AddShadowHand,
     AddUr10eWithHand,
     ConfigureParser,
@@ -74,7 +74,7 @@ def _hand_plant(coupled: bool, time_step: float = 0.001):
         ),
         builder,
     )
-    hand = AddShadowHand(plant, coupled=coupled, X_WA=RigidTransform())
+    hand = AddShadowHand(plant, coupled=coupled, X_WH=RigidTransform())
     return builder, plant, scene_graph, hand
 
 
@@ -178,7 +178,7 @@ def test_coupled_distal_joints_follow_under_random_torque():
 
 def test_open_hand_fingertips_match_shadow_urdf():
     plant = MultibodyPlant(0.0)
-    AddShadowHand(plant, coupled=False, X_WA=RigidTransform())
+    AddShadowHand(plant, coupled=False, X_WH=RigidTransform())
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     palm = plant.GetFrameByName("rh_palm")
@@ -281,11 +281,11 @@ def test_ur10e_forward_kinematics_matches_dh(seed):
     np.testing.assert_allclose(X_WF.translation(), T[:3, 3], atol=1e-3)
     np.testing.assert_allclose(X_WF.rotation().matrix(), T[:3, :3], atol=1e-6)
     # The hand's forearm ends on the flange with rpy (pi/2, pi, pi/2).
-    X_WA = plant.GetFrameByName("rh_forearm").CalcPoseInWorld(ctx)
-    X_FA_measured = X_WF.inverse() @ X_WA
-    assert X_FA_measured.IsNearlyEqualTo(X_FA, 1e-9)
+    X_WH = plant.GetFrameByName("rh_forearm").CalcPoseInWorld(ctx)
+    X_FH_measured = X_WF.inverse() @ X_WH
+    assert X_FH_measured.IsNearlyEqualTo(X_FH, 1e-9)
     R_ref = RollPitchYaw(np.pi / 2, np.pi, np.pi / 2).ToRotationMatrix().matrix()
-    np.testing.assert_allclose(X_FA_measured.rotation().matrix(), R_ref, atol=1e-9)
+    np.testing.assert_allclose(X_FH_measured.rotation().matrix(), R_ref, atol=1e-9)
 
 
 def test_ur10e_joints_and_actuators():
@@ -333,7 +333,7 @@ def test_hand_mass_matches_shadow_urdf():
     # its 1 g fingertip marker links.
     urdf_total = 3.0 + 0.1 + 0.3 + 4 * 0.008 + 4 * 0.059 + 0.030 + 0.091
     plant = MultibodyPlant(0.0)
-    hand = AddShadowHand(plant, coupled=False, X_WA=RigidTransform())
+    hand = AddShadowHand(plant, coupled=False, X_WH=RigidTransform())
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     total = plant.CalcTotalMass(ctx, [hand])

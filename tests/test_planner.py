@@ -10,7 +10,7 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.models import HAND_JOINT_NAMES
+from drake_vmc.robots import HAND_JOINT_NAMES
 from drake_vmc.planner import (
     MakeGraspPlanner,
     PlannerConfig,
@@ -70,10 +70,10 @@ def _limits():
     from pydrake.math import RigidTransform
     from pydrake.multibody.plant import MultibodyPlant
 
-    from drake_vmc.models import AddShadowHand
+    from drake_vmc.robots import AddShadowHand
 
     plant = MultibodyPlant(0.0)
-    AddShadowHand(plant, coupled=False, X_WA=RigidTransform(), hydroelastic=False)
+    AddShadowHand(plant, coupled=False, X_WH=RigidTransform(), hydroelastic=False)
     plant.Finalize()
     return plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
 
@@ -257,8 +257,8 @@ def test_bad_input():
         plan_grasp(cyl, "fist")
     with pytest.raises(ValueError, match="power_sphere is planned on a Sphere"):
         plan_grasp(cyl, "power_sphere")
-    with pytest.raises(ValueError, match="X_OH rotation is not orthonormal"):
-        plan_grasp(cyl, X_OH=np.diag([2.0, 1.0, 1.0, 1.0]))
+    with pytest.raises(ValueError, match="X_PH rotation is not orthonormal"):
+        plan_grasp(cyl, X_PH=np.diag([2.0, 1.0, 1.0, 1.0]))
     with pytest.raises(ValueError, match="PlannerConfig.time_step"):
         PlannerConfig(time_step=0.5)
     with pytest.raises(ValueError, match="primitive must be a Cylinder"):

@@ -28,14 +28,14 @@ def test_bad_sizes_name_the_field(factory, field, bad):
 def test_pose_must_be_a_rotation():
     M = np.eye(4)
     M[0, 0] = 1.2  # not orthonormal
-    with pytest.raises(ValueError, match="Sphere.X_WO.*orthonormal"):
-        Sphere(radius=0.03, X_WO=M)
+    with pytest.raises(ValueError, match="Sphere.X_WP.*orthonormal"):
+        Sphere(radius=0.03, X_WP=M)
     M = np.diag([1.0, 1.0, -1.0, 1.0])  # a reflection
-    with pytest.raises(ValueError, match="Cylinder.X_WO"):
-        Cylinder(radius=0.03, length=0.1, X_WO=M)
+    with pytest.raises(ValueError, match="Cylinder.X_WP"):
+        Cylinder(radius=0.03, length=0.1, X_WP=M)
     X = RigidTransform(RollPitchYaw(0.1, 0.2, 0.3), [0.1, 0, 0])
-    s = Sphere(radius=0.03, X_WO=X.GetAsMatrix4())
-    assert s.X_WO.IsNearlyEqualTo(X, 1e-12)
+    s = Sphere(radius=0.03, X_WP=X.GetAsMatrix4())
+    assert s.X_WP.IsNearlyEqualTo(X, 1e-12)
 
 
 def test_box_thin_axis_and_defaults():

@@ -11,7 +11,7 @@ import pytest
 from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.models import HAND_JOINT_NAMES
+from drake_vmc.robots import HAND_JOINT_NAMES
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.validation import (

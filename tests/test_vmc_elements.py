@@ -14,7 +14,7 @@ from drake_vmc.hand_points import (
     HandPointKinematics,
     PointKinematics,
 )
-from drake_vmc.models import AddShadowHand
+from drake_vmc.robots import AddShadowHand
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere
 from drake_vmc.virtual_interface import (
     VirtualInterface,
@@ -108,7 +108,7 @@ _X_SKEW = RigidTransform(RollPitchYaw(0.3, -0.2, 1.0), [0.05, 0.1, -0.3])
 
 def _plant(X=_X_SKEW):
     plant = MultibodyPlant(0.0)
-    AddShadowHand(plant, coupled=False, X_WA=X, hydroelastic=False)
+    AddShadowHand(plant, coupled=False, X_WH=X, hydroelastic=False)
     plant.Finalize()
     return plant
 

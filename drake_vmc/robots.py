@@ -1,14 +1,14 @@
-"""Where our robot models live and how to load them.
+"""Our robot models: where they live, how to load them, joint conventions.
 
-Frames used here:
-  W  world
-  F  the UR10e flange (``ur10e::flange``, DH tool frame)
-  A  the Shadow Hand forearm (``rh_forearm``), the hand's root frame
-  H  the palm (``rh_palm``)
+The models are the package ``drake_vmc.models`` (the repository's top-level
+``models/`` folder, shipped inside the wheel); ``ConfigureParser`` makes
+``package://drake_vmc/...`` resolve to it. Frames as in the package key
+(``drake_vmc``): W world, F the UR10e flange, H the hand base.
 """
 
 from __future__ import annotations
 
+import importlib.resources
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+MODELS_DIR = Path(str(importlib.resources.files("drake_vmc.models")))
 
 HAND_URL = "package://drake_vmc/shadow_hand/shadow_hand_right.urdf"
 HAND_COUPLED_URL = "package://drake_vmc/shadow_hand/shadow_hand_right_coupled.urdf"
@@ -56,6 +56,11 @@ COUPLED_JOINTS: tuple[tuple[str, str], ...] = tuple(
     (f"rh_{f}J1", f"rh_{f}J2") for f in ("FF", "MF", "RF", "LF")
 )
 
+_COUPLED_INDICES = tuple(
+    (HAND_JOINT_NAMES.index(j1), HAND_JOINT_NAMES.index(j2))
+    for j1, j2 in COUPLED_JOINTS
+)
+
 UR10E_JOINT_NAMES: tuple[str, ...] = (
     "shoulder_pan_joint",
     "shoulder_lift_joint",
@@ -65,16 +70,41 @@ UR10E_JOINT_NAMES: tuple[str, ...] = (
     "wrist_3_joint",
 )
 
-# Flange -> forearm as on the published setup: rpy (pi/2, pi, pi/2), no offset.
-X_FA = RigidTransform(RollPitchYaw(np.pi / 2, np.pi, np.pi / 2), np.zeros(3))
+# Flange -> hand base as on the published setup: rpy (pi/2, pi, pi/2), no
+# offset.
+X_FH = RigidTransform(RollPitchYaw(np.pi / 2, np.pi, np.pi / 2), np.zeros(3))
+
+
+def coupled_reference(q: np.ndarray) -> np.ndarray:
+    """The one coupling rule: references for the real hand, whose J1 and J2
+    are driven together, J1 = J2 = (J1 + J2)/2 (keeps the commanded
+    J0 = J1 + J2). ``q`` is a 24-vector in Shadow order; returns a copy."""
+    q = np.array(q, dtype=float)
+    for a, b in _COUPLED_INDICES:
+        q[a] = q[b] = 0.5 * (q[a] + q[b])
+    return q
+
+
+def coupled_reference_matrix(actuated_joints: list[str]) -> np.ndarray:
+    """(len(actuated_joints), 24): ``coupled_reference`` as a matrix whose
+    rows are the coupled hand's actuated joints (J2 carries the pair)."""
+    G = np.zeros((len(actuated_joints), len(HAND_JOINT_NAMES)))
+    pair = {j2: j1 for j1, j2 in COUPLED_JOINTS}
+    for row, name in enumerate(actuated_joints):
+        col = HAND_JOINT_NAMES.index(name)
+        if name in pair:
+            G[row, col] = G[row, HAND_JOINT_NAMES.index(pair[name])] = 0.5
+        else:
+            G[row, col] = 1.0
+    return G
 
 
 def ConfigureParser(parser: Parser) -> Parser:
     """Registers ``package://drake_vmc/...`` (our ``models/`` folder)."""
     if not (MODELS_DIR / "package.xml").exists():
         raise FileNotFoundError(
-            f"drake_vmc models not found at {MODELS_DIR}; install the project "
-            "from its source tree (pip install -e .)"
+            f"drake_vmc models not found at {MODELS_DIR}: the installation is "
+            "incomplete (reinstall drake_vmc)"
         )
     package_map = parser.package_map()
     if not package_map.Contains("drake_vmc"):
@@ -86,16 +116,17 @@ def AddShadowHand(
     plant: MultibodyPlant,
     *,
     coupled: bool,
-    X_WA: RigidTransform | None = None,
+    X_WH: RigidTransform | None = None,
     name: str = "shadow_hand",
     hydroelastic: bool = True,
 ) -> ModelInstanceIndex:
-    """Adds the right Shadow Hand and welds its forearm to the world at X_WA.
+    """Adds the right Shadow Hand and welds its base (``rh_forearm``) to the
+    world at X_WH.
 
     ``coupled=True`` loads the variant whose distal J1 mimics J2 (coupler
     constraints: needs a discrete-time plant); ``False`` the variant with 24
-    independent joints used for the virtual replica. Pass ``X_WA=None`` to
-    leave the forearm free (e.g. to weld it to an arm yourself).
+    independent joints used for the virtual replica. Pass ``X_WH=None`` to
+    leave the base free (e.g. to weld it to an arm yourself).
     ``hydroelastic=False`` drops the compliant-hydroelastic declarations (the
     geometry keeps point-contact properties): registering the pads' volume
     meshes costs ~60 ms, wasted on a plant that only does kinematics.
@@ -110,9 +141,9 @@ def AddShadowHand(
         (hand,) = parser.AddModelsFromString(text, "urdf")
     if name != "shadow_hand":
         plant.RenameModelInstance(hand, name)
-    if X_WA is not None:
+    if X_WH is not None:
         plant.WeldFrames(
-            plant.world_frame(), plant.GetFrameByName("rh_forearm", hand), X_WA
+            plant.world_frame(), plant.GetFrameByName("rh_forearm", hand), X_WH
         )
     return hand
 
@@ -132,7 +163,7 @@ def AddUr10eWithHand(
     plant.WeldFrames(
         plant.GetFrameByName("flange", arm),
         plant.GetFrameByName("rh_forearm", hand),
-        X_FA,
+        X_FH,
     )
     return arm, hand
 

@@ -1,0 +1,102 @@
+"""Arm inverse kinematics: UR10e joint positions that put the hand base at a
+pose (Drake ``InverseKinematics``).
+
+Frames (the package key): W world, H the hand base.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.solvers import Solve
+
+from drake_vmc.robots import UR10E_JOINT_NAMES, joint_position_indices
+
+# A nominal UR10e posture (elbow up, wrist down) that seeds and regularises
+# IK so that neighbouring poses get neighbouring solutions.
+Q_ARM_NOMINAL = np.array([0.0, -1.9, 2.0, -1.7, -1.57, 0.0])
+
+
+class UnreachableError(ValueError):
+    """No arm posture puts the hand at the requested pose."""
+
+
+def arm_seeds(p_WH: np.ndarray) -> list[np.ndarray]:
+    """IK seeds: the nominal posture turned towards the target, elbow up and
+    down, wrist either way."""
+    pan = float(np.arctan2(p_WH[1], p_WH[0]))
+    seeds = []
+    for lift, elbow in ((-1.9, 2.0), (-1.2, 1.6), (-2.4, 2.4), (-0.6, -1.6)):
+        for w1, w3 in ((-1.7, 0.0), (-1.7, np.pi / 2), (-0.2, -np.pi / 2)):
+            seeds.append(np.array([pan, lift, elbow, w1, -1.57, w3]))
+    return seeds
+
+
+def solve_arm_ik(
+    plant: MultibodyPlant,
+    arm: ModelInstanceIndex,
+    X_WH: RigidTransform,
+    q_seed: np.ndarray | None = None,
+    *,
+    position_tolerance: float = 1e-4,
+    angle_tolerance: float = 2e-4,
+) -> np.ndarray:
+    """UR10e joint positions that put the hand base at X_WH, with the upper
+    arm above the base plane and close to the seed (the previous posture
+    when given, so that a lift stays on the same branch).
+
+    Tries ``q_seed`` first, then a fixed set of postures turned towards the
+    target; raises UnreachableError (with the solver's result) when none
+    converges within tolerance. Tolerances 0.1 mm / 2e-4 rad: the solver
+    stops on the bounds, and looser ones left the hand up to 1.6 mm off.
+    """
+    idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
+    seeds = ([np.asarray(q_seed)] if q_seed is not None else []) + arm_seeds(
+        X_WH.translation()
+    )
+    last = None
+    for seed in seeds:
+        result, q = _solve_ik_once(
+            plant, idx, X_WH, seed, position_tolerance, angle_tolerance
+        )
+        if result.is_success():
+            return result.GetSolution(q)[idx]
+        last = result
+    p = X_WH.translation()
+    raise UnreachableError(
+        "the hand pose is unreachable for the UR10e: no IK solution puts "
+        f"the hand base at p_WH = {np.round(p, 3).tolist()} with the grasp's "
+        f"orientation and the upper arm above the floor ({len(seeds)} seeds; "
+        f"{last.get_solver_id().name()}: {last.get_solution_result()})"
+    )
+
+
+def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
+    ik = InverseKinematics(plant, with_joint_limits=True)
+    frame_H = plant.GetFrameByName("rh_forearm")
+    p = X_WH.translation()
+    tol = np.full(3, position_tolerance)
+    ik.AddPositionConstraint(
+        frame_H, np.zeros(3), plant.world_frame(), p - tol, p + tol
+    )
+    ik.AddOrientationConstraint(
+        frame_H, RotationMatrix(), plant.world_frame(), X_WH.rotation(), angle_tolerance
+    )
+    q = ik.q()
+    q0 = plant.GetPositions(plant.CreateDefaultContext())
+    q0[idx] = seed
+    prog = ik.get_mutable_prog()
+    # Only the arm moves: hold every other joint at its default.
+    for k in np.setdiff1d(np.arange(plant.num_positions()), idx):
+        prog.AddBoundingBoxConstraint(q0[k], q0[k], q[k])
+    # The arm stands on the floor: its upper arm must stay above the base
+    # plane (shoulder lift in [-pi, 0]); otherwise IK may return a posture
+    # that passes through the floor.
+    k_lift = idx[UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
+    prog.AddBoundingBoxConstraint(-np.pi, 0.0, q[k_lift])
+    prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q[idx])
+    prog.SetInitialGuess(q, q0)
+    return Solve(prog), q

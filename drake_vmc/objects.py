@@ -1,0 +1,178 @@
+"""Real objects: the Drake shapes of primitives and meshes, their volume,
+inertia, extents and hydroelastic resolution.
+
+Frames (the package key): W world, O the object (a primitive's centre; a
+mesh's file origin).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Box, Convex
+from pydrake.geometry import Cylinder as CylinderShape
+from pydrake.geometry import Sphere as SphereShape
+from pydrake.math import RotationMatrix
+from pydrake.multibody.tree import CalcSpatialInertia, SpatialInertia
+
+from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+
+MESH_SUFFIXES = (".obj", ".stl", ".ply", ".vtk", ".gltf")
+
+
+class ObjectError(ValueError):
+    """A real object that cannot be modelled (missing file, no volume, ...)."""
+
+
+@dataclasses.dataclass(kw_only=True)
+class MeshObject:
+    """A real object given as a triangle mesh (OBJ; STL/PLY read by trimesh).
+
+    Its collision geometry is the mesh's convex hull, compliant
+    hydroelastic; the mesh frame is the object frame O, centred as the file
+    is. It rests on the support of the grasp it is validated with.
+    """
+
+    # Path to an .obj (or .stl / .ply) file, in metres.
+    path: str
+    # Mass (kg), > 0.
+    mass: float
+
+    def __post_init__(self):
+        if not Path(self.path).is_file():
+            raise ObjectError(f"object mesh file {self.path!r} does not exist")
+        if not np.isfinite(self.mass) or self.mass <= 0:
+            raise ObjectError(f"MeshObject.mass must be > 0 kg, got {self.mass!r}")
+
+
+RealObject = Primitive | MeshObject
+
+
+def primitive_shape(primitive: Primitive):
+    """The Drake shape of a primitive (finite cylinder, sphere, box)."""
+    if isinstance(primitive, Cylinder):
+        return CylinderShape(primitive.radius, primitive.length)
+    if isinstance(primitive, Sphere):
+        return SphereShape(primitive.radius)
+    if isinstance(primitive, FlatBox):
+        return Box(*primitive.size)
+    raise ObjectError(
+        f"expected a Cylinder, Sphere or FlatBox, got {type(primitive).__name__}"
+    )
+
+
+@functools.lru_cache(maxsize=32)
+def _read_mesh(path: str) -> tuple[Convex, SpatialInertia]:
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in MESH_SUFFIXES:
+        raise ObjectError(
+            f"object mesh {path!r}: unsupported format {suffix!r} (use .obj or .stl)"
+        )
+    if suffix in (".stl", ".ply"):
+        import trimesh
+
+        mesh = trimesh.load(path, force="mesh")
+        out = Path(tempfile.mkdtemp()) / (p.stem + ".obj")
+        mesh.export(out)
+        p = out
+    try:
+        shape = Convex(str(p))
+        M = CalcSpatialInertia(shape, 1.0)
+    except Exception as e:  # noqa: BLE001 - Drake raises RuntimeError variants
+        raise ObjectError(f"object mesh {path!r} could not be read: {e}") from None
+    volume = float(M.get_mass())
+    if not np.isfinite(volume) or volume <= 0:
+        raise ObjectError(f"object mesh {path!r} has no volume (is it closed?)")
+    return shape, M
+
+
+@dataclasses.dataclass
+class ObjectModel:
+    """What the station needs to add a real object to its plant."""
+
+    shape: object
+    mass: float
+    inertia: SpatialInertia
+    # Resolution hint of its compliant hydroelastic mesh (m).
+    resolution: float
+    is_mesh: bool
+
+
+def make_object_model(
+    obj: RealObject, *, density: float, mass: float | None = None
+) -> ObjectModel:
+    """Shape, mass and inertia of a real object. A primitive weighs ``mass``
+    when given, else ``density`` x volume; a mesh weighs its own ``mass``.
+
+    Hydroelastic resolution: half the smallest dimension; a ball half its
+    radius (meshed coarser, a ball is a polyhedron that rolls off its
+    cradle: seen at R = 3 cm with 2.5 cm); a mesh's hull 1 cm.
+    """
+    if isinstance(obj, MeshObject):
+        shape, unit = _read_mesh(str(obj.path))
+        inertia = SpatialInertia(obj.mass, unit.get_com(), unit.get_unit_inertia())
+        return ObjectModel(shape, obj.mass, inertia, 0.01, True)
+    if not isinstance(obj, (Cylinder, Sphere, FlatBox)):
+        raise ObjectError(
+            f"obj must be a Cylinder, Sphere, FlatBox or MeshObject, got "
+            f"{type(obj).__name__}"
+        )
+    shape = primitive_shape(obj)
+    m = mass or density * shape_volume(shape)
+    if isinstance(shape, SphereShape):
+        inertia = SpatialInertia.SolidSphereWithMass(m, shape.radius())
+        res = 0.5 * shape.radius()
+    elif isinstance(shape, CylinderShape):
+        inertia = SpatialInertia.SolidCylinderWithMass(
+            m, shape.radius(), shape.length(), [0, 0, 1]
+        )
+        res = 0.5 * min(2 * shape.radius(), shape.length())
+    else:
+        inertia = SpatialInertia.SolidBoxWithMass(
+            m, shape.width(), shape.depth(), shape.height()
+        )
+        res = 0.5 * min(shape.width(), shape.depth(), shape.height())
+    return ObjectModel(shape, m, inertia, res, False)
+
+
+def shape_volume(shape) -> float:
+    """Volume of a Drake sphere, cylinder or box (m³)."""
+    if isinstance(shape, SphereShape):
+        return 4.0 / 3.0 * np.pi * shape.radius() ** 3
+    if isinstance(shape, CylinderShape):
+        return np.pi * shape.radius() ** 2 * shape.length()
+    return shape.width() * shape.depth() * shape.height()
+
+
+def _hull_vertices(shape: Convex) -> np.ndarray:
+    hull = shape.GetConvexHull()
+    return np.array([hull.vertex(i) for i in range(hull.num_vertices())])
+
+
+def half_extents_W(shape, R_WO: RotationMatrix) -> np.ndarray:
+    """Half extents of the shape's bounding box along the world axes."""
+    R = R_WO.matrix()
+    if isinstance(shape, Convex):
+        V = _hull_vertices(shape) @ R.T
+        return 0.5 * (V.max(axis=0) - V.min(axis=0))
+    if isinstance(shape, SphereShape):
+        return np.full(3, shape.radius())
+    if isinstance(shape, CylinderShape):
+        a = np.abs(R[:, 2])
+        r, L = shape.radius(), 0.5 * shape.length()
+        return a * L + r * np.sqrt(np.maximum(0.0, 1.0 - a * a))
+    return np.abs(R) @ (0.5 * np.array([shape.width(), shape.depth(), shape.height()]))
+
+
+def lowest_point(shape, R_WO: RotationMatrix) -> float:
+    """Distance from O's origin down (along W's −z) to the shape's lowest
+    point."""
+    if isinstance(shape, Convex):
+        return float(-(_hull_vertices(shape) @ R_WO.matrix().T)[:, 2].min())
+    # The primitives are centred on O: half their world-aligned extent.
+    return float(half_extents_W(shape, R_WO)[2])
