@@ -72,8 +72,46 @@ def load_yaml_config(
     try:
         loaded = yaml_load_typed(**kwargs)
     except (RuntimeError, ValueError, TypeError, KeyError) as e:
-        raise ValueError(f"{where}: {schema.__name__}: {e}") from None
+        text = Path(path).read_text() if path is not None else data
+        field = _find_bad_field(schema, text, child_name, defaults)
+        what = f"{schema.__name__}.{field}" if field else schema.__name__
+        raise ValueError(f"{where}: {what}: {e}") from None
     try:
         return revalidate(loaded)
     except (ValueError, TypeError) as e:
         raise ValueError(f"{where}: {e}") from None
+
+
+def _find_bad_field(schema, text: str, child_name, defaults) -> str | None:
+    """The dotted name of the first field whose value alone fails to load
+    (yaml_load_typed's type errors do not name it), or None."""
+    import yaml
+    from pydrake.common.yaml import yaml_load_typed
+
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return None
+    if child_name is not None:
+        doc = (doc or {}).get(child_name)
+    if not isinstance(doc, dict):
+        return None
+    types = {f.name: f.type for f in dataclasses.fields(schema)}
+    for key, value in doc.items():
+        if key not in types:
+            continue  # an unknown field: yaml_load_typed names it
+        try:
+            kw = dict(schema=schema, data=yaml.safe_dump({key: value}))
+            if defaults is not None:
+                kw["defaults"] = defaults
+            yaml_load_typed(**kw)
+        except (RuntimeError, ValueError, TypeError, KeyError):
+            sub = types[key]
+            if dataclasses.is_dataclass(sub) and isinstance(value, dict):
+                inner = _find_bad_field(
+                    sub, yaml.safe_dump(value), None, getattr(defaults, key, None)
+                )
+                if inner:
+                    return f"{key}.{inner}"
+            return key
+    return None

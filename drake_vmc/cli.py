@@ -73,11 +73,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    from drake_vmc.planner import PlanningError
+
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError) as e:
         print(f"drake-vmc {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except PlanningError as e:
+        print(f"drake-vmc {args.command}: planning failed: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         return 130
     except Exception as e:  # noqa: BLE001 - a one-line report instead of a traceback

@@ -49,9 +49,12 @@ def _primitive_from_args(args: argparse.Namespace, prefix: str = ""):
     return FlatBox(size=tuple(get("size")))
 
 
-def _add_primitive_args(p: argparse.ArgumentParser) -> None:
+def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
     p.add_argument(
-        "shape", choices=["cylinder", "sphere", "box"], help="the primitive to plan on"
+        "shape",
+        choices=["cylinder", "sphere", "box"],
+        nargs="?" if optional else None,
+        help="the primitive to plan on",
     )
     p.add_argument("--radius", type=number("--radius"), help="m")
     p.add_argument("--length", type=number("--length"), help="m (cylinder)")
@@ -67,35 +70,33 @@ def _add_primitive_args(p: argparse.ArgumentParser) -> None:
         help="medium_wrap, power_sphere or lateral_pinch "
         "(default: the primitive's pairing)",
     )
-    p.add_argument("--params", help="YAML file of GraspParams overrides")
+    p.add_argument(
+        "--params", help="YAML file of GraspParams (overrides the grasp's defaults)"
+    )
 
 
-def _grasp_params(args):
-    from drake_vmc.grasps import GraspParams, GraspType
+def _grasp_params(args, primitive):
+    """GraspParams from --params: the fields given override the grasp's
+    Table I defaults."""
+    from drake_vmc.grasps import GraspParams, resolve_grasp_type
 
     if not args.params:
         return None
-    g = (
-        args.grasp_type
-        or {
-            "cylinder": "medium_wrap",
-            "sphere": "power_sphere",
-            "box": "lateral_pinch",
-        }[args.shape]
-    )
-    base = GraspParams.default(GraspType.parse(g))
-    from pydrake.common.yaml import yaml_load_typed
-
-    return yaml_load_typed(schema=GraspParams, filename=args.params, defaults=base)
+    g = resolve_grasp_type(primitive, args.grasp_type)
+    return GraspParams.load(args.params, defaults=GraspParams.default(g))
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from drake_vmc.meshcat_utils import get_meshcat, write_static_html
-    from drake_vmc.planner import plan_grasp
+    from drake_vmc.planner import PlannerConfig, plan_grasp
+    from drake_vmc.visualization import get_meshcat, write_static_html
 
     primitive = _primitive_from_args(args)
+    params = _grasp_params(args, primitive)
+    config = PlannerConfig.load(args.planner_config) if args.planner_config else None
     meshcat = get_meshcat() if (args.meshcat or args.html) else None
-    plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args), meshcat=meshcat)
+    plan = plan_grasp(
+        primitive, args.grasp_type, params, config=config, meshcat=meshcat
+    )
     if args.out:
         plan.save(args.out)
     if args.html:
@@ -124,7 +125,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def _object_from_args(args: argparse.Namespace):
     """The real object: a mesh, a primitive of other sizes, or None (= plan's)."""
-    from drake_vmc.validation import MeshObject
+    from drake_vmc.objects import MeshObject
 
     if args.object_mesh:
         if args.object_mass is None:
@@ -147,49 +148,73 @@ def _object_from_args(args: argparse.Namespace):
     return None
 
 
-def _cmd_grasp(args: argparse.Namespace) -> int:
+def _trial_from_args(args: argparse.Namespace, meshcat):
+    """(outcome, plan or None, grasp type, shape) of the trial the flags or
+    the --scenario file describe."""
     import numpy as np
     from pydrake.math import RigidTransform, RollPitchYaw
 
-    from drake_vmc.meshcat_utils import get_meshcat, write_static_html
     from drake_vmc.planner import plan_grasp
-    from drake_vmc.validation import ValidationConfig, validate_grasp
+    from drake_vmc.scenario import ValidationConfig, load_scenario
+    from drake_vmc.trial import run_trial, validate_grasp
 
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+        outcome = run_trial(scenario, meshcat=meshcat)
+        g = scenario.grasp_type or scenario.primitive.kind
+        return outcome, None, g, scenario.primitive.kind
+    if args.shape is None:
+        raise ValueError("give a primitive (cylinder, sphere or box) or --scenario")
     primitive = _primitive_from_args(args)
     obj = _object_from_args(args)
     X_PO = RigidTransform(
         RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
     )
-    config = ValidationConfig(
-        object_mass=args.object_mass if not args.object_mesh else None
+    config = (
+        ValidationConfig.load(args.validation_config)
+        if args.validation_config
+        else None
     )
-    meshcat = get_meshcat() if (args.meshcat or args.html) else None
-    plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args))
+    plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args, primitive))
     outcome = validate_grasp(
-        plan, obj, X_PO=X_PO, config=config, meshcat=meshcat, online=args.online
+        plan,
+        obj,
+        X_PO=X_PO,
+        config=config,
+        object_mass=None if args.object_mesh else args.object_mass,
+        meshcat=meshcat,
+        online=args.online,
     )
+    return outcome, plan, plan.grasp_type.value, args.shape
+
+
+def _cmd_grasp(args: argparse.Namespace) -> int:
+    from drake_vmc.visualization import get_meshcat, write_static_html
+
+    meshcat = get_meshcat() if (args.meshcat or args.html) else None
+    outcome, plan, grasp_type, shape = _trial_from_args(args, meshcat)
     if args.html:
         write_static_html(meshcat, args.html)
-    d = dict(grasp_type=plan.grasp_type.value, **outcome.to_dict())
-    d["plan_wall_s"] = plan.wall_time
-    d["plan_converged"] = plan.converged
+    d = dict(grasp_type=grasp_type, **outcome.to_dict())
+    d["plan_wall_s"] = outcome.plan_wall_time
+    d["plan_converged"] = plan.converged if plan is not None else None
     d["online"] = bool(args.online)
     if args.json:
         print(json.dumps(d, indent=2))
     else:
         verdict = "HELD" if outcome.success else f"FAILED ({outcome.reason})"
         if outcome.reason == "diverged":
-            print(f"{d['grasp_type']} on {args.shape}: {verdict} {outcome.detail}")
+            print(f"{grasp_type} on {shape}: {verdict} {outcome.detail}")
         else:
             print(
-                f"{d['grasp_type']} on {args.shape}: {verdict}; slip "
+                f"{grasp_type} on {shape}: {verdict}; slip "
                 f"{outcome.slip * 1e3:.1f} mm, tilt {outcome.tilt_deg:.1f} deg, "
                 f"lift {outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, "
                 f"contacts {outcome.contacts}"
             )
         print(
-            f"plan {plan.wall_time:.2f} s wall; validation {outcome.sim_time:.1f} s "
-            f"simulated in {outcome.wall_time:.2f} s wall"
+            f"plan {outcome.plan_wall_time:.2f} s wall; validation "
+            f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s wall"
         )
         if args.html:
             print(f"wrote Meshcat replay {args.html}")
@@ -205,8 +230,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_vmc.meshcat_utils import get_meshcat, write_static_html
     from drake_vmc.robots import AddUr10eWithHand
+    from drake_vmc.visualization import get_meshcat, write_static_html
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
@@ -238,6 +263,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def add_subcommands(sub) -> None:
     p = sub.add_parser("plan", help="plan a grasp on a primitive by VMC")
     _add_primitive_args(p)
+    p.add_argument("--planner-config", help="YAML file of PlannerConfig")
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
     p.add_argument("--out", help="write the plan to this .npz file")
     vis = p.add_mutually_exclusive_group()
@@ -245,7 +271,12 @@ def add_subcommands(sub) -> None:
     vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
     p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("grasp", help="plan a grasp and validate it in simulation")
-    _add_primitive_args(p)
+    _add_primitive_args(p, optional=True)
+    p.add_argument(
+        "--scenario",
+        help="a ValidationScenario YAML file (instead of the primitive and flags)",
+    )
+    p.add_argument("--validation-config", help="YAML file of ValidationConfig")
     g = p.add_argument_group("the real object (default: the primitive itself)")
     g.add_argument("--object-radius", type=number("--object-radius"), help="m")
     g.add_argument("--object-length", type=number("--object-length"), help="m")

@@ -14,6 +14,7 @@ type-name lookup running without the GIL.)
 # by yaml_load_typed, which reads its field types.
 
 import dataclasses
+import re
 import time
 from collections.abc import Callable
 
@@ -32,7 +33,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.checks import check_numeric_fields
+from drake_vmc.checks import check_numeric_fields, load_yaml_config
 from drake_vmc.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.hand_dynamics import HandDynamics, make_virtual_hand_plant
 from drake_vmc.hand_points import HAND_POINTS
@@ -100,6 +101,12 @@ class PlannerConfig:
     # (s), > 0: its path is quasi-static, its virtual duration meaningless to
     # a hand that tracks the references.
     settle_display_time: float = 0.5
+
+    @classmethod
+    def load(cls, path) -> "PlannerConfig":
+        """Loads from YAML (fields not given keep their defaults); raises
+        ValueError naming the file and the field on any problem."""
+        return load_yaml_config(cls, path)
 
     def __post_init__(self):
         check_numeric_fields(self, zero_ok=("min_closure_time",))
@@ -294,12 +301,19 @@ def _settled(x: np.ndarray, x_T: np.ndarray, config: PlannerConfig) -> bool:
     return qd < config.max_joint_speed and vt < config.max_terminal_speed
 
 
+def monitor_message(error: RuntimeError) -> str:
+    """The message a monitor's failure status carried, from the Simulator's
+    RuntimeError (its own text when it is not one)."""
+    m = re.search(r'failed with message: "(.*)"', str(error), re.S)
+    return m.group(1) if m else str(error)
+
+
 def _advance(simulator: Simulator, t: float) -> SimulatorStatus:
     try:
         return simulator.AdvanceTo(t)
     except RuntimeError as e:
         raise PlanningError(
-            f"{e} (check the stiffness and damping parameters)"
+            f"{monitor_message(e)} (check the stiffness and damping parameters)"
         ) from None
 
 

@@ -26,6 +26,7 @@ from drake_vmc.primitives import Primitive, make_primitive
 
 PRIMITIVE_KINDS = ("cylinder", "sphere", "box")
 HAND_REFERENCES = ("plan", "plan_file", "online", "input_port")
+ARM_REFERENCES = ("trajectory", "input_port")
 SUPPORT_KINDS = ("auto", "table", "post", "pedestal")
 
 
@@ -251,6 +252,12 @@ class ValidationConfig:
     # object deeper than this (m), >= 0.
     approach_tolerance: float = 0.001
 
+    @classmethod
+    def load(cls, path) -> "ValidationConfig":
+        """Loads from YAML (fields not given keep their defaults); raises
+        ValueError naming the file and the field on any problem."""
+        return load_yaml_config(cls, path)
+
     def __post_init__(self):
         check_numeric_fields(
             self,
@@ -287,6 +294,10 @@ class ValidationScenario:
     hand_reference: str = "plan"
     # The plan file of hand_reference "plan_file".
     plan_file: str = ""
+    # The arm's desired state: "trajectory" (hold the approach pose, lift,
+    # hold) or "input_port" (the station's ``arm_desired_state`` input: 6
+    # UR10e joint positions then 6 velocities).
+    arm_reference: str = "trajectory"
     planner: PlannerConfig = dataclasses.field(default_factory=PlannerConfig)
     validation: ValidationConfig = dataclasses.field(default_factory=ValidationConfig)
 
@@ -295,6 +306,11 @@ class ValidationScenario:
             raise ValueError(
                 "ValidationScenario.hand_reference must be one of "
                 f"{', '.join(HAND_REFERENCES)}, got {self.hand_reference!r}"
+            )
+        if self.arm_reference not in ARM_REFERENCES:
+            raise ValueError(
+                "ValidationScenario.arm_reference must be one of "
+                f"{', '.join(ARM_REFERENCES)}, got {self.arm_reference!r}"
             )
         if self.hand_reference == "plan_file" and not self.plan_file:
             raise ValueError(

@@ -302,15 +302,22 @@ def build_station(
         hold=t_close + close_time + config.lift_time,
         end=t_close + close_time + config.lift_time + config.hold_time,
     )
-    arm_src = builder.AddNamedSystem(
-        "arm_trajectory",
-        TrajectorySource(
-            _arm_trajectory(q_app, q_lift, phases.lift, phases.hold, phases.end),
-            1,
-            True,
-        ),
-    )
-    builder.Connect(arm_src.get_output_port(), plant.get_desired_state_input_port(arm))
+    if scenario.arm_reference == "input_port":
+        builder.ExportInput(
+            plant.get_desired_state_input_port(arm), "arm_desired_state"
+        )
+    else:
+        arm_src = builder.AddNamedSystem(
+            "arm_trajectory",
+            TrajectorySource(
+                _arm_trajectory(q_app, q_lift, phases.lift, phases.hold, phases.end),
+                1,
+                True,
+            ),
+        )
+        builder.Connect(
+            arm_src.get_output_port(), plant.get_desired_state_input_port(arm)
+        )
     plant.SetDefaultPositions(arm, q_app)
 
     # The hand: references (24, Shadow order) -> the coupled hand's desired
@@ -395,9 +402,11 @@ def MakeValidationStation(
     Systems (named): ``plant``, ``scene_graph``, ``arm_trajectory``,
     ``hand_reference_to_desired_state`` and, by ``hand_reference``,
     ``hand_trajectory`` (plan, plan_file) or ``planner`` (online).
-    Input port (hand_reference "input_port" only): ``hand_position_reference``
-    (24, Shadow order). Output ports: ``plant_state``, ``contact_results``,
-    ``body_poses``. Raises ValueError on a bad scenario and
+    Input ports, only when the scenario asks for them:
+    ``hand_position_reference`` (hand_reference "input_port"; 24, Shadow
+    order) and ``arm_desired_state`` (arm_reference "input_port"; 12, UR10e
+    positions then velocities). Output ports: ``plant_state``,
+    ``contact_results``, ``body_poses``. Raises ValueError on a bad scenario and
     ``arm_ik.UnreachableError`` when the arm cannot reach the grasp.
     """
     if scenario is None:

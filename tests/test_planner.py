@@ -10,15 +10,15 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.robots import HAND_JOINT_NAMES
+from drake_vmc.plan_diagnostics import attractor_arrival_times
 from drake_vmc.planner import (
     MakeGraspPlanner,
     PlannerConfig,
     PlanningError,
-    attractor_arrival_times,
     plan_grasp,
 )
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.robots import HAND_JOINT_NAMES
 
 FINGERS = ("ff", "mf", "rf", "lf")
 
@@ -27,8 +27,8 @@ PLANNING = planning_primitives()
 
 
 @pytest.fixture(scope="module")
-def plans():
-    return {name: plan_grasp(prim) for name, prim in PLANNING.items()}
+def plans(planning_plans):
+    return planning_plans
 
 
 @pytest.mark.parametrize("name", list(PLANNING))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.grasps import GRASP_FOR_PRIMITIVE, GraspParams, GraspType
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, make_primitive
 
 
@@ -41,9 +41,9 @@ def test_pose_must_be_a_rotation():
 def test_box_thin_axis_and_defaults():
     b = FlatBox(size=(0.075, 0.01, 0.075))
     assert b.thin_axis == 1 and b.half_thickness == pytest.approx(0.005)
-    assert b.default_grasp_type is GraspType.LATERAL_PINCH
-    assert Cylinder(radius=0.02, length=0.1).default_grasp_type is GraspType.MEDIUM_WRAP
-    assert Sphere(radius=0.02).default_grasp_type is GraspType.POWER_SPHERE
+    assert GRASP_FOR_PRIMITIVE[b.kind] is GraspType.LATERAL_PINCH
+    assert GRASP_FOR_PRIMITIVE["cylinder"] is GraspType.MEDIUM_WRAP
+    assert GRASP_FOR_PRIMITIVE[Sphere(radius=0.02).kind] is GraspType.POWER_SPHERE
     with pytest.raises(ValueError, match="primitive kind 'cone'"):
         make_primitive("cone", radius=0.02)
 
@@ -89,7 +89,7 @@ def test_params_validation_and_yaml(tmp_path):
 
 def test_config_validation_names_the_field():
     from drake_vmc.planner import PlannerConfig
-    from drake_vmc.validation import ValidationConfig
+    from drake_vmc.scenario import SupportSpec, ValidationConfig
 
     with pytest.raises(ValueError, match="PlannerConfig.log_period must be > 0"):
         PlannerConfig(log_period=-1.0)
@@ -97,6 +97,115 @@ def test_config_validation_names_the_field():
         PlannerConfig(max_settle_time=math.nan)
     with pytest.raises(ValueError, match="ValidationConfig.hold_time must be > 0"):
         ValidationConfig(hold_time=0.0)
-    with pytest.raises(ValueError, match="ValidationConfig.primitive_position"):
-        ValidationConfig(primitive_position=(math.nan, 0.0))
-    assert ValidationConfig(support_height=-0.1).support_height == -0.1
+    with pytest.raises(ValueError, match="SupportSpec.primitive_position"):
+        SupportSpec(primitive_position=[math.nan, 0.0])
+    assert SupportSpec(height=-0.1).height == -0.1
+
+
+# (file contents, class loaded, text the error must contain)
+BAD_YAML = [
+    ("k00: 1.0\n", "GraspParams", "['k00'] were unknown"),
+    ("k0: -1.0\n", "GraspParams", "GraspParams.k0 must be > 0"),
+    ("k0: .nan\n", "GraspParams", "GraspParams.k0 must be a finite number"),
+    ("k0: stiff\n", "GraspParams", "GraspParams.k0:"),
+    ("c0: -0.1\n", "GraspParams", "GraspParams.c0 must be >= 0"),
+    ("terminal_mass: 0\n", "GraspParams", "GraspParams.terminal_mass must be > 0"),
+    ("time_step: 0\n", "PlannerConfig", "PlannerConfig.time_step must be > 0"),
+    ("time_step: -0.01\n", "ValidationConfig", "ValidationConfig.time_step"),
+    ("finger_kd: .nan\n", "ValidationConfig", "ValidationConfig.finger_kd"),
+    ("object_density: 0\n", "ValidationConfig", "ValidationConfig.object_density"),
+]
+
+
+@pytest.mark.parametrize("text, cls, message", BAD_YAML)
+def test_bad_config_files_name_the_field(tmp_path, text, cls, message):
+    from drake_vmc.planner import PlannerConfig
+    from drake_vmc.scenario import ValidationConfig
+
+    schema = {
+        "GraspParams": GraspParams,
+        "PlannerConfig": PlannerConfig,
+        "ValidationConfig": ValidationConfig,
+    }[cls]
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError) as e:
+        schema.load(path)
+    assert message in str(e.value) and "bad.yaml" in str(e.value)
+
+
+BAD_SCENARIOS = [
+    ("validation:\n  lift_height: -1\n", "ValidationConfig.lift_height"),
+    ("validation:\n  time_step: fast\n", "ValidationScenario.validation.time_step"),
+    ("planner:\n  max_joint_speed: 0\n", "PlannerConfig.max_joint_speed"),
+    ("params:\n  k0: -1\n", "GraspParams.k0 must be > 0"),
+    ("object:\n  mass: -2\n", "ObjectSpec.mass must be > 0"),
+    ("object:\n  kind: teapot\n", "ObjectSpec.kind must be one of"),
+    ("primitive:\n  kind: cone\n", "PrimitiveSpec.kind must be one of"),
+    ("primitive:\n  kind: sphere\n  radius: 1.5\n", "Sphere.radius"),
+    ("grasp_type: fist\n", "grasp_type 'fist' is not one of"),
+    ("hand_reference: telepathy\n", "ValidationScenario.hand_reference"),
+    ("support:\n  height: .nan\n", "SupportSpec.height"),
+    ("lift: 0.1\n", "['lift'] were unknown"),
+]
+
+
+@pytest.mark.parametrize("text, message", BAD_SCENARIOS)
+def test_bad_scenario_files_name_the_field(tmp_path, text, message):
+    from drake_vmc.scenario import load_scenario
+
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError) as e:
+        load_scenario(path)
+    assert message in str(e.value)
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
+    )
+
+
+@pytest.mark.parametrize(
+    "flag, text, message",
+    [
+        ("--params", "k00: 1.0\n", "['k00'] were unknown"),
+        ("--params", "k0: -1.0\n", "GraspParams.k0 must be > 0"),
+        ("--params", "alpha: many\n", "GraspParams.alpha:"),
+        ("--planner-config", "time_step: 0\n", "PlannerConfig.time_step"),
+        ("--scenario", "validation:\n  hold_time: 0\n", "ValidationConfig.hold_time"),
+        ("--validation-config", "arm_kp: -5\n", "ValidationConfig.arm_kp"),
+    ],
+)
+def test_cli_bad_config_exits_2_naming_the_field(tmp_path, flag, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    command = "plan" if flag in ("--params", "--planner-config") else "grasp"
+    prim = [] if flag == "--scenario" else ["sphere", "--radius", "0.03"]
+    r = _cli(command, *prim, flag, str(path))
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_cli_planning_error_is_one_line_exit_1(tmp_path):
+    path = tmp_path / "stiff.yaml"
+    path.write_text("k0: 1.0e7\n")
+    r = _cli(
+        "plan",
+        "cylinder",
+        "--radius",
+        "0.025",
+        "--length",
+        "0.12",
+        "--params",
+        str(path),
+    )
+    assert r.returncode == 1
+    assert r.stderr.startswith("drake-vmc plan: planning failed: virtual hand diverged")
+    assert "internal error" not in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

@@ -4,44 +4,52 @@ import dataclasses
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import MIDDLE_NAMES, SHARED_MESHES
 from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.robots import HAND_JOINT_NAMES
+from drake_vmc.arm_ik import UnreachableError
+from drake_vmc.objects import MeshObject, ObjectError
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
-from drake_vmc.validation import (
-    MakeValidationStation,
-    MeshObject,
+from drake_vmc.robots import HAND_JOINT_NAMES
+from drake_vmc.scenario import (
+    ObjectSpec,
+    PrimitiveSpec,
+    SupportSpec,
     ValidationConfig,
-    ValidationError,
-    validate_grasp,
+    ValidationScenario,
 )
+from drake_vmc.station import build_station
+from drake_vmc.trial import _approach_overlap, validate_grasp
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
-
-MIDDLE = {
-    "medium_wrap": Cylinder(radius=0.025, length=0.12),
-    "power_sphere": Sphere(radius=0.0375),
-    "lateral_pinch": FlatBox(size=(0.025, 0.075, 0.075)),
-}
+MIDDLE = list(MIDDLE_NAMES)
 
 
 @pytest.fixture(scope="module")
-def plans():
-    return {g: plan_grasp(p) for g, p in MIDDLE.items()}
+def plans(middle_plans):
+    return middle_plans
 
 
 @pytest.fixture(scope="module")
-def outcomes(plans):
-    return {g: validate_grasp(plan) for g, plan in plans.items()}
+def outcomes(middle_outcomes):
+    return middle_outcomes
 
 
-@pytest.mark.parametrize("g", list(MIDDLE))
+def _scenario_of(plan, **changes) -> ValidationScenario:
+    """The scenario that validates ``plan`` on its own primitive."""
+    return ValidationScenario(
+        primitive=PrimitiveSpec.of(plan.primitive),
+        grasp_type=plan.grasp_type.value,
+        params=plan.params,
+        **changes,
+    )
+
+
+@pytest.mark.parametrize("g", MIDDLE)
 def test_each_grasp_lifts_and_holds(outcomes, g):
     out = outcomes[g]
     print(f"\n{g}: {out.to_dict()}")
@@ -63,7 +71,7 @@ def _open_hand(plan):
     return dataclasses.replace(plan, q_trajectory=traj, q_final=q0)
 
 
-@pytest.mark.parametrize("g", list(MIDDLE))
+@pytest.mark.parametrize("g", MIDDLE)
 def test_outcome_matches_four_times_finer_step(plans, outcomes, g):
     """The default step is not what decides a verdict: at a 4x finer step the
     trial ends the same way, its slip within 1 mm and its tilt within 2°."""
@@ -126,6 +134,7 @@ def test_open_hand_drops_the_object(plans):
     assert out.lift < 0.02
 
 
+@pytest.mark.slow
 def test_small_plan_on_large_cylinder_is_judged_by_physics():
     plan = plan_grasp(Cylinder(radius=0.015, length=0.12))
     # A 4 cm cylinder where the hand expects 1.5 cm: the open hand at its
@@ -160,54 +169,66 @@ def test_repeated_trial_is_identical(plans, outcomes):
 
 def test_station_ports_and_controller_gains(plans):
     cfg = ValidationConfig()
-    diagram, scene = MakeValidationStation(plans["medium_wrap"], config=cfg)
-    inputs = {
-        diagram.get_input_port(i).get_name() for i in range(diagram.num_input_ports())
-    }
+    plan = plans["medium_wrap"]
+    station = build_station(
+        _scenario_of(plan, hand_reference="input_port", arm_reference="input_port"),
+        plan=plan,
+    )
+    dut = station.diagram
+    inputs = {dut.get_input_port(i).get_name() for i in range(dut.num_input_ports())}
     assert inputs == {"hand_position_reference", "arm_desired_state"}
-    assert diagram.GetInputPort("hand_position_reference").size() == 24
-    plant = scene.plant
+    assert dut.GetInputPort("hand_position_reference").size() == 24
+    assert dut.GetInputPort("arm_desired_state").size() == 12
+    plant = station.plant
     for i in range(plant.num_actuators()):
         a = plant.get_joint_actuator(JointActuatorIndex(i))
         assert a.has_controller(), a.name()
         if a.joint().name().startswith("rh_FF"):
             assert a.get_controller_gains().p == cfg.finger_kp
             assert a.effort_limit() == cfg.finger_effort
-    # The coupled distal joints take the mean of J1 and J2 references.
-    G = scene.hand_matrix
-    row = [
+    # The coupled distal joints take the mean of J1 and J2 references: feed
+    # J1 = 0.2, J2 = 0.6 and read the desired state of the J2 actuator.
+    gain = dut.GetSubsystemByName("hand_reference_to_desired_state")
+    ctx = gain.CreateDefaultContext()
+    q = np.zeros(24)
+    q[HAND_JOINT_NAMES.index("rh_FFJ1")] = 0.2
+    q[HAND_JOINT_NAMES.index("rh_FFJ2")] = 0.6
+    gain.get_input_port().FixValue(ctx, q)
+    x_d = gain.get_output_port().Eval(ctx)
+    names = [
         plant.get_joint_actuator(a).joint().name()
-        for a in plant.GetJointActuatorIndices(scene.hand)
-    ].index("rh_FFJ2")
-    assert G[row, HAND_JOINT_NAMES.index("rh_FFJ1")] == 0.5
-    assert G[row, HAND_JOINT_NAMES.index("rh_FFJ2")] == 0.5
+        for a in plant.GetJointActuatorIndices(station.hand)
+    ]
+    assert x_d[names.index("rh_FFJ2")] == pytest.approx(0.4)
+    assert np.all(x_d[len(names) :] == 0.0)  # position references: v_d = 0
 
 
 def test_bad_input(plans, tmp_path):
     plan = plans["medium_wrap"]
-    with pytest.raises(ValidationError, match="does not exist"):
+    with pytest.raises(ObjectError, match="does not exist"):
         MeshObject(path=str(tmp_path / "missing.obj"), mass=0.1)
     corrupt = tmp_path / "corrupt.obj"
     corrupt.write_text("v 0 0 0\nthis is not an obj file\n")
-    with pytest.raises(ValidationError, match="could not be read"):
+    with pytest.raises(ObjectError, match="could not be read"):
         validate_grasp(plan, MeshObject(path=str(corrupt), mass=0.1))
-    with pytest.raises(ValidationError, match="mass must be > 0"):
+    with pytest.raises(ObjectError, match="mass must be > 0"):
         MeshObject(path=str(corrupt), mass=0.0)
-    with pytest.raises(ValueError, match="object_mass must be > 0"):
-        ValidationConfig(object_mass=-1.0)
+    with pytest.raises(ValueError, match="ObjectSpec.mass must be > 0"):
+        ObjectSpec(mass=-1.0)
     bad = np.eye(4)
     bad[0, 3] = np.nan
     with pytest.raises(ValueError, match="X_PO has non-finite entries"):
         validate_grasp(plan, X_PO=bad)
-    far = ValidationConfig(primitive_position=(2.5, 0.0))
-    with pytest.raises(ValidationError, match="unreachable for the UR10e"):
-        validate_grasp(plan, config=far)
+    with pytest.raises(UnreachableError, match="unreachable for the UR10e"):
+        validate_grasp(plan, support=SupportSpec(primitive_position=[2.5, 0.0]))
 
 
-@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects not present")
+@pytest.mark.skipif(not SHARED_MESHES.is_dir(), reason="../shared/objects not present")
 def test_mesh_object_can():
     plan = plan_grasp(Cylinder(radius=0.025, length=0.08))
-    out = validate_grasp(plan, MeshObject(path=str(SHARED / "rs_can.obj"), mass=0.13))
+    out = validate_grasp(
+        plan, MeshObject(path=str(SHARED_MESHES / "rs_can.obj"), mass=0.13)
+    )
     print(f"\nrs_can: {out.to_dict()}")
     assert out.success, out.reason
     assert out.hydroelastic_contacts >= 2
@@ -270,18 +291,20 @@ def test_cli_grasp_bad_input_exits_2(args, message):
     assert "Traceback" not in r.stderr
 
 
-@pytest.mark.parametrize("g", list(MIDDLE))
+@pytest.mark.parametrize("g", MIDDLE)
 def test_approach_pose_is_collision_free(plans, g):
-    """At the IK approach pose no arm or hand geometry penetrates the floor,
-    the support or the object (the upper arm is kept above the base plane)."""
-    diagram, scene = MakeValidationStation(plans[g])
-    from drake_vmc.validation import solve_arm_ik
-
-    ctx = diagram.CreateDefaultContext()
-    plant = scene.plant
-    pctx = plant.GetMyMutableContextFromRoot(ctx)
-    q = solve_arm_ik(plant, scene.arm, scene.X_WH)
-    plant.SetPositions(pctx, scene.arm, q)
+    """In the station's default context (the arm at its IK approach pose) no
+    arm or hand geometry penetrates the floor, the support or the object
+    (the upper arm is kept above the base plane)."""
+    station = build_station(_scenario_of(plans[g]), plan=plans[g])
+    ctx = station.diagram.CreateDefaultContext()
+    plant = station.plant
+    pctx = plant.GetMyContextFromRoot(ctx)
+    np.testing.assert_allclose(
+        plant.GetPositions(pctx, station.arm), station.q_arm_approach
+    )
+    X_WH = plant.GetFrameByName("rh_forearm").CalcPoseInWorld(pctx)
+    assert X_WH.IsNearlyEqualTo(station.X_WH, 2e-4)
     query = plant.get_geometry_query_input_port().Eval(pctx)
     inspector = query.inspector()
     robot = [
@@ -299,24 +322,16 @@ def test_approach_pose_is_collision_free(plans, g):
 PLANNING = planning_primitives()
 
 
-@pytest.mark.parametrize("prim", list(PLANNING.values()), ids=list(PLANNING))
-def test_hand_clears_the_object_at_the_approach_pose(prim):
+@pytest.mark.parametrize("name", list(PLANNING))
+def test_hand_clears_the_object_at_the_approach_pose(planning_plans, name):
     """On every planning size the hand at its approach pose (preshape, arm
     by IK to 0.1 mm) does not touch the object it is about to grasp (the
     reference's sphere placement put the ball 0.5-0.8 mm into our palm; the
     pinch's all-zero preshape put the thumb into a 4 cm box)."""
-    from drake_vmc.validation import _approach_overlap, solve_arm_ik
-
-    plan = plan_grasp(prim)
-    diagram, scene = MakeValidationStation(plan)
-    ctx = diagram.CreateDefaultContext()
-    plant = scene.plant
-    pctx = plant.GetMyMutableContextFromRoot(ctx)
-    plant.SetPositions(pctx, scene.arm, solve_arm_ik(plant, scene.arm, scene.X_WH))
-    q0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
-    plant.SetPositions(pctx, scene.hand, plan.coupled_reference(q0))
-    plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
-    assert _approach_overlap(plant, scene, pctx) == 0.0
+    plan = planning_plans[name]
+    station = build_station(_scenario_of(plan), plan=plan)
+    ctx = station.diagram.CreateDefaultContext()
+    assert _approach_overlap(station, station.plant.GetMyContextFromRoot(ctx)) == 0.0
 
 
 @pytest.mark.parametrize(
@@ -338,26 +353,27 @@ def test_object_stays_on_its_support(prim, sag, turn_deg, time_step):
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from drake_vmc.validation import solve_arm_ik
-
-    plan = plan_grasp(prim)
-    station, scene = MakeValidationStation(
-        plan, config=ValidationConfig(time_step=time_step)
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(prim),
+        hand_reference="input_port",
+        arm_reference="input_port",
+        validation=ValidationConfig(time_step=time_step),
     )
+    station = build_station(scenario)
     builder = DiagramBuilder()
-    st = builder.AddSystem(station)
-    q = solve_arm_ik(scene.plant, scene.arm, scene.X_WH)
+    st = builder.AddSystem(station.diagram)
+    q = station.q_arm_approach.copy()
     q[0] += 0.8  # swing the arm away
     hand = builder.AddSystem(ConstantVectorSource(np.zeros(24)))
     arm = builder.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(6)])))
     builder.Connect(hand.get_output_port(), st.GetInputPort("hand_position_reference"))
     builder.Connect(arm.get_output_port(), st.GetInputPort("arm_desired_state"))
     sim = Simulator(builder.Build())
-    pctx = scene.plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
-    scene.plant.SetPositions(pctx, scene.arm, q)
-    scene.plant.SetFreeBodyPose(pctx, scene.object_body, scene.X_WO0)
+    plant = station.plant
+    pctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    plant.SetPositions(pctx, station.arm, q)
     sim.AdvanceTo(2.0)
-    X = scene.plant.EvalBodyPoseInWorld(pctx, scene.object_body)
-    assert np.linalg.norm(X.translation() - scene.X_WO0.translation()) < sag
-    R = X.rotation().inverse() @ scene.X_WO0.rotation()
+    X = plant.EvalBodyPoseInWorld(pctx, plant.GetBodyByName("object"))
+    assert np.linalg.norm(X.translation() - station.X_WO0.translation()) < sag
+    R = X.rotation().inverse() @ station.X_WO0.rotation()
     assert np.degrees(R.ToAngleAxis().angle()) < turn_deg

@@ -14,8 +14,8 @@ from drake_vmc.hand_points import (
     HandPointKinematics,
     PointKinematics,
 )
-from drake_vmc.robots import AddShadowHand
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.robots import AddShadowHand
 from drake_vmc.virtual_interface import (
     VirtualInterface,
     active_attractors,

@@ -1,0 +1,39 @@
+"""Shared, expensive fixtures: the plans on the nine planning sizes and the
+three middle-size trials, computed once per session."""
+
+from pathlib import Path
+
+import pytest
+
+from drake_vmc.primitives import planning_primitives
+
+SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
+
+# The middle planning size of each grasp type.
+MIDDLE_NAMES = {
+    "medium_wrap": "cylinder_2.5",
+    "power_sphere": "sphere_3.75",
+    "lateral_pinch": "box_1.25",
+}
+
+
+@pytest.fixture(scope="session")
+def planning_plans():
+    """plan_grasp of each of the nine planning sizes, by name."""
+    from drake_vmc.planner import plan_grasp
+
+    return {name: plan_grasp(prim) for name, prim in planning_primitives().items()}
+
+
+@pytest.fixture(scope="session")
+def middle_plans(planning_plans):
+    """The middle-size plan of each grasp type, by grasp type value."""
+    return {g: planning_plans[name] for g, name in MIDDLE_NAMES.items()}
+
+
+@pytest.fixture(scope="session")
+def middle_outcomes(middle_plans):
+    """validate_grasp of each middle-size plan on its own primitive."""
+    from drake_vmc.trial import validate_grasp
+
+    return {g: validate_grasp(plan) for g, plan in middle_plans.items()}
