@@ -62,7 +62,9 @@ def load_yaml_config(
     where = f"{path}" if path is not None else "YAML data"
     if path is not None and not Path(path).is_file():
         raise ValueError(f"config file {path} does not exist")
-    kwargs = dict(schema=schema, child_name=child_name)
+    # A map given in YAML (e.g. GraspParams.preshape) replaces the default
+    # map instead of merging into it.
+    kwargs = dict(schema=schema, child_name=child_name, retain_map_defaults=False)
     if defaults is not None:
         kwargs["defaults"] = defaults
     if path is not None:
@@ -101,7 +103,11 @@ def _find_bad_field(schema, text: str, child_name, defaults) -> str | None:
         if key not in types:
             continue  # an unknown field: yaml_load_typed names it
         try:
-            kw = dict(schema=schema, data=yaml.safe_dump({key: value}))
+            kw = dict(
+                schema=schema,
+                data=yaml.safe_dump({key: value}),
+                retain_map_defaults=False,
+            )
             if defaults is not None:
                 kw["defaults"] = defaults
             yaml_load_typed(**kw)

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Sets up .venv (Python >= 3.12, the project and its dev extras from
-# pyproject.toml) and runs the main job or the test suite.
-#   bash tools/bootstrap.sh main   # plan + validate a default grasp
-#   bash tools/bootstrap.sh test   # ruff + the full pytest suite
+# Sets up .venv (Python >= 3.12; every dependency at its pinned version from
+# requirements.lock, compiled from pyproject.toml; the project itself in
+# editable mode) and runs the main job or the test suite.
+#   bash tools/bootstrap.sh main   # plan + validate the default grasp scenario
+#   bash tools/bootstrap.sh test   # ruff check, ruff format --check, pytest
 set -euo pipefail
 cd "$(dirname "$0")/.."
 what="${1:-main}"
@@ -37,20 +38,25 @@ if [ ! -x .venv/bin/python ] || ! is_py312 .venv/bin/python; then
 fi
 
 stamp=.venv/.drake_vmc_installed
-want="$(cat pyproject.toml | sha256sum | cut -c1-16)"
+want="$(cat pyproject.toml requirements.lock | sha256sum | cut -c1-16)"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet -e ".[dev]"
+  # The locked versions of everything, then the project without resolving
+  # its dependencies again.
+  .venv/bin/python -m pip install --quiet -r requirements.lock
+  .venv/bin/python -m pip install --quiet --no-deps -e .
   echo "$want" > "$stamp"
 fi
 
 case "$what" in
   main)
     mkdir -p out
-    exec .venv/bin/drake-vmc grasp cylinder --radius 0.025 --length 0.12 --html out/main_grasp.html "$@"
+    exec .venv/bin/drake-vmc grasp --scenario drake_vmc/scenarios/default.yaml \
+      --html out/main_grasp.html "$@"
     ;;
   test)
     .venv/bin/ruff check .
+    .venv/bin/ruff format --check .
     exec .venv/bin/python -m pytest "$@"
     ;;
   *)

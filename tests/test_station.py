@@ -1,0 +1,123 @@
+"""The validation station as users compose it: a scenario (YAML), a Diagram
+whose default context is ready, user diagrams, plan files, online stopping."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.plan import GraspPlan, primitive_to_dict
+from drake_vmc.planner import MakeGraspPlanner
+from drake_vmc.primitives import Cylinder
+from drake_vmc.scenario import (
+    PrimitiveSpec,
+    ValidationScenario,
+    default_scenario,
+    default_scenario_path,
+    load_scenario,
+)
+from drake_vmc.station import MakeValidationStation
+from drake_vmc.trial import run_trial
+
+
+def _object_height(diagram, context) -> float:
+    plant = diagram.GetSubsystemByName("plant")
+    pctx = plant.GetMyContextFromRoot(context)
+    return plant.EvalBodyPoseInWorld(pctx, plant.GetBodyByName("object")).translation()[
+        2
+    ]
+
+
+def test_default_scenario_is_shipped_and_loads():
+    assert default_scenario_path().is_file()
+    s = default_scenario()
+    prim = s.primitive.make()
+    assert isinstance(prim, Cylinder) and (prim.radius, prim.length) == (0.025, 0.12)
+    assert s.make_params() == GraspParams.default(GraspType.MEDIUM_WRAP)
+    assert s.object.get_X_PO().IsExactlyIdentity()
+
+
+def test_user_diagram_planner_into_station():
+    """A user diagram: MakeGraspPlanner's references streamed into
+    MakeValidationStation(scenario) through its input port, simulated with
+    no setup beyond the scenario: the object is lifted by the arm's 10 cm."""
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec(kind="cylinder", radius=0.025, length=0.12),
+        hand_reference="input_port",
+    )
+    scenario.validation.close_time = 5.0  # the closure lasts 3.9 s
+    builder = DiagramBuilder()
+    planner = builder.AddNamedSystem(
+        "planner", MakeGraspPlanner(scenario.make_primitive())
+    )
+    station = builder.AddNamedSystem("station", MakeValidationStation(scenario))
+    builder.Connect(
+        planner.GetOutputPort("hand_position_reference"),
+        station.GetInputPort("hand_position_reference"),
+    )
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ctx = simulator.get_mutable_context()
+    z0 = _object_height(station, ctx)
+    v = scenario.validation
+    simulator.AdvanceTo(v.approach_time + v.close_time + v.lift_time + 1.0)
+    assert _object_height(station, ctx) - z0 > 0.09
+
+
+def test_station_default_context_runs_the_default_trial():
+    """Simulator(MakeValidationStation()).AdvanceTo(t) just works: the
+    default scenario's cylinder rises with the hand."""
+    station = MakeValidationStation()
+    simulator = Simulator(station)
+    ctx = simulator.get_mutable_context()
+    z0 = _object_height(station, ctx)
+    simulator.AdvanceTo(4.0)  # approach 0.2 + close 2 + lift 1, then hold
+    assert _object_height(station, ctx) - z0 > 0.09
+
+
+def test_plan_file_round_trip_and_scenario(tmp_path, middle_plans, middle_outcomes):
+    plan = middle_plans["lateral_pinch"]
+    path = plan.save(tmp_path / "pinch.npz")
+    loaded = GraspPlan.load(path)
+    assert loaded.params == plan.params and loaded.grasp_type is plan.grasp_type
+    assert primitive_to_dict(loaded.primitive) == primitive_to_dict(plan.primitive)
+    assert loaded.X_PH.IsExactlyEqualTo(plan.X_PH)
+    np.testing.assert_array_equal(loaded.q_final, plan.q_final)
+    t = plan.q_trajectory.get_segment_times()
+    for s in (t[0], t[len(t) // 2], t[-1]):
+        np.testing.assert_array_equal(
+            loaded.q_trajectory.value(s), plan.q_trajectory.value(s)
+        )
+    # A scenario that replays the file gives the same trial as the plan.
+    text = (
+        "primitive: {kind: box, radius: null, length: null, "
+        "size: [0.025, 0.075, 0.075]}\n"
+        f"hand_reference: plan_file\nplan_file: {path}\n"
+    )
+    (tmp_path / "s.yaml").write_text(text)
+    out = run_trial(load_scenario(tmp_path / "s.yaml"))
+    ref = middle_outcomes["lateral_pinch"]
+    assert (out.reason, out.slip) == (ref.reason, ref.slip)
+
+
+def test_bad_plan_file(tmp_path):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, q=np.zeros(3))
+    with pytest.raises(ValueError, match="not a drake_vmc plan"):
+        GraspPlan.load(bad)
+
+
+def test_online_planner_divergence_is_a_diverged_outcome():
+    """Online, a virtual mechanism that diverges stops the trial through the
+    Simulator monitor: a 'diverged' outcome naming the planner and joint."""
+    params = GraspParams.default(GraspType.MEDIUM_WRAP).replace(k0=1e7)
+    scenario = ValidationScenario(params=params, hand_reference="online")
+    scenario = dataclasses.replace(scenario)
+    out = run_trial(scenario)
+    assert (out.success, out.reason) == (False, "diverged")
+    assert "online planner: virtual hand diverged" in out.detail
+    assert "velocity of rh_" in out.detail
+    assert out.sim_time < 1.0
