@@ -13,8 +13,9 @@ primitive's size rather than hard-coded:
   but no lower than ``KNUCKLE_DROP`` below the index knuckle;
 - power sphere: centre at (0, −R − SPHERE_PALM_OFFSET, 0.33) in H, i.e. on
   the palm face below the knuckles;
-- lateral pinch: thin axis along H's x, the inner face 1 mm beyond the
-  index finger's radial side: centre (0.042 + t, −0.03, z) with
+- lateral pinch: thin axis along H's x, the inner face on the index
+  finger's radial side (at the preshape the index capsules touch it, signed
+  distance 0: the index starts on its face): centre (0.042 + t, −0.03, z) with
   z = max(0.37, 0.335 + half-height) so that the box clears the palm.
 """
 

@@ -209,3 +209,10 @@ def test_cli_planning_error_is_one_line_exit_1(tmp_path):
     assert r.stderr.startswith("drake-vmc plan: planning failed: virtual hand diverged")
     assert "internal error" not in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_yaml_preshape_replaces_the_default(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("preshape:\n  rh_THJ2: -0.1\n")
+    p = GraspParams.load(path, defaults=GraspParams.default("medium_wrap"))
+    assert p.preshape == {"rh_THJ2": -0.1}  # not merged with THJ4/THJ5

@@ -239,9 +239,49 @@ def test_box_core_vector_is_per_face_and_continuous():
     np.testing.assert_allclose(a, b, atol=1e-8)
 
 
-def test_point_kinematics_value_type():
+def test_point_velocities_are_jacobian_times_v_and_match_motion():
+    """PointKinematics carries v_Q = J_Q v, and J_Q is the derivative of the
+    point positions: p(q + ε v) − p(q) ≈ ε J v (central differences)."""
     plant = _plant()
-    k = HandPointKinematics(plant).CalcFromState(np.zeros(24), np.zeros(24))
-    assert isinstance(k, PointKinematics)
-    assert k.p.shape == (len(HAND_POINTS), 3)
-    assert k.J.shape == (len(HAND_POINTS), 3, 24)
+    kin = HandPointKinematics(plant)
+    rng = np.random.default_rng(3)
+    q, v = rng.uniform(-0.3, 0.8, 24), rng.normal(size=24)
+    k = kin.CalcFromState(q, v)
+    assert isinstance(k, PointKinematics) and k.p.shape == (len(HAND_POINTS), 3)
+    np.testing.assert_allclose(k.v, np.einsum("pij,j->pi", k.J, v), atol=1e-12)
+    eps = 1e-6
+    dp = kin.CalcFromState(q + eps * v, v).p - kin.CalcFromState(q - eps * v, v).p
+    np.testing.assert_allclose(dp / (2 * eps), k.v, atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["cylinder_2.5", "sphere_3.75", "box_1.25"])
+def test_terminals_stay_on_their_surfaces(name):
+    """Through the closure every terminal stays on its sliding surface: the
+    cylinder of radius R_i, the sphere of radius R_i, the plane of its box
+    face (to 1e-12 m), while sliding centimetres over it."""
+    from pydrake.systems.analysis import Simulator
+
+    from drake_vmc.planner import MakeGraspPlanner
+    from drake_vmc.primitives import planning_primitives
+
+    prim = planning_primitives()[name]
+    dut = MakeGraspPlanner(prim)
+    vi = dut.GetSubsystemByName("virtual_interface")
+    R, s = vi.surfaces.R, vi.surfaces
+    simulator = Simulator(dut)
+    ctx = simulator.get_mutable_context()
+    port = dut.GetOutputPort("terminal_positions")
+    p0 = port.Eval(ctx).reshape(-1, 3).copy()
+    travel = 0.0
+    for t in np.arange(0.5, 4.01, 0.5):
+        simulator.AdvanceTo(t)
+        p = port.Eval(ctx).reshape(-1, 3)
+        if isinstance(prim, Cylinder):
+            err = np.linalg.norm(p[:, :2], axis=1) - R
+        elif isinstance(prim, Sphere):
+            err = np.linalg.norm(p, axis=1) - R
+        else:
+            err = p[:, s.axis] - s.side * R
+        np.testing.assert_allclose(err, 0.0, atol=1e-12)
+        travel = max(travel, float(np.linalg.norm(p - p0, axis=1).max()))
+    assert travel > 0.005  # they did slide
