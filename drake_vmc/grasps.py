@@ -30,7 +30,7 @@ class GraspType(enum.Enum):
         raise ValueError(f"grasp_type {value!r} is not one of: {allowed}")
 
 
-# The one pairing table (DESIGN.md 1.1): primitive kind -> its grasp type.
+# The one pairing table (the published method): primitive kind -> its grasp.
 GRASP_FOR_PRIMITIVE: dict[str, GraspType] = {
     "cylinder": GraspType.MEDIUM_WRAP,
     "sphere": GraspType.POWER_SPHERE,
@@ -67,7 +67,7 @@ class GraspParams:
     """Parameters of one grasp's virtual mechanism; SI units throughout.
 
     The first nine fields are Table I of the published work; the rest are the
-    grasp-specific elements of its reference implementation (DESIGN.md 1.4)
+    grasp-specific elements of its reference implementation (VMRobotControl.jl)
     and the choices this package makes explicit. Load from YAML with
     ``GraspParams.load(path)`` (``pydrake.common.yaml.yaml_load_typed``).
     """

@@ -7,7 +7,7 @@ fingertip or a palm-face point lies on it). The virtual elements place their
 rest lengths at ``rho`` from the primitive, so the designed squeeze depth is
 the depth of the *collision surface*, not of the point.
 
-Index order of the attractor points follows DESIGN.md 1.2, Eq. (4): finger
+Index order of the attractor points follows the published Eq. (4): finger
 i = 1 little … 4 index, 5 thumb; phalanx j = 1 distal … 3 proximal.
 """
 
@@ -134,7 +134,7 @@ class PointKinematics:
 
 class DrakePointKinematics:
     """Point kinematics through MultibodyPlant queries, one Jacobian call per
-    body (DESIGN.md 5: one call per point costs ~7 µs each). The reference
+    body (measured: one call per point costs ~7 µs each). The reference
     that ``HandPointKinematics`` is tested against; ~170 µs for 23 points.
     """
 

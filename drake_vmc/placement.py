@@ -3,7 +3,7 @@
 Frames (the package key): P the primitive, H the hand base (``rh_forearm``;
 the palm faces H's −y, the fingers point along H's +z, the thumb is on H's
 +x side). The rules
-follow the reference implementation (DESIGN.md 1.4), computed from the
+follow the reference implementation (VMRobotControl.jl), computed from the
 primitive's size rather than hard-coded:
 
 - medium wrap: the cylinder axis along H's x; its centre, in H's y–z plane,

@@ -179,9 +179,10 @@ def make_primitive(kind: str, **kwargs) -> Primitive:
 
 
 def planning_primitives() -> dict[str, Primitive]:
-    """The primitive sizes the published experiments planned on (DESIGN.md
-    1.4, E1), by name: cylinders r = 1.5/2.5/3.5 cm (12 cm long), spheres
-    R = 3.0/3.75/4.5 cm, 7.5 cm flat boxes of half-thickness 0.5/1.25/2.0 cm."""
+    """The primitive sizes the published experiments planned on (their
+    size-robustness experiment), by name: cylinders r = 1.5/2.5/3.5 cm
+    (12 cm long), spheres R = 3.0/3.75/4.5 cm, 7.5 cm flat boxes of
+    half-thickness 0.5/1.25/2.0 cm."""
     return {
         "cylinder_1.5": Cylinder(radius=0.015, length=0.12),
         "cylinder_2.5": Cylinder(radius=0.025, length=0.12),

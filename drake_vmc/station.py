@@ -465,7 +465,7 @@ def _add_support(plant: MultibodyPlant, pieces) -> set[GeometryId]:
 def _set_gains(plant, arm, config: ValidationConfig) -> None:
     # Iterate over every actuator explicitly: before Finalize(),
     # GetJointActuatorIndices(model) is empty and gains set through it are
-    # silently skipped (DESIGN.md 5).
+    # silently skipped (measured with drake 1.58).
     for i in range(plant.num_actuators()):
         a = plant.get_mutable_joint_actuator(JointActuatorIndex(i))
         name = a.joint().name()

@@ -24,7 +24,8 @@ from drake_vmc.primitives import (  # noqa: E402
     Sphere,
     planning_primitives,
 )
-from drake_vmc.validation import ValidationConfig, validate_grasp  # noqa: E402
+from drake_vmc.scenario import ValidationConfig  # noqa: E402
+from drake_vmc.trial import validate_grasp  # noqa: E402
 
 CASES = {
     "medium_wrap": Cylinder(radius=0.025, length=0.12),
