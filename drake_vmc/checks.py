@@ -121,3 +121,16 @@ def _find_bad_field(schema, text: str, child_name, defaults) -> str | None:
                     return f"{key}.{inner}"
             return key
     return None
+
+
+class YamlLoadable:
+    """Mixin for the config dataclasses: ``Config.load(path)``."""
+
+    @classmethod
+    def load(cls, path: str | Path, *, child_name: str | None = None, defaults=None):
+        """Loads from YAML; fields not given keep ``defaults`` (this class's
+        own when None). Raises ValueError naming the file and the field on
+        any problem (unknown field, wrong type, NaN, out of range)."""
+        return load_yaml_config(
+            cls, path, child_name=child_name, defaults=defaults or cls()
+        )

@@ -6,9 +6,8 @@ their virtual mechanisms (Table I)."""
 import dataclasses
 import enum
 import math
-from pathlib import Path
 
-from drake_vmc.checks import check_numeric_fields, load_yaml_config
+from drake_vmc.checks import YamlLoadable, check_numeric_fields
 
 
 class GraspType(enum.Enum):
@@ -63,13 +62,15 @@ def resolve_grasp_type(primitive, grasp_type: GraspType | str | None) -> GraspTy
 
 
 @dataclasses.dataclass(kw_only=True)
-class GraspParams:
+class GraspParams(YamlLoadable):
     """Parameters of one grasp's virtual mechanism; SI units throughout.
 
     The first nine fields are Table I of the published work; the rest are the
     grasp-specific elements of its reference implementation (VMRobotControl.jl)
     and the choices this package makes explicit. Load from YAML with
-    ``GraspParams.load(path)`` (``pydrake.common.yaml.yaml_load_typed``).
+    ``GraspParams.load(path, defaults=GraspParams.default(g))`` (the fields
+    given override that grasp's Table I row; a map such as ``preshape``
+    replaces the default one).
     """
 
     # Eq. (2) repulsive spring stiffness of the virtual object (N/m), > 0.
@@ -237,21 +238,6 @@ class GraspParams:
             terminal_damping=0.05,
             anchor_spring=0.01,
             preshape={"rh_THJ2": -0.2},
-        )
-
-    @classmethod
-    def load(
-        cls,
-        path: str | Path,
-        *,
-        child_name: str | None = None,
-        defaults: "GraspParams | None" = None,
-    ) -> "GraspParams":
-        """Loads from YAML; fields not given keep ``defaults`` (this class's
-        when None; pass ``GraspParams.default(g)`` for a grasp's Table I row).
-        Raises ValueError naming the file and the field on any problem."""
-        return load_yaml_config(
-            cls, path, child_name=child_name, defaults=defaults or cls()
         )
 
     def replace(self, **changes) -> "GraspParams":

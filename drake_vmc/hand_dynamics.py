@@ -238,11 +238,14 @@ class HandDynamics(LeafSystem):
         joint faster than ``MAX_JOINT_SPEED``), or None while healthy. The
         planner's Simulator monitor turns it into a failure status."""
         x = context.get_discrete_state(0).get_value()
-        v = x[self._nq :]
-        if np.isfinite(x).all() and np.abs(v).max() <= MAX_JOINT_SPEED:
+        # One reduction on the healthy path (NaN fails the comparison);
+        # healthy positions stay far below MAX_JOINT_SPEED rad too.
+        if np.abs(x).max() <= MAX_JOINT_SPEED:
             return None
+        v = x[self._nq :]
         bad = ~np.isfinite(x[: self._nq]) | ~np.isfinite(v)
-        bad |= np.abs(np.nan_to_num(v, nan=np.inf)) > MAX_JOINT_SPEED
+        bad |= np.abs(np.nan_to_num(x[self._nq :], nan=np.inf)) > MAX_JOINT_SPEED
+        bad |= np.abs(x[: self._nq]) > MAX_JOINT_SPEED
         k = int(np.argmax(bad))
         q = x[: self._nq]
         return (

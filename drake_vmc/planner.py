@@ -33,7 +33,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.checks import check_numeric_fields, load_yaml_config
+from drake_vmc.checks import YamlLoadable, check_numeric_fields
 from drake_vmc.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.hand_dynamics import HandDynamics, make_virtual_hand_plant
 from drake_vmc.hand_points import HAND_POINTS
@@ -52,7 +52,7 @@ class PlanningError(RuntimeError):
 
 
 @dataclasses.dataclass(kw_only=True)
-class PlannerConfig:
+class PlannerConfig(YamlLoadable):
     """How the virtual mechanism is integrated and when a plan has converged.
 
     A plan runs in two phases of the same mechanism. The *closure* is
@@ -101,12 +101,6 @@ class PlannerConfig:
     # (s), > 0: its path is quasi-static, its virtual duration meaningless to
     # a hand that tracks the references.
     settle_display_time: float = 0.5
-
-    @classmethod
-    def load(cls, path) -> "PlannerConfig":
-        """Loads from YAML (fields not given keep their defaults); raises
-        ValueError naming the file and the field on any problem."""
-        return load_yaml_config(cls, path)
 
     def __post_init__(self):
         check_numeric_fields(self, zero_ok=("min_closure_time",))

@@ -18,7 +18,7 @@ from pathlib import Path
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
 
-from drake_vmc.checks import check_numeric_fields, load_yaml_config
+from drake_vmc.checks import YamlLoadable, check_numeric_fields, load_yaml_config
 from drake_vmc.grasps import GraspParams, resolve_grasp_type
 from drake_vmc.objects import MeshObject, RealObject
 from drake_vmc.planner import PlannerConfig
@@ -182,7 +182,7 @@ class SupportSpec:
 
 
 @dataclasses.dataclass(kw_only=True)
-class ValidationConfig:
+class ValidationConfig(YamlLoadable):
     """The trial: physics, hand and arm control, phases and success criterion.
 
     Object material: a 3D-printed part (PLA at ~20 % infill): density 400
@@ -251,12 +251,6 @@ class ValidationConfig:
     # The trial fails at once if the hand at its approach pose enters the
     # object deeper than this (m), >= 0.
     approach_tolerance: float = 0.001
-
-    @classmethod
-    def load(cls, path) -> "ValidationConfig":
-        """Loads from YAML (fields not given keep their defaults); raises
-        ValueError naming the file and the field on any problem."""
-        return load_yaml_config(cls, path)
 
     def __post_init__(self):
         check_numeric_fields(
