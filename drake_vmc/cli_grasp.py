@@ -123,29 +123,27 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _object_from_args(args: argparse.Namespace):
-    """The real object: a mesh, a primitive of other sizes, or None (= plan's)."""
-    from drake_vmc.objects import MeshObject
+def _object_from_args(args: argparse.Namespace, primitive):
+    """The real object: a mesh, a primitive with the --object-* sizes (the
+    others the primitive's), or None (the primitive itself)."""
+    from drake_vmc.scenario import ObjectSpec
 
     if args.object_mesh:
         if args.object_mass is None:
             raise ValueError("--object-mesh needs --object-mass (kg)")
-        return MeshObject(path=args.object_mesh, mass=args.object_mass)
-    if any(
+        spec = ObjectSpec(kind="mesh", mesh=args.object_mesh, mass=args.object_mass)
+    elif any(
         getattr(args, f"object_{k}") is not None for k in ("radius", "length", "size")
     ):
-        ns = argparse.Namespace(
-            shape=args.shape,
-            object_radius=args.object_radius
-            if args.object_radius is not None
-            else args.radius,
-            object_length=args.object_length
-            if args.object_length is not None
-            else args.length,
-            object_size=args.object_size if args.object_size is not None else args.size,
+        spec = ObjectSpec(
+            kind="primitive",
+            radius=args.object_radius,
+            length=args.object_length,
+            size=args.object_size,
         )
-        return _primitive_from_args(ns, prefix="object_")
-    return None
+    else:
+        return None
+    return spec.make(primitive)
 
 
 def _trial_from_args(args: argparse.Namespace, meshcat):
@@ -166,7 +164,7 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
     if args.shape is None:
         raise ValueError("give a primitive (cylinder, sphere or box) or --scenario")
     primitive = _primitive_from_args(args)
-    obj = _object_from_args(args)
+    obj = _object_from_args(args, primitive)
     X_PO = RigidTransform(
         RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
     )

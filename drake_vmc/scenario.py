@@ -19,7 +19,7 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
 
 from drake_vmc.checks import YamlLoadable, check_numeric_fields, load_yaml_config
-from drake_vmc.grasps import GraspParams, resolve_grasp_type
+from drake_vmc.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.objects import MeshObject, RealObject
 from drake_vmc.planner import PlannerConfig
 from drake_vmc.primitives import Primitive, make_primitive
@@ -310,16 +310,19 @@ class ValidationScenario:
             raise ValueError(
                 "ValidationScenario.plan_file is required with hand_reference plan_file"
             )
-        resolve_grasp_type(self.primitive.make(), self.grasp_type or None)
+        self.make_grasp_type()
 
     def make_primitive(self) -> Primitive:
         return self.primitive.make()
 
+    def make_grasp_type(self) -> GraspType:
+        """``grasp_type``, or the primitive's pairing when empty."""
+        return resolve_grasp_type(self.make_primitive(), self.grasp_type or None)
+
     def make_params(self) -> GraspParams:
         if self.params is not None:
             return self.params
-        g = resolve_grasp_type(self.make_primitive(), self.grasp_type or None)
-        return GraspParams.default(g)
+        return GraspParams.default(self.make_grasp_type())
 
 
 def load_scenario(path: str | Path) -> ValidationScenario:
@@ -328,9 +331,11 @@ def load_scenario(path: str | Path) -> ValidationScenario:
     the field on any problem."""
     scenario = load_yaml_config(ValidationScenario, path)
     if scenario.params is not None:
-        g = resolve_grasp_type(scenario.make_primitive(), scenario.grasp_type or None)
         params = load_yaml_config(
-            GraspParams, path, child_name="params", defaults=GraspParams.default(g)
+            GraspParams,
+            path,
+            child_name="params",
+            defaults=GraspParams.default(scenario.make_grasp_type()),
         )
         scenario = dataclasses.replace(scenario, params=params)
     return scenario

@@ -48,7 +48,7 @@ from pydrake.systems.primitives import MatrixGain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_vmc.arm_ik import solve_arm_ik
-from drake_vmc.grasps import GraspType, resolve_grasp_type
+from drake_vmc.grasps import GraspType
 from drake_vmc.objects import (
     ObjectModel,
     half_extents_W,
@@ -217,7 +217,7 @@ def build_station(
         )
     else:
         primitive = scenario.make_primitive()
-        g = resolve_grasp_type(primitive, scenario.grasp_type or None)
+        g = scenario.make_grasp_type()
         params = scenario.make_params()
         X_PH = default_X_PH(primitive, g, params)
         if source == "plan":

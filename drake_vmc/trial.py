@@ -211,7 +211,8 @@ def run_trial(
         if meshcat is not None:
             meshcat.StopRecording()
             meshcat.PublishRecording()
-    signals, X_WO = _signals(station, logger.FindLog(ctx), pctx)
+    contacts = _contact_summary(station, pctx)
+    signals, X_WO = _signals(station, logger.FindLog(ctx), pctx, contacts)
     reason = judge(
         signals,
         Criterion(
@@ -220,7 +221,7 @@ def run_trial(
             clearance=config.clearance,
         ),
     )
-    counts, grip, _, n_hydro, n_point = _contact_summary(station, pctx)
+    counts, grip, _, n_hydro, n_point = contacts
     return GraspOutcome(
         success=reason is Reason.HELD,
         reason=reason,
@@ -241,11 +242,11 @@ def run_trial(
 
 
 def _signals(
-    station: Station, log, plant_context
+    station: Station, log, plant_context, contacts
 ) -> tuple[TrialSignals, RigidTransform]:
     """The recorded signals: the object relative to the palm over the hold
     (forward kinematics of the logged plant states), the lift, the support
-    contact at the end."""
+    contact at the end (``contacts``: ``_contact_summary`` there)."""
     plant = station.plant
     body, palm = _object_body(station), plant.GetBodyByName("rh_palm")
     fk = plant.CreateDefaultContext()
@@ -259,7 +260,7 @@ def _signals(
         p_CO.append((X_WC.inverse() @ X_WO).translation())
     p_CO = np.array(p_CO).reshape(-1, 3)
     X_WO = plant.EvalBodyPoseInWorld(plant_context, body)
-    _, _, touching, n_hydro, n_point = _contact_summary(station, plant_context)
+    _, _, touching, n_hydro, n_point = contacts
     lowest = lowest_point(station.object_model.shape, X_WO.rotation())
     signals = TrialSignals(
         hold_times=times[keep][1:],

@@ -1,6 +1,8 @@
 """Shared, expensive fixtures: the plans on the nine planning sizes and the
 three middle-size trials, computed once per session."""
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -8,6 +10,14 @@ import pytest
 from drake_vmc.primitives import planning_primitives
 
 SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    """``drake-vmc ARGS`` in a subprocess, output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
+    )
+
 
 # The middle planning size of each grasp type.
 MIDDLE_NAMES = {

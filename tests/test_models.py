@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from pydrake.geometry import HydroelasticContactRepresentation
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
@@ -305,23 +306,17 @@ def test_ur10e_joints_and_actuators():
     np.testing.assert_allclose(efforts, [330, 330, 150, 56, 56, 56])
 
 
-def _run_cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
-    )
-
-
 def test_cli_models_and_help():
-    r = _run_cli("models")
+    r = run_cli("models")
     assert r.returncode == 0, r.stderr
     for name in HAND_JOINT_NAMES + UR10E_JOINT_NAMES:
         assert name in r.stdout
     assert "4 coupler constraints" in r.stdout
-    assert _run_cli("--help").returncode == 0
+    assert run_cli("--help").returncode == 0
 
 
 def test_cli_unknown_subcommand_exits_2():
-    r = _run_cli("frobnicate")
+    r = run_cli("frobnicate")
     assert r.returncode == 2
     assert "invalid choice: 'frobnicate'" in r.stderr
 

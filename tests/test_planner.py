@@ -2,11 +2,10 @@
 ordering, passivity, determinism, step accuracy and bad input."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from pydrake.systems.analysis import Simulator
 
 from drake_vmc.grasps import GraspParams, GraspType
@@ -273,15 +272,9 @@ def test_diverging_run_raises_planning_error():
         plan_grasp(Cylinder(radius=0.025, length=0.12), params=params)
 
 
-def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
-    )
-
-
 def test_cli_plan_json(tmp_path):
     out = tmp_path / "plan.npz"
-    r = _cli(
+    r = run_cli(
         "plan",
         "cylinder",
         "--radius",
@@ -326,7 +319,7 @@ def test_cli_plan_json(tmp_path):
     ],
 )
 def test_cli_plan_bad_input_exits_2(args, message):
-    r = _cli(*args)
+    r = run_cli(*args)
     assert r.returncode == 2
     assert message in r.stderr
     assert "Traceback" not in r.stderr

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_vmc.grasps import GRASP_FOR_PRIMITIVE, GraspParams, GraspType
@@ -161,15 +162,6 @@ def test_bad_scenario_files_name_the_field(tmp_path, text, message):
     assert message in str(e.value)
 
 
-def _cli(*args):
-    import subprocess
-    import sys
-
-    return subprocess.run(
-        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
-    )
-
-
 @pytest.mark.parametrize(
     "flag, text, message",
     [
@@ -186,7 +178,7 @@ def test_cli_bad_config_exits_2_naming_the_field(tmp_path, flag, text, message):
     path.write_text(text)
     command = "plan" if flag in ("--params", "--planner-config") else "grasp"
     prim = [] if flag == "--scenario" else ["sphere", "--radius", "0.03"]
-    r = _cli(command, *prim, flag, str(path))
+    r = run_cli(command, *prim, flag, str(path))
     assert r.returncode == 2, r.stderr
     assert message in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
@@ -195,7 +187,7 @@ def test_cli_bad_config_exits_2_naming_the_field(tmp_path, flag, text, message):
 def test_cli_planning_error_is_one_line_exit_1(tmp_path):
     path = tmp_path / "stiff.yaml"
     path.write_text("k0: 1.0e7\n")
-    r = _cli(
+    r = run_cli(
         "plan",
         "cylinder",
         "--radius",

@@ -2,12 +2,10 @@
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
-from conftest import MIDDLE_NAMES, SHARED_MESHES
+from conftest import MIDDLE_NAMES, SHARED_MESHES, run_cli
 from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -234,14 +232,8 @@ def test_mesh_object_can():
     assert out.hydroelastic_contacts >= 2
 
 
-def _cli(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
-    )
-
-
 def test_cli_grasp_json():
-    r = _cli("grasp", "box", "--size", "0.025", "0.075", "0.075", "--json")
+    r = run_cli("grasp", "box", "--size", "0.025", "0.075", "0.075", "--json")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in (
@@ -285,7 +277,7 @@ def test_cli_grasp_json():
     ],
 )
 def test_cli_grasp_bad_input_exits_2(args, message):
-    r = _cli(*args)
+    r = run_cli(*args)
     assert r.returncode == 2, r.stderr
     assert message in r.stderr
     assert "Traceback" not in r.stderr
