@@ -100,3 +100,31 @@ def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
     prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q[idx])
     prog.SetInitialGuess(q, q0)
     return Solve(prog), q
+
+
+def solve_cartesian_path(
+    plant: MultibodyPlant,
+    arm: ModelInstanceIndex,
+    X_WH_start: RigidTransform,
+    X_WH_end: RigidTransform,
+    fractions: np.ndarray,
+    q_seed: np.ndarray | None = None,
+) -> list[np.ndarray]:
+    """Arm postures along the straight line from X_WH_start to X_WH_end (same
+    orientation) at the given path fractions in [0, 1], each solved from the
+    previous one so that the path stays on one IK branch. Raises
+    UnreachableError naming the fraction at which no posture was found."""
+    p0, p1 = X_WH_start.translation(), X_WH_end.translation()
+    R = X_WH_end.rotation()
+    qs, q = [], q_seed
+    for s in fractions:
+        X = RigidTransform(R, (1 - s) * p0 + s * p1)
+        try:
+            q = solve_arm_ik(plant, arm, X, q)
+        except UnreachableError as e:
+            raise UnreachableError(
+                f"the approach path is unreachable {100 * s:.0f} % of the way "
+                f"to the grasp: {e}"
+            ) from None
+        qs.append(q)
+    return qs

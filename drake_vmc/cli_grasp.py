@@ -201,13 +201,15 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
         print(json.dumps(d, indent=2))
     else:
         verdict = "HELD" if outcome.success else f"FAILED ({outcome.reason})"
-        if outcome.reason == "diverged":
+        if outcome.reason in ("diverged", "unreachable"):
             print(f"{grasp_type} on {shape}: {verdict} {outcome.detail}")
         else:
             print(
                 f"{grasp_type} on {shape}: {verdict}; slip "
                 f"{outcome.slip * 1e3:.1f} mm, tilt {outcome.tilt_deg:.1f} deg, "
-                f"lift {outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, "
+                f"rise {outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, "
+                f"peak finger torque {outcome.max_finger_torque:.2f} N·m, "
+                f"approach moved it {outcome.approach_displacement * 1e3:.1f} mm, "
                 f"contacts {outcome.contacts}"
             )
         print(

@@ -92,10 +92,12 @@ class GraspParams(YamlLoadable):
     # Eq. (5) distance at which the exponential damping is 20 % of c1 (m), > 0.
     d: float = 0.01
 
-    # Designed squeeze depth (m), in [0, 0.015]: the virtual pads end this deep
+    # Designed squeeze depth (m), in [0, 0.03]: the virtual pads end this deep
     # inside the primitive surface; on the position-controlled hand the depth
-    # becomes grip force (joint stiffness x the angle the finger is held short).
-    squeeze_depth: float = 0.006
+    # becomes grip force (joint stiffness x the angle the finger is held short)
+    # and is the margin for an object smaller than the primitive. See
+    # ``default`` for each grasp's.
+    squeeze_depth: float = 0.015
     # Mass of every sliding terminal (kg), > 0.
     terminal_mass: float = 0.01
     # Damping of a terminal's sliding along the surface (N·s/m), >= 0
@@ -154,9 +156,9 @@ class GraspParams(YamlLoadable):
         check_numeric_fields(self, zero_ok=fields - positive, skip=("preshape",))
         if self.gamma < 1:
             raise ValueError(f"GraspParams.gamma must be >= 1, got {self.gamma!r}")
-        if self.squeeze_depth > 0.015:
+        if self.squeeze_depth > 0.03:
             raise ValueError(
-                f"GraspParams.squeeze_depth must be in [0, 0.015] m, "
+                f"GraspParams.squeeze_depth must be in [0, 0.03] m, "
                 f"got {self.squeeze_depth!r}"
             )
         if self.spread_angle > 0.35:
@@ -200,6 +202,7 @@ class GraspParams(YamlLoadable):
                 wrist_stiffness=0.01,
                 terminal_damping=0.1,
                 preshape={"rh_THJ4": 1.2, "rh_THJ5": 0.6},
+                squeeze_depth=0.015,
             )
         if g is GraspType.POWER_SPHERE:
             return cls(
@@ -215,6 +218,7 @@ class GraspParams(YamlLoadable):
                 wrist_stiffness=0.0,
                 spread_stiffness=1e-3,
                 terminal_damping=0.0,
+                squeeze_depth=0.015,
             )
         # Lateral pinch. Preshape THJ2 = -0.2, the rest 0: the reference's
         # THJ4 = 1.2 points the thumb down past the box, and swinging up it
@@ -238,6 +242,7 @@ class GraspParams(YamlLoadable):
             terminal_damping=0.05,
             anchor_spring=0.01,
             preshape={"rh_THJ2": -0.2},
+            squeeze_depth=0.022,
         )
 
     def replace(self, **changes) -> "GraspParams":

@@ -21,11 +21,14 @@ primitive's size rather than hard-coded:
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.hand_points import HAND_POINTS, HandPointKinematics
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
 from drake_vmc.robots import HAND_JOINT_NAMES, AddShadowHand
 
@@ -65,6 +68,26 @@ def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
     return {
         f: plant.GetFrameByName(f).CalcPoseInWorld(ctx).translation() for f in frames
     }
+
+
+@functools.lru_cache(maxsize=16)
+def _hand_point_positions(q: tuple[float, ...]) -> np.ndarray:
+    plant = MultibodyPlant(0.0)
+    AddShadowHand(plant, coupled=False, X_WH=RigidTransform(), hydroelastic=False)
+    plant.Finalize()
+    kin = HandPointKinematics(plant)
+    q = np.asarray(q)
+    return kin.CalcFromState(q, np.zeros_like(q)).p.copy()
+
+
+def hand_extent_below(q: np.ndarray, R_WH: RotationMatrix) -> float:
+    """How far (m) the hand at joint positions q reaches below its base
+    frame's origin along world −z, when oriented R_WH: the lowest of its
+    points (link centres of mass and fingertips) less their pad radii."""
+    p_HQ = _hand_point_positions(tuple(float(v) for v in q))
+    rho = np.array([p.rho for p in HAND_POINTS])
+    z = p_HQ @ R_WH.matrix()[2, :]
+    return float(-(z - rho).min())
 
 
 def default_X_PH(

@@ -72,10 +72,11 @@ class PlannerConfig(YamlLoadable):
     """
 
     # Closure-phase integration step (s), in (0, 0.05]. 20 ms (a choice):
-    # q_final agrees with 5 ms steps within 0.017 rad on the test cases, as
-    # with 10 ms steps (what differs is where the settling ends, not the
-    # closure's integration error), and the closure runs twice as fast; at
-    # 30 ms the sphere's 10 s closure differs from 7.5 ms steps by 0.024 rad.
+    # q_final agrees with 5 ms steps within 0.017 rad on the test cases at a
+    # 6 mm squeeze, as with 10 ms steps (what differs is where the settling
+    # ends, not the closure's integration error), and the closure runs twice
+    # as fast; at the 15 mm squeeze the sphere's 10 s closure differs from 5
+    # ms steps by 0.026 rad (tests/test_planner.py).
     time_step: float = 0.02
     # Settling-phase integration step (s), in [time_step, 5].
     settle_time_step: float = 1.0

@@ -185,42 +185,45 @@ class SupportSpec:
 class ValidationConfig(YamlLoadable):
     """The trial: physics, hand and arm control, phases and success criterion.
 
-    Object material: a 3D-printed part (PLA at ~20 % infill): density 400
-    kg/m³ unless the object's mass is given, friction 0.6 against the pads'
-    1.0 (Drake combines them to 0.75), compliant hydroelastic modulus 1e6 Pa
-    (stiffer than the 3e5 Pa finger pads). The modulus is a modelling
-    choice: a hydroelastic body's surface stiffness goes as modulus / size,
-    so large objects are the softer. At 1e7 Pa the 4.5 cm ball, which
-    creeps out of the hand at 1e6, holds, but a 1.5 cm cylinder squeezed by
-    the closing fingers pops out at 15 ms steps (not at 3.75 ms); at 3e6
-    Pa the 1.5 cm cylinder and the 1 cm box fail at 15 ms steps only. At
-    1e6 every planning size's verdict is the same at both steps. Hand
-    control: joint PD as the
-    reference's MuJoCo twin (kp 2 N·m/rad for the fingers, within its
-    1.2-2.5; 10 for the wrist; kd 0.1 / 0.5), computed implicitly by SAP.
-    Finger torque limit 0.9 N·m, from our capsule-hand calibration (it held
-    a 0.15 kg, r = 3 cm cylinder at every step from 1 to 20 ms; the
-    reference's twin used 0.35 N·m, not compared here). The
-    arm is position controlled with stiff gains and, as the UR10e's own
-    controller does, carries its own links' weight (gravity off for the
-    arm's bodies only).
+    Object: a 3D-printed part (PLA at ~20 % infill), density 400 kg/m³
+    unless its mass is given, friction 0.6 against the pads' 1.0 (Drake
+    combines them to 0.75). It is rigid hydroelastic (PLA is three orders of
+    magnitude stiffer than the finger pads; a rigid mesh also needs no
+    volume mesh, so any surface mesh works) and its supports and the floor
+    are compliant (``support_modulus``). The finger pads are compliant at
+    3e6 Pa, meshed at 16 mm (tools/generate_models.py): with the grip
+    margin below, the first choice (3e5 Pa at 8 mm) pressed fingers into
+    each other and into the object over 500 contact polygons and a trial
+    cost 2.6 s, against ~1 s at 3e6 Pa with the same verdicts.
+
+    Hand control: joint PD (computed implicitly by SAP) as the reference's
+    MuJoCo twin for the fingers, kp 2 N·m/rad (within its 1.2-2.5), kd 0.1,
+    torque limit 0.9 N·m (our capsule-hand calibration; the twin used 0.35;
+    lower limits, 0.5 and 0.65, made larger objects slip more, measured on
+    the size range below, and 1.2-1.6 changed nothing). The wrist is stiffer
+    than the twin's 10 N·m/rad: at 10, once the object left its support
+    the wrist sagged under the hand's own weight and a held ball rose 8.6
+    of the 10 cm lift; at 200 it rises with the palm. The arm is position
+    controlled with stiff gains and, as the UR10e's own controller does,
+    carries its own links' weight (gravity off for the arm's bodies only).
+
+    Grip margin (measured across the published object sizes, each middle
+    plan on objects 1 cm smaller and larger): a position-controlled hand
+    has only the plan's squeeze depth (``GraspParams.squeeze_depth``) as
+    margin for a smaller object, and the squeeze turns into grip force
+    through kp. The grasps' squeeze depths (``GraspParams.default``) were
+    chosen from 6-26 mm sweeps: see there.
     """
 
-    # Discrete time step (s), in (0, 0.02]. 15 ms (a choice): on the nine
-    # planning sizes the verdicts match 3.75 ms steps (seven held, the 4.5 cm
-    # ball and the 4 cm box dropped), slips of the held within 0.2 mm, tilts
-    # within 1° (tools/bench_validation.py, tests); at 20 ms a 1 cm box
-    # slipped 1.7 mm against 0.4 mm at 5 ms and a 4 cm box's trial diverged;
-    # at 10 ms a trial costs 1.5x as much.
-    time_step: float = 0.015
+    time_step: float = 0.0075
     # Finger / thumb joint PD gains (N·m/rad, N·m·s/rad), > 0.
     finger_kp: float = 2.0
     finger_kd: float = 0.1
     # Finger / thumb torque limit (N·m), > 0.
     finger_effort: float = 0.9
     # Wrist PD gains, > 0.
-    wrist_kp: float = 10.0
-    wrist_kd: float = 0.5
+    wrist_kp: float = 200.0
+    wrist_kd: float = 5.0
     # Arm joint PD gains, > 0.
     arm_kp: float = 2.0e4
     arm_kd: float = 1.0e3
@@ -228,12 +231,15 @@ class ValidationConfig(YamlLoadable):
     object_density: float = 400.0
     # Object Coulomb friction (-), > 0.
     object_friction: float = 0.6
-    # Object hydroelastic modulus (Pa), > 0.
-    object_modulus: float = 1.0e6
+    # Hydroelastic modulus of the support (Pa), > 0.
+    support_modulus: float = 1.0e7
     # Hunt-Crossley dissipation of the object (s/m), >= 0.
     object_dissipation: float = 5.0
-    # Phases (s): settle on the support, close the hand, lift, hold.
-    approach_time: float = 0.2
+    # Phases (s): the object settles on its support with the hand at its
+    # pre-grasp pose, the arm moves the hand to the grasp pose, the fingers
+    # close, the arm lifts, and holds.
+    settle_time: float = 0.2
+    approach_time: float = 1.0
     close_time: float = 2.0
     # Online references (the planner streams them in real time): the lift
     # starts after this long (s), > 0, when no plan tells how long the
@@ -241,22 +247,55 @@ class ValidationConfig(YamlLoadable):
     online_close_time: float = 10.0
     lift_time: float = 1.0
     hold_time: float = 5.0
+    # The pre-grasp pose is this far (m), > 0, back from the grasp pose
+    # along the approach direction ...
+    approach_distance: float = 0.12
+    # ... the direction (in the hand base frame H, normalised) in which the
+    # hand moves to the grasp; empty: the grasp's (station.APPROACH_H).
+    approach_direction: list[float] = dataclasses.field(default_factory=list)
+    # The approach stops where the hand first presses on the object with
+    # more than this force (N), > 0 (see arm_motion.GuardedArmTrajectory; a
+    # large value makes the approach unguarded).
+    approach_stop_force: float = 2.0
+    # The robot (arm and hand) must stay at least this far (m), >= 0, from
+    # the support along the approach and the lift, or the trial is
+    # "unreachable".
+    support_clearance: float = 0.002
     # Lift height (m), > 0.
     lift_height: float = 0.10
-    # Success: the object moves less than this relative to the palm during
-    # the hold (m) ...
-    slip_bound: float = 0.02
-    # ... and ends at least this far above its support (m), not touching it.
-    clearance: float = 0.01
-    # The trial fails at once if the hand at its approach pose enters the
-    # object deeper than this (m), >= 0.
-    approach_tolerance: float = 0.001
+    # Success: the object rises by at least this fraction of the lift, in
+    # (0, 1] ...
+    rise_fraction: float = 0.9
+    # ... moves at most this much relative to the palm from the end of the
+    # closure to the end of the hold (m), and at the end does not touch its
+    # support.
+    slip_bound: float = 0.01
+    # A failed trial whose object the approach moved by more than this (m)
+    # is "pushed_away".
+    push_tolerance: float = 0.01
 
     def __post_init__(self):
         check_numeric_fields(
             self,
-            zero_ok=("object_dissipation", "approach_time", "approach_tolerance"),
+            zero_ok=("object_dissipation", "settle_time", "support_clearance"),
+            skip=("approach_direction",),
         )
+        if self.rise_fraction > 1:
+            raise ValueError(
+                f"ValidationConfig.rise_fraction must be in (0, 1], got "
+                f"{self.rise_fraction!r}"
+            )
+        d = self.approach_direction
+        if d and not (
+            len(d) == 3
+            and all(isinstance(c, (int, float)) and math.isfinite(c) for c in d)
+            and math.hypot(*d) > 1e-6
+        ):
+            raise ValueError(
+                "ValidationConfig.approach_direction must be empty or three "
+                "finite numbers, not all zero (a direction in the hand frame), "
+                f"got {d!r}"
+            )
         if self.time_step > 0.02:
             raise ValueError(
                 f"ValidationConfig.time_step must be in (0, 0.02] s, got "

@@ -3,10 +3,17 @@ the Shadow Hand on a UR10e closes on the real object, lifts it and holds it.
 
 ``MakeValidationStation(scenario, meshcat)`` mirrors manipulation's
 ``MakeHardwareStation``: a scenario in, a Diagram out, whose default context
-is ready to simulate (the arm at its approach pose, the hand at the plan's
+is ready to simulate (the arm at its pre-grasp pose, the hand at the plan's
 first reference, the object resting on its support), with the arm's
-approach-hold-lift-hold trajectory and the hand references (a replayed
-plan, the online planner, or an input port) inside.
+trajectory and the hand references (a replayed plan, the online planner, or
+an input port) inside.
+
+A trial runs as a real robot runs it: the hand waits at a pre-grasp pose
+``approach_distance`` back from the grasp pose while the object settles,
+moves to the grasp pose along a straight Cartesian path (IK per waypoint,
+checked for clearance from the support), closes its fingers, and the arm
+lifts and holds. Where the real object differs from the primitive the hand
+may touch it on the way, and push it: that is physics, not a verdict.
 
 Frames (the package key): W world, H the hand base, P the primitive the
 grasp was planned on, O the real object.
@@ -47,8 +54,10 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.arm_ik import solve_arm_ik
+from drake_vmc.arm_ik import UnreachableError, solve_arm_ik, solve_cartesian_path
+from drake_vmc.arm_motion import GuardedArmTrajectory, TrialPhases, smooth_fraction
 from drake_vmc.grasps import GraspType
+from drake_vmc.object_contact import ObjectContactSensor
 from drake_vmc.objects import (
     ObjectModel,
     half_extents_W,
@@ -56,10 +65,10 @@ from drake_vmc.objects import (
     make_object_model,
     primitive_shape,
 )
-from drake_vmc.placement import default_X_PH, preshape_vector
+from drake_vmc.placement import default_X_PH, hand_extent_below, preshape_vector
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import MakeGraspPlanner, plan_grasp
-from drake_vmc.primitives import Primitive
+from drake_vmc.primitives import Cylinder, Primitive
 from drake_vmc.robots import (
     AddUr10eWithHand,
     coupled_reference,
@@ -74,6 +83,38 @@ SUPPORT_FOR_GRASP = {
     GraspType.POWER_SPHERE: "post",
     GraspType.LATERAL_PINCH: "pedestal",
 }
+
+
+# The direction in which the hand moves to its grasp pose, in the hand base
+# frame H (a choice; the published setup approached the wrap and the pinch
+# from the side and the sphere from the top). Medium wrap and lateral pinch:
+# forwards along the fingers (H's z), so that the object enters the open
+# hand between the finger plane and the abducted thumb, turned 11° away
+# from the object's side so that the gap closes only at the grasp: the
+# preshaped hand's clearance from the planned primitive then grows by 2 mm
+# per cm back along the path (straight along the fingers it stays at 6 mm
+# for the cylinder and the index rubs along the box's face all the way,
+# which topples a 1 cm box off its pedestal). Along the palm normal the
+# abducted thumb (THJ4 = 1.2) sweeps through the cylinder (12 mm deep) and
+# the box. Power sphere: down the palm normal (-H's y), 11° towards the
+# fingers: the ball clears the hand by 1.5 mm at the grasp, by 11 mm 1 cm
+# above it.
+APPROACH_H = {
+    GraspType.MEDIUM_WRAP: np.array([0.0, -0.2, 1.0]),
+    GraspType.POWER_SPHERE: np.array([0.0, -1.0, 0.2]),
+    GraspType.LATERAL_PINCH: np.array([0.2, 0.0, 1.0]),
+}
+
+# Waypoints of the approach path solved by IK (the joint path between them
+# is a shape-preserving cubic; it stays within 1 mm of the straight line
+# over the 12 cm approach, tests/test_station.py).
+APPROACH_WAYPOINTS = 7
+
+
+def approach_direction_H(grasp_type: GraspType, config: ValidationConfig) -> np.ndarray:
+    """The unit direction (in H) in which the hand moves to the grasp."""
+    d = np.asarray(config.approach_direction or APPROACH_H[grasp_type], dtype=float)
+    return d / np.linalg.norm(d)
 
 
 def hand_orientation(grasp_type: GraspType) -> RotationMatrix:
@@ -104,7 +145,7 @@ def support_pieces(half_extents_W: np.ndarray, p_WO: np.ndarray, top: float, kin
         # A post ending in a three-point cradle that centres the object (a
         # ball on a flat post top rolls off at the first sideways touch).
         R = float(min(half_extents_W[:2]))
-        rc, rho = 0.006, 0.45 * R
+        rc, rho = 0.006, 0.6 * R
         zc = top + float(half_extents_W[2])  # the object's centre height
         d = R + rc - 5e-4
         dz = np.sqrt(d * d - rho * rho)
@@ -133,16 +174,65 @@ def support_pieces(half_extents_W: np.ndarray, p_WO: np.ndarray, top: float, kin
     return [(Box(0.5, 0.6, 0.05), RigidTransform([x, y, top - 0.025]))]
 
 
-@dataclasses.dataclass
-class TrialPhases:
-    """Start times of the trial's phases (s): the hand closes from
-    ``close``, the arm lifts from ``lift`` to ``hold`` and holds until
-    ``end``."""
+# m; the pedestal is this much wider than a flat box is thick, so that a thin
+# box stands on it when a finger brushes it (at 60 % of the thickness, the
+# first choice, a 1 cm box on a 6 mm top toppled at the index's touch at the
+# end of the approach); the fingers pinch the box 6 cm above it.
+PEDESTAL_MARGIN = 0.02
 
-    close: float
-    lift: float
-    hold: float
-    end: float
+
+# m; the hand's lowest point estimate (its points less their pad radii)
+# misses the capsules' ends by up to this much.
+_HAND_EXTENT_MARGIN = 0.006
+
+
+def _raise_wrap_above_support(X_WH, X_WP, primitive, g, params, support_top, config):
+    """X_WH raised along a vertical cylinder's axis so that the preshaped
+    hand clears the support by support_clearance (a wrap of a short
+    cylinder, an 8 cm can, put the little finger 1 cm into the table). The
+    plan is unchanged by the shift: the virtual mechanism treats the
+    cylinder's axis as infinite and its terminals slide along it. The hand
+    stays at least 2 cm below the cylinder's top."""
+    if g is not GraspType.MEDIUM_WRAP or not isinstance(primitive, Cylinder):
+        return X_WH
+    axis = X_WP.rotation().matrix()[:, 2]
+    if abs(axis[2]) < 0.99:
+        return X_WH
+    reach = hand_extent_below(preshape_vector(params), X_WH.rotation())
+    low = X_WH.translation()[2] - reach - _HAND_EXTENT_MARGIN
+    need = support_top + config.support_clearance - low
+    if need <= 0:
+        return X_WH
+    top = X_WP.translation()[2] + 0.5 * primitive.length
+    dz = min(need, max(top - 0.02 - X_WH.translation()[2], 0.0))
+    return RigidTransform(X_WH.rotation(), X_WH.translation() + [0, 0, dz])
+
+
+def box_pedestal(shape: Box, X_WO: RigidTransform) -> list:
+    """[(shape, X_WS)]: a pedestal under the box's most downward face, its
+    top on that face (tilted with it: a box turned about a horizontal axis
+    rests on its face, not balanced on an edge), PEDESTAL_MARGIN wider than
+    the face along its thinner side, 80 % of it along the other, 15 cm
+    tall."""
+    R = X_WO.rotation().matrix()
+    half = 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+    # The face whose outward normal points most downwards.
+    i = int(np.argmax(np.abs(R[2, :])))
+    n = -np.sign(R[2, i]) * R[:, i]
+    j, k = [a for a in range(3) if a != i]
+    if half[j] > half[k]:
+        j, k = k, j
+    h = 0.15
+    R_WS = np.column_stack([R[:, j], R[:, k], -n])
+    if np.linalg.det(R_WS) < 0:
+        R_WS[:, 0] *= -1
+    p_WS = X_WO.translation() + (half[i] + h / 2) * n
+    return [
+        (
+            Box(2 * half[j] + PEDESTAL_MARGIN, 1.6 * half[k], h),
+            RigidTransform(RotationMatrix(R_WS), p_WS),
+        )
+    ]
 
 
 @dataclasses.dataclass
@@ -163,19 +253,32 @@ class Station:
     # Height of the top of the object's support (m).
     support_top: float
     X_WP: RigidTransform
+    # The hand base at the grasp and at the pre-grasp.
     X_WH: RigidTransform
+    X_WH_pregrasp: RigidTransform
     # The object's initial pose.
     X_WO0: RigidTransform
-    q_arm_approach: np.ndarray
+    # Arm postures along the approach (pre-grasp first, grasp last), and
+    # at the top of the lift.
+    q_arm_path: list[np.ndarray]
     q_arm_lift: np.ndarray
     phases: TrialPhases
+    # Least signed distance between the robot and the support along the
+    # approach and the lift (m).
+    approach_clearance: float
+    # Deepest overlap of the hand at its grasp pose (preshaped) with the
+    # object at its start (m): > 0 means the approach will touch it.
+    approach_overlap: float
+
+    @property
+    def q_arm_grasp(self) -> np.ndarray:
+        return self.q_arm_path[-1]
 
 
-def _arm_trajectory(q_approach, q_lift, t_lift0, t_lift1, t_end):
-    """Hold, a smooth (zero end velocity) move to q_lift, hold."""
-    breaks = [0.0, t_lift0, t_lift1, t_end]
-    samples = np.column_stack([q_approach, q_approach, q_lift, q_lift])
-    return PiecewisePolynomial.CubicShapePreserving(breaks, samples, True)
+def _path_times(phases: TrialPhases, n: int) -> np.ndarray:
+    """Path fractions of the approach's IK waypoints: the cubic time scaling
+    sampled uniformly in time (denser where the hand moves slowly)."""
+    return smooth_fraction(np.linspace(0.0, 1.0, n))
 
 
 def _hand_trajectory(plan: GraspPlan, t0: float, close_time: float):
@@ -246,6 +349,9 @@ def build_station(
     support_top = p[2] - lowest_point(shape, X_WO.rotation())
     p[2] -= 2e-5
     X_WO = RigidTransform(X_WO.rotation(), p)
+    X_WH = _raise_wrap_above_support(
+        X_WH, X_WP, primitive, g, params, support_top, config
+    )
 
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
@@ -261,7 +367,9 @@ def build_station(
     arm, hand = AddUr10eWithHand(plant)
     body = plant.AddRigidBody("object", plant.AddModelInstance("object"), model.inertia)
     props = ProximityProperties()
-    AddCompliantHydroelasticProperties(model.resolution, config.object_modulus, props)
+    # The object is rigid (a 3D-printed part is stiffer than the finger
+    # pads by three orders of magnitude), its support compliant.
+    AddRigidHydroelasticProperties(model.resolution, props)
     AddContactMaterial(
         dissipation=config.object_dissipation,
         friction=CoulombFriction(config.object_friction, config.object_friction),
@@ -274,51 +382,74 @@ def build_station(
     kind = scenario.support.kind
     if kind == "auto":
         kind = SUPPORT_FOR_GRASP[g]
-    pieces = support_pieces(
-        half_extents_W(shape, X_WO.rotation()), p, support_top, kind
-    )
-    support_ids = _add_support(plant, pieces)
+    if kind == "pedestal" and isinstance(shape, Box):
+        pieces = box_pedestal(shape, X_WO)
+    else:
+        pieces = support_pieces(
+            half_extents_W(shape, X_WO.rotation()), p, support_top, kind
+        )
+    support_ids = _add_support(plant, pieces, config)
     plant.set_gravity_enabled(arm, False)
     _set_gains(plant, arm, config)
     plant.Finalize()
     plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
 
-    # The arm: IK at the approach pose and 10 cm above it.
-    q_app = solve_arm_ik(plant, arm, X_WH)
-    X_lift = RigidTransform(
-        X_WH.rotation(), X_WH.translation() + [0, 0, config.lift_height]
-    )
-    q_lift = solve_arm_ik(plant, arm, X_lift, q_app)
+    # The arm: IK along the approach path and 10 cm above the grasp.
+    d_W = R_WH @ approach_direction_H(g, config)
+    X_pre = RigidTransform(R_WH, X_WH.translation() - config.approach_distance * d_W)
     close_time = config.close_time
     if source == "online":
         close_time = max(
             close_time,
             plan.closure_duration if plan is not None else config.online_close_time,
         )
-    t_close = config.approach_time
+    t_app = config.settle_time
+    t_close = t_app + config.approach_time
     phases = TrialPhases(
+        approach=t_app,
         close=t_close,
         lift=t_close + close_time,
         hold=t_close + close_time + config.lift_time,
         end=t_close + close_time + config.lift_time + config.hold_time,
+    )
+    path_s = _path_times(phases, APPROACH_WAYPOINTS)
+    q_pre = solve_arm_ik(plant, arm, X_pre)
+    q_path = [q_pre] + solve_cartesian_path(plant, arm, X_pre, X_WH, path_s[1:], q_pre)
+    # The lift, from wherever the guarded approach stops: postures
+    # lift_height above the pre-grasp, the middle of the path and the grasp
+    # (interpolated between; the joint path is smooth over 12 cm).
+    up = np.array([0.0, 0.0, config.lift_height])
+    lift_s = np.linspace(0.0, 1.0, 4)
+    q_lift = []
+    for s_k in lift_s[::-1]:
+        p_k = (1 - s_k) * X_pre.translation() + s_k * X_WH.translation()
+        seed = q_lift[-1] if q_lift else q_path[-1]
+        try:
+            q_lift.append(
+                solve_arm_ik(plant, arm, RigidTransform(R_WH, p_k + up), seed)
+            )
+        except UnreachableError as e:
+            raise UnreachableError(f"the lift is unreachable: {e}") from None
+    arm_traj = GuardedArmTrajectory(
+        q_path,
+        path_s,
+        q_lift[::-1],
+        lift_s,
+        phases,
+        stop_force=config.approach_stop_force,
+        period=config.time_step,
     )
     if scenario.arm_reference == "input_port":
         builder.ExportInput(
             plant.get_desired_state_input_port(arm), "arm_desired_state"
         )
     else:
-        arm_src = builder.AddNamedSystem(
-            "arm_trajectory",
-            TrajectorySource(
-                _arm_trajectory(q_app, q_lift, phases.lift, phases.hold, phases.end),
-                1,
-                True,
-            ),
-        )
+        arm_src = builder.AddNamedSystem("arm_trajectory", arm_traj)
         builder.Connect(
-            arm_src.get_output_port(), plant.get_desired_state_input_port(arm)
+            arm_src.get_arm_desired_state_output_port(),
+            plant.get_desired_state_input_port(arm),
         )
-    plant.SetDefaultPositions(arm, q_app)
+    plant.SetDefaultPositions(arm, q_pre)
 
     # The hand: references (24, Shadow order) -> the coupled hand's desired
     # state; desired velocities zero (a position reference, as the real
@@ -355,6 +486,25 @@ def build_station(
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    sensor = builder.AddNamedSystem(
+        "object_contact_sensor",
+        ObjectContactSensor(
+            set(plant.GetCollisionGeometriesForBody(body)), support_ids
+        ),
+    )
+    builder.Connect(
+        plant.get_contact_results_output_port(),
+        sensor.get_contact_results_input_port(),
+    )
+    builder.ExportOutput(sensor.get_object_contact_output_port(), "object_contact")
+    if scenario.arm_reference != "input_port":
+        builder.Connect(
+            sensor.get_object_contact_output_port(),
+            arm_src.get_object_contact_input_port(),
+        )
+    builder.ExportOutput(
+        plant.get_net_actuation_output_port(hand), "hand_net_actuation"
+    )
     if meshcat is not None:
         MeshcatVisualizer.AddToBuilder(
             builder,
@@ -368,6 +518,15 @@ def build_station(
         extend(builder, plant, scene_graph)
     diagram = builder.Build()
     diagram.set_name("validation_station")
+    clearance, overlap = _approach_geometry(
+        diagram, plant, arm, hand, support_ids, arm_traj, phases
+    )
+    if clearance < config.support_clearance:
+        raise UnreachableError(
+            f"the approach path comes {clearance * 1e3:.1f} mm from the support "
+            f"(support_clearance {config.support_clearance * 1e3:.1f} mm): "
+            "change the approach direction or the support"
+        )
     return Station(
         diagram=diagram,
         plant=plant,
@@ -381,10 +540,13 @@ def build_station(
         support_top=support_top,
         X_WP=X_WP,
         X_WH=X_WH,
+        X_WH_pregrasp=X_pre,
         X_WO0=X_WO,
-        q_arm_approach=q_app,
+        q_arm_path=q_path,
         q_arm_lift=q_lift,
         phases=phases,
+        approach_clearance=clearance,
+        approach_overlap=overlap,
     )
 
 
@@ -416,12 +578,64 @@ def MakeValidationStation(
     return build_station(scenario, meshcat, plan=plan, extend=extend).diagram
 
 
-def _add_support(plant: MultibodyPlant, pieces) -> set[GeometryId]:
-    """Welds the support pieces (rigid hydroelastic) and the floor."""
+def _approach_geometry(
+    diagram, plant, arm, hand, support_ids, arm_traj, phases: TrialPhases
+) -> tuple[float, float]:
+    """(clearance, overlap): the least signed distance between the robot and
+    the support along the approach and the lift (sampled every 1/20 of each),
+    and the deepest overlap of the hand at its grasp pose with the object at
+    its start."""
+    ctx = diagram.CreateDefaultContext()
+    pctx = plant.GetMyMutableContextFromRoot(ctx)
+    robot = {
+        g
+        for model in (arm, hand)
+        for b in plant.GetBodyIndices(model)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    }
+    obj = set(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("object")))
+    hand_ids = {
+        g
+        for b in plant.GetBodyIndices(hand)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    }
+    clearance = np.inf
+    times = np.concatenate(
+        [
+            np.linspace(phases.approach, phases.close, 21),
+            np.linspace(phases.lift, phases.hold, 6),
+        ]
+    )
+    # Pairs farther apart than this are not reported (only the least
+    # distance matters, and it is checked against a few millimetres).
+    reach = 0.05
+    for t in times:
+        plant.SetPositions(pctx, arm, arm_traj.q_at(t))
+        query = plant.get_geometry_query_input_port().Eval(pctx)
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(reach):
+            a, b = pair.id_A, pair.id_B
+            if (a in robot and b in support_ids) or (b in robot and a in support_ids):
+                clearance = min(clearance, pair.distance)
+    overlap = 0.0
+    plant.SetPositions(pctx, arm, arm_traj.q_at(phases.close))
+    query = plant.get_geometry_query_input_port().Eval(pctx)
+    for pair in query.ComputePointPairPenetration():
+        a, b = pair.id_A, pair.id_B
+        if (a in obj and b in hand_ids) or (b in obj and a in hand_ids):
+            overlap = max(overlap, pair.depth)
+    return float(min(clearance, reach)), float(overlap)
+
+
+def _add_support(
+    plant: MultibodyPlant, pieces, config: ValidationConfig
+) -> set[GeometryId]:
+    """Welds the support pieces and the floor, compliant hydroelastic against
+    the rigid object (a compliant box is meshed coarsely whatever its size,
+    so the 6 m floor costs no more than the table)."""
 
     def props_for(resolution: float) -> ProximityProperties:
         props = ProximityProperties()
-        AddRigidHydroelasticProperties(resolution, props)
+        AddCompliantHydroelasticProperties(resolution, config.support_modulus, props)
         AddContactMaterial(
             dissipation=5.0, friction=CoulombFriction(0.5, 0.5), properties=props
         )
@@ -449,12 +663,13 @@ def _add_support(plant: MultibodyPlant, pieces) -> set[GeometryId]:
             np.array([0.55, 0.45, 0.35, 1.0]),
         )
     # The floor, so that a dropped object comes to rest (the UR10e base is
-    # on it at z = 0): a thin box, since Drake warns on rigid half-spaces.
+    # on it at z = 0): a box, not a half-space (Drake warns on those), 1 m
+    # thick (a falling 1 cm box passed through a 10 cm one).
     ids.add(
         plant.RegisterCollisionGeometry(
             plant.world_body(),
-            RigidTransform([0, 0, -0.05]),
-            Box(6.0, 6.0, 0.1),
+            RigidTransform([0, 0, -0.5]),
+            Box(6.0, 6.0, 1.0),
             "ground",
             sprops,
         )

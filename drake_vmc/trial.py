@@ -18,7 +18,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Context, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_vmc.objects import MeshObject, RealObject, lowest_point
+from drake_vmc.arm_ik import UnreachableError
+from drake_vmc.objects import MeshObject, RealObject
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import planner_divergence
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, as_rigid_transform
@@ -36,7 +37,10 @@ from drake_vmc.verdict import (
     GraspOutcome,
     Reason,
     TrialSignals,
+    approach_displacement,
     judge,
+    rise_of,
+    slip_history,
     slip_of,
 )
 
@@ -94,23 +98,6 @@ def _contact_summary(station: Station, plant_context):
     return counts, grip, touching_support, n_hydro, n_point
 
 
-def _approach_overlap(station: Station, plant_context) -> float:
-    """Deepest penetration (m) between the hand's geometry and the object."""
-    plant = station.plant
-    query = plant.get_geometry_query_input_port().Eval(plant_context)
-    obj = set(plant.GetCollisionGeometriesForBody(_object_body(station)))
-    hand = set()
-    for b in plant.GetBodyIndices(station.hand):
-        hand.update(plant.GetCollisionGeometriesForBody(plant.get_body(b)))
-    depth = 0.0
-    for pair in query.ComputePointPairPenetration():
-        if (pair.id_A in obj and pair.id_B in hand) or (
-            pair.id_B in obj and pair.id_A in hand
-        ):
-            depth = max(depth, pair.depth)
-    return depth
-
-
 def _tilt_deg(station: Station, R_WO: RotationMatrix) -> float:
     R0 = station.X_WO0.rotation()
     if isinstance(station.object_model.shape, CylinderShape):
@@ -145,26 +132,34 @@ def run_trial(
     meshcat: Meshcat | None = None,
     extend=None,
 ) -> GraspOutcome:
-    """Runs one trial of ``scenario``: approach pose, close, lift, hold; and
-    judges it.
+    """Runs one trial of ``scenario`` and judges it (``verdict.judge``).
 
-    The arm holds the hand at the planned approach pose while the object
-    settles on its support, the hand tracks its references over the close
-    time, the arm lifts the object by ``lift_height`` in ``lift_time`` and
-    holds it for ``hold_time``. A hand that at its approach pose already
-    enters the object deeper than ``approach_tolerance`` fails at once
-    ("approach_collision"); physics that fails (or an online planner that
-    diverges) is "diverged" with the simulator's message. ``plan`` and
-    ``extend`` are passed to ``station.build_station``.
+    The object settles on its support with the hand at its pre-grasp pose,
+    the arm moves the hand to the grasp pose along the approach path (where
+    it may touch and push the object), the hand tracks its references over
+    the close time, the arm lifts by ``lift_height`` in ``lift_time`` and
+    holds for ``hold_time``. An arm that cannot reach the pre-grasp, the path
+    or the lift is "unreachable"; physics that fails (or an online planner
+    that diverges) is "diverged"; both with the message in ``detail``.
+    ``plan`` and ``extend`` are passed to ``station.build_station``.
     """
     config: ValidationConfig = scenario.validation
     wall0 = time.perf_counter()
-    station = build_station(scenario, meshcat, plan=plan, extend=extend)
+    try:
+        station = build_station(scenario, meshcat, plan=plan, extend=extend)
+    except UnreachableError as e:
+        return _not_run(Reason.UNREACHABLE, str(e), wall0, plan, config)
     plan = station.plan
     plant = station.plant
     builder = DiagramBuilder()
     sd = builder.AddNamedSystem("station", station.diagram)
-    logger = LogVectorOutput(sd.GetOutputPort("plant_state"), builder, LOG_PERIOD)
+    state_log = LogVectorOutput(sd.GetOutputPort("plant_state"), builder, LOG_PERIOD)
+    contact_log = LogVectorOutput(
+        sd.GetOutputPort("object_contact"), builder, LOG_PERIOD
+    )
+    torque_log = LogVectorOutput(
+        sd.GetOutputPort("hand_net_actuation"), builder, LOG_PERIOD
+    )
     root = builder.Build()
     simulator = Simulator(root)
     ctx = simulator.get_mutable_context()
@@ -173,30 +168,6 @@ def run_trial(
         simulator.set_monitor(monitor)
     pctx = plant.GetMyMutableContextFromRoot(ctx)
     simulator.Initialize()
-    overlap = _approach_overlap(station, pctx)
-    plan_wall = plan.wall_time if plan is not None else 0.0
-
-    def failed(reason: Reason, sim_time: float, detail: str = "") -> GraspOutcome:
-        return GraspOutcome(
-            success=False,
-            reason=reason,
-            slip=0.0 if reason is Reason.APPROACH_COLLISION else float("nan"),
-            tilt_deg=0.0,
-            lift=0.0,
-            contacts={d: 0 for d in DIGITS},
-            grip_force=0.0,
-            hydroelastic_contacts=0,
-            point_contacts=0,
-            object_mass=station.object_model.mass,
-            sim_time=sim_time,
-            wall_time=time.perf_counter() - wall0,
-            plan_wall_time=plan_wall,
-            approach_overlap=overlap,
-            detail=detail,
-        )
-
-    if overlap > config.approach_tolerance:
-        return failed(Reason.APPROACH_COLLISION, 0.0)
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     try:
@@ -206,28 +177,40 @@ def run_trial(
         # planner: the trial has no verdict from physics; record it as
         # failed, with the message.
         t_fail = ctx.get_time()
-        return failed(Reason.DIVERGED, t_fail, f"at t = {t_fail:.3f} s: {e}")
+        outcome = _not_run(
+            Reason.DIVERGED, f"at t = {t_fail:.3f} s: {e}", wall0, plan, config
+        )
+        outcome.sim_time = t_fail
+        outcome.object_mass = station.object_model.mass
+        outcome.approach_overlap = station.approach_overlap
+        outcome.approach_clearance = station.approach_clearance
+        return outcome
     finally:
         if meshcat is not None:
             meshcat.StopRecording()
             meshcat.PublishRecording()
     contacts = _contact_summary(station, pctx)
-    signals, X_WO = _signals(station, logger.FindLog(ctx), pctx, contacts)
+    signals, tilt = _signals(station, state_log.FindLog(ctx), contact_log.FindLog(ctx))
     reason = judge(
         signals,
         Criterion(
             lift_height=config.lift_height,
+            rise_fraction=config.rise_fraction,
             slip_bound=config.slip_bound,
-            clearance=config.clearance,
+            push_tolerance=config.push_tolerance,
         ),
     )
     counts, grip, _, n_hydro, n_point = contacts
+    tau = torque_log.FindLog(ctx)
+    fingers = _finger_actuators(station)
+    closing = tau.sample_times() >= station.phases.close - 1e-9
+    torques = np.abs(tau.data()[np.ix_(fingers, closing)])
     return GraspOutcome(
         success=reason is Reason.HELD,
         reason=reason,
         slip=slip_of(signals),
-        tilt_deg=_tilt_deg(station, X_WO.rotation()),
-        lift=signals.lift,
+        tilt_deg=float(tilt[-1]),
+        lift=rise_of(signals),
         contacts=counts,
         grip_force=grip,
         hydroelastic_contacts=n_hydro,
@@ -235,44 +218,84 @@ def run_trial(
         object_mass=station.object_model.mass,
         sim_time=station.phases.end,
         wall_time=time.perf_counter() - wall0,
-        plan_wall_time=plan_wall,
-        approach_overlap=overlap,
-        slip_history=signals.slip_history,
+        plan_wall_time=plan.wall_time if plan is not None else 0.0,
+        approach_overlap=station.approach_overlap,
+        approach_displacement=approach_displacement(signals),
+        approach_clearance=station.approach_clearance,
+        max_finger_torque=float(torques.max()) if torques.size else 0.0,
+        finger_torque_limit=config.finger_effort,
+        times=signals.times,
+        lift_history=signals.p_WO[:, 2] - signals.p_WO[0, 2],
+        tilt_history=tilt,
+        grip_history=signals.hand_force,
+        slip_history=slip_history(signals),
     )
+
+
+def _not_run(
+    reason: Reason, detail: str, wall0: float, plan, config: ValidationConfig
+) -> GraspOutcome:
+    """The outcome of a trial that has no verdict from physics."""
+    return GraspOutcome(
+        success=False,
+        reason=reason,
+        slip=float("nan"),
+        tilt_deg=0.0,
+        lift=0.0,
+        contacts={d: 0 for d in DIGITS},
+        grip_force=0.0,
+        hydroelastic_contacts=0,
+        point_contacts=0,
+        object_mass=0.0,
+        sim_time=0.0,
+        wall_time=time.perf_counter() - wall0,
+        plan_wall_time=plan.wall_time if plan is not None else 0.0,
+        finger_torque_limit=config.finger_effort,
+        detail=detail,
+    )
+
+
+def _finger_actuators(station: Station) -> list[int]:
+    """Indices, in the hand's actuation vector, of the finger and thumb
+    actuators (not the wrist)."""
+    plant = station.plant
+    names = [
+        plant.get_joint_actuator(a).joint().name()
+        for a in plant.GetJointActuatorIndices(station.hand)
+    ]
+    return [k for k, n in enumerate(names) if not n.startswith("rh_WR")]
 
 
 def _signals(
-    station: Station, log, plant_context, contacts
-) -> tuple[TrialSignals, RigidTransform]:
-    """The recorded signals: the object relative to the palm over the hold
-    (forward kinematics of the logged plant states), the lift, the support
-    contact at the end (``contacts``: ``_contact_summary`` there)."""
+    station: Station, state_log, contact_log
+) -> tuple[TrialSignals, np.ndarray]:
+    """The recorded signals (object in world and relative to the palm, by
+    forward kinematics of the logged plant states; the object's contacts)
+    and the object's rotation from its start (deg) at the same samples."""
     plant = station.plant
     body, palm = _object_body(station), plant.GetBodyByName("rh_palm")
     fk = plant.CreateDefaultContext()
-    times, data = log.sample_times(), log.data()
-    keep = times >= station.phases.hold - 1e-6
-    p_CO = []
-    for x in data[:, keep].T:
+    times, data = state_log.sample_times(), state_log.data()
+    p_WO, p_CO, tilt = [], [], []
+    for x in data.T:
         plant.SetPositionsAndVelocities(fk, x)
         X_WC = plant.EvalBodyPoseInWorld(fk, palm)
         X_WO = plant.EvalBodyPoseInWorld(fk, body)
+        p_WO.append(X_WO.translation())
         p_CO.append((X_WC.inverse() @ X_WO).translation())
-    p_CO = np.array(p_CO).reshape(-1, 3)
-    X_WO = plant.EvalBodyPoseInWorld(plant_context, body)
-    _, _, touching, n_hydro, n_point = contacts
-    lowest = lowest_point(station.object_model.shape, X_WO.rotation())
+        tilt.append(_tilt_deg(station, X_WO.rotation()))
+    contact = contact_log.data()
+    n = min(len(times), contact.shape[1])
     signals = TrialSignals(
-        hold_times=times[keep][1:],
-        slip_history=p_CO[1:] - p_CO[0] if len(p_CO) else np.zeros((0, 3)),
-        lift=float(X_WO.translation()[2] - station.X_WO0.translation()[2]),
-        height_above_support=float(
-            X_WO.translation()[2] - lowest - station.support_top
-        ),
-        touching_support=touching,
-        hand_contacts=n_hydro + n_point,
+        times=times[:n],
+        p_WO=np.array(p_WO).reshape(-1, 3)[:n],
+        p_CO=np.array(p_CO).reshape(-1, 3)[:n],
+        hand_force=contact[0, :n],
+        support_contact=contact[2, :n] > 0.5,
+        t_close=station.phases.close,
+        t_lift=station.phases.lift,
     )
-    return signals, X_WO
+    return signals, np.array(tilt[:n])
 
 
 def object_spec(

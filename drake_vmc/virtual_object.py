@@ -80,12 +80,23 @@ def surface_offset(primitive: Primitive) -> float:
     return primitive.radius
 
 
+# The rest length is kept at least this far out of the primitive's core
+# (m), and at least half the point's pad radius: a squeeze deeper than a thin
+# primitive (a 1 cm box, a 1.5 cm cylinder's palm points) would put the rest
+# at or behind the core, where Eq. (2)-(3) no longer repel (z_rest <= 0).
+MIN_REST_LENGTH = 0.002
+
+
 def rest_lengths(
     primitive: Primitive, points: tuple[HandPoint, ...], squeeze_depth: float
 ) -> np.ndarray:
-    """z_rest for each point: the pad surface ends ``squeeze_depth`` inside."""
+    """z_rest for each point: the pad surface ends ``squeeze_depth`` inside,
+    but the pad's centre no closer to the core than max(rho/2,
+    MIN_REST_LENGTH) (the squeeze is shallower on primitives thinner than
+    it)."""
     rho = np.array([p.rho for p in points])
-    return surface_offset(primitive) + rho - squeeze_depth
+    floor = np.maximum(0.5 * rho, MIN_REST_LENGTH)
+    return np.maximum(surface_offset(primitive) + rho - squeeze_depth, floor)
 
 
 class VirtualObject(LeafSystem):

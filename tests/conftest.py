@@ -47,3 +47,15 @@ def middle_outcomes(middle_plans):
     from drake_vmc.trial import validate_grasp
 
     return {g: validate_grasp(plan) for g, plan in middle_plans.items()}
+
+
+@pytest.fixture(scope="session")
+def planning_outcomes(planning_plans, middle_outcomes):
+    """validate_grasp of each planning-size plan on its own primitive."""
+    from drake_vmc.trial import validate_grasp
+
+    middle = {name: middle_outcomes[g] for g, name in MIDDLE_NAMES.items()}
+    return {
+        name: middle.get(name) or validate_grasp(plan)
+        for name, plan in planning_plans.items()
+    }

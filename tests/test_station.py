@@ -63,7 +63,9 @@ def test_user_diagram_planner_into_station():
     ctx = simulator.get_mutable_context()
     z0 = _object_height(station, ctx)
     v = scenario.validation
-    simulator.AdvanceTo(v.approach_time + v.close_time + v.lift_time + 1.0)
+    simulator.AdvanceTo(
+        v.settle_time + v.approach_time + v.close_time + v.lift_time + 1.0
+    )
     assert _object_height(station, ctx) - z0 > 0.09
 
 
@@ -74,7 +76,7 @@ def test_station_default_context_runs_the_default_trial():
     simulator = Simulator(station)
     ctx = simulator.get_mutable_context()
     z0 = _object_height(station, ctx)
-    simulator.AdvanceTo(4.0)  # approach 0.2 + close 2 + lift 1, then hold
+    simulator.AdvanceTo(5.0)  # settle 0.2, approach 1, close 2, lift 1, hold
     assert _object_height(station, ctx) - z0 > 0.09
 
 

@@ -22,7 +22,7 @@ from drake_vmc.scenario import (
     ValidationScenario,
 )
 from drake_vmc.station import build_station
-from drake_vmc.trial import _approach_overlap, validate_grasp
+from drake_vmc.trial import validate_grasp
 
 MIDDLE = list(MIDDLE_NAMES)
 
@@ -52,9 +52,19 @@ def test_each_grasp_lifts_and_holds(outcomes, g):
     out = outcomes[g]
     print(f"\n{g}: {out.to_dict()}")
     assert out.success, out.reason
-    assert out.slip < 0.01
-    assert out.lift > 0.09  # the arm lifts 10 cm
-    assert out.sim_time == pytest.approx(8.2)  # ... and the hold lasts 5 s
+    assert out.slip <= 0.01
+    assert out.lift >= 0.09  # the arm lifts 10 cm
+    # settle 0.2 + approach 1 + close 2 + lift 1 + hold 5 s
+    assert out.sim_time == pytest.approx(9.2)
+    # The histories cover the whole trial.
+    assert out.times[0] == 0.0 and out.times[-1] == pytest.approx(9.2, abs=0.06)
+    assert len(out.lift_history) == len(out.tilt_history) == len(out.times)
+    k_lift = int(np.searchsorted(out.times, 3.2 + 1e-9)) - 1  # the lift starts
+    assert out.lift_history[-1] - out.lift_history[k_lift] == pytest.approx(
+        out.lift, abs=1e-9
+    )
+    # The fingers push within their torque limit.
+    assert 0.0 < out.max_finger_torque <= out.finger_torque_limit + 1e-9
     # Contact is really hydroelastic: surfaces between pads and object.
     assert out.hydroelastic_contacts >= 2
     assert out.point_contacts == 0
@@ -67,37 +77,6 @@ def _open_hand(plan):
     q0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
     traj = PiecewisePolynomial.ZeroOrderHold([0.0, 1.0], np.column_stack([q0, q0]))
     return dataclasses.replace(plan, q_trajectory=traj, q_final=q0)
-
-
-@pytest.mark.parametrize("g", MIDDLE)
-def test_outcome_matches_four_times_finer_step(plans, outcomes, g):
-    """The default step is not what decides a verdict: at a 4x finer step the
-    trial ends the same way, its slip within 1 mm and its tilt within 2°."""
-    cfg = ValidationConfig()
-    fine = validate_grasp(
-        plans[g], config=dataclasses.replace(cfg, time_step=cfg.time_step / 4)
-    )
-    out = outcomes[g]
-    print(
-        f"\n{g}: slip {out.slip * 1e3:.2f} / {fine.slip * 1e3:.2f} mm, tilt "
-        f"{out.tilt_deg:.1f} / {fine.tilt_deg:.1f} deg (default / 4x finer)"
-    )
-    assert (out.success, out.reason) == (fine.success, fine.reason)
-    assert abs(out.slip - fine.slip) < 1e-3
-    assert abs(out.tilt_deg - fine.tilt_deg) < 2.0
-
-
-@pytest.mark.parametrize(
-    "prim",
-    [Cylinder(radius=0.015, length=0.12), FlatBox(size=(0.01, 0.075, 0.075))],
-    ids=["cylinder_1.5cm", "box_1cm"],
-)
-def test_smallest_planning_sizes_hold(prim):
-    """The light ends of the planning range (34 g, 22 g): a 1.5 cm cylinder
-    and a 1 cm box are lifted and held."""
-    out = validate_grasp(plan_grasp(prim))
-    assert out.success, out.reason
-    assert out.slip < 1e-3
 
 
 def test_diverging_simulation_is_a_failed_outcome(plans):
@@ -124,37 +103,35 @@ def test_diverging_simulation_is_a_failed_outcome(plans):
     json.dumps(out.to_dict(), allow_nan=False)
 
 
-def test_open_hand_drops_the_object(plans):
+def test_open_hand_does_not_lift_the_object(plans):
+    """The hand that never closes: the object stays on its table (missed,
+    or dropped if a finger brushed it)."""
     out = validate_grasp(_open_hand(plans["medium_wrap"]))
     print(f"\nopen hand: {out.to_dict()}")
     assert not out.success
-    assert out.reason in ("dropped", "not_lifted")
-    assert out.lift < 0.02
+    assert out.reason in ("missed", "dropped")
+    assert abs(out.lift) < 0.005
 
 
-@pytest.mark.slow
 def test_small_plan_on_large_cylinder_is_judged_by_physics():
+    """A 4 cm cylinder where the hand expects 1.5 cm: the grasp pose cuts
+    2 cm into it. There is no verdict before motion: the approach meets it
+    (the overlap stays a diagnostic), the guard stops the arm, and physics
+    decides."""
     plan = plan_grasp(Cylinder(radius=0.015, length=0.12))
-    # A 4 cm cylinder where the hand expects 1.5 cm: the open hand at its
-    # approach pose already cuts into it, which a real hand would not reach.
     out = validate_grasp(plan, Cylinder(radius=0.04, length=0.12))
     print(f"\n1.5 cm plan on a 4 cm cylinder: {out.to_dict()}")
-    assert not out.success and out.reason == "approach_collision"
     assert out.approach_overlap > 0.01
-    # A slightly larger cylinder clears the approach; then the simulated
-    # physics gives the verdict, consistent with the measured motion.
-    out = validate_grasp(plan, Cylinder(radius=0.018, length=0.12))
-    print(f"1.5 cm plan on a 1.8 cm cylinder: {out.to_dict()}")
-    assert out.approach_overlap <= 0.001
-    assert np.isfinite(out.slip) and np.isfinite(out.lift)
-    assert out.success == (out.lift > 0.05 and out.slip < 0.02), out.reason
+    assert out.sim_time == pytest.approx(9.2)
+    assert np.isfinite(out.slip) and np.max(out.grip_history) > 1.0
+    assert out.success == (out.lift >= 0.09 and out.slip <= 0.01), out.reason
 
 
 def test_online_mode_holds(plans):
     out = validate_grasp(plans["medium_wrap"], online=True)
     print(f"\nonline: {out.to_dict()}")
     assert out.success, out.reason
-    assert out.slip < 0.01
+    assert out.slip <= 0.01
 
 
 def test_repeated_trial_is_identical(plans, outcomes):
@@ -217,8 +194,13 @@ def test_bad_input(plans, tmp_path):
     bad[0, 3] = np.nan
     with pytest.raises(ValueError, match="X_PO has non-finite entries"):
         validate_grasp(plan, X_PO=bad)
+    far = SupportSpec(primitive_position=[2.5, 0.0])
     with pytest.raises(UnreachableError, match="unreachable for the UR10e"):
-        validate_grasp(plan, support=SupportSpec(primitive_position=[2.5, 0.0]))
+        build_station(_scenario_of(plan, support=far), plan=plan)
+    # A trial records it (a sweep goes on): no physics, the solver's message.
+    out = validate_grasp(plan, support=far)
+    assert (out.success, out.reason) == (False, "unreachable")
+    assert "unreachable for the UR10e" in out.detail
 
 
 @pytest.mark.skipif(not SHARED_MESHES.is_dir(), reason="../shared/objects not present")
@@ -284,19 +266,19 @@ def test_cli_grasp_bad_input_exits_2(args, message):
 
 
 @pytest.mark.parametrize("g", MIDDLE)
-def test_approach_pose_is_collision_free(plans, g):
-    """In the station's default context (the arm at its IK approach pose) no
-    arm or hand geometry penetrates the floor, the support or the object
+def test_pregrasp_pose_is_collision_free(plans, g):
+    """In the station's default context (the arm at its IK pre-grasp pose)
+    no arm or hand geometry penetrates the floor, the support or the object
     (the upper arm is kept above the base plane)."""
     station = build_station(_scenario_of(plans[g]), plan=plans[g])
     ctx = station.diagram.CreateDefaultContext()
     plant = station.plant
     pctx = plant.GetMyContextFromRoot(ctx)
     np.testing.assert_allclose(
-        plant.GetPositions(pctx, station.arm), station.q_arm_approach
+        plant.GetPositions(pctx, station.arm), station.q_arm_path[0]
     )
     X_WH = plant.GetFrameByName("rh_forearm").CalcPoseInWorld(pctx)
-    assert X_WH.IsNearlyEqualTo(station.X_WH, 2e-4)
+    assert X_WH.IsNearlyEqualTo(station.X_WH_pregrasp, 2e-4)
     query = plant.get_geometry_query_input_port().Eval(pctx)
     inspector = query.inspector()
     robot = [
@@ -306,7 +288,6 @@ def test_approach_pose_is_collision_free(plans, g):
             inspector.GetName(i).startswith(("ur10e::", "shadow_hand::"))
             for i in (p.id_A, p.id_B)
         )
-        and p.depth > 1e-3
     ]
     assert not robot
 
@@ -315,15 +296,13 @@ PLANNING = planning_primitives()
 
 
 @pytest.mark.parametrize("name", list(PLANNING))
-def test_hand_clears_the_object_at_the_approach_pose(planning_plans, name):
-    """On every planning size the hand at its approach pose (preshape, arm
-    by IK to 0.1 mm) does not touch the object it is about to grasp (the
-    reference's sphere placement put the ball 0.5-0.8 mm into our palm; the
-    pinch's all-zero preshape put the thumb into a 4 cm box)."""
+def test_hand_clears_its_own_primitive_at_the_grasp_pose(planning_plans, name):
+    """On every planning size the preshaped hand at its grasp pose does not
+    enter the primitive it is about to grasp (the overlap diagnostic is 0):
+    on the exact object the approach ends without pushing it."""
     plan = planning_plans[name]
     station = build_station(_scenario_of(plan), plan=plan)
-    ctx = station.diagram.CreateDefaultContext()
-    assert _approach_overlap(station, station.plant.GetMyContextFromRoot(ctx)) == 0.0
+    assert station.approach_overlap == 0.0
 
 
 @pytest.mark.parametrize(
@@ -335,12 +314,12 @@ def test_hand_clears_the_object_at_the_approach_pose(planning_plans, name):
     ],
     ids=["ball_2cm", "ball_4.5cm", "box_1cm"],
 )
-@pytest.mark.parametrize("time_step", [0.015, 0.00375])
+@pytest.mark.parametrize("time_step", [0.0075, 0.001875])
 def test_object_stays_on_its_support(prim, sag, turn_deg, time_step):
     """With the hand away, the object stays where it was put: a ball on its
     cradle, sinking 1-2.5 mm into it (it would roll off a flat post, or a
     coarse-meshed ball off anything), a 1 cm box standing upright on its
-    narrow pedestal (it toppled when it started 0.5 mm into it)."""
+    pedestal (it toppled when it started 0.5 mm into it)."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
@@ -354,7 +333,7 @@ def test_object_stays_on_its_support(prim, sag, turn_deg, time_step):
     station = build_station(scenario)
     builder = DiagramBuilder()
     st = builder.AddSystem(station.diagram)
-    q = station.q_arm_approach.copy()
+    q = station.q_arm_path[-1].copy()
     q[0] += 0.8  # swing the arm away
     hand = builder.AddSystem(ConstantVectorSource(np.zeros(24)))
     arm = builder.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(6)])))

@@ -23,13 +23,13 @@ MODELS = Path(__file__).resolve().parent.parent / "models"
 
 # Hydroelastic pads: soft silicone-like skin (DESIGN.md 5: 3e5 Pa pads held a
 # 0.15 kg cylinder with < 0.5 mm slip); the palm and forearm are stiffer.
-PAD_MODULUS = 3.0e5  # Pa
+PAD_MODULUS = 3.0e6  # Pa
 PALM_MODULUS = 1.0e6  # Pa
 HC_DISSIPATION = 5.0  # s/m
 PAD_MU = 1.0  # rubber-like pad on a 3D-printed part
 # m; a finger diameter. Measured on the three middle-size trials: 4 mm meshes
 # took ~2x the validation wall time for the same verdicts, slip within 0.1 mm.
-PAD_RESOLUTION = 0.008
+PAD_RESOLUTION = 0.016
 
 
 def _f(x: float) -> str:

@@ -36,21 +36,21 @@
     <inertial><origin xyz="0 0 0.0225" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="9.8e-06" ixy="0" ixz="0" iyy="1e-05" iyz="0" izz="1.8e-06"/></inertial>
     <visual name="rh_ffproximal_visual_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry><material name="pad"/></visual>
     <collision name="rh_ffproximal_collision_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_ffmiddle">
     <inertial><origin xyz="0 0 0.0125" rpy="0 0 0"/><mass value="0.017"/><inertia ixx="2.6e-06" ixy="0" ixz="0" iyy="2.7e-06" iyz="0" izz="8.7e-07"/></inertial>
     <visual name="rh_ffmiddle_visual_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry><material name="pad"/></visual>
     <collision name="rh_ffmiddle_collision_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_ffdistal">
     <inertial><origin xyz="0 0 0.012" rpy="0 0 0"/><mass value="0.012"/><inertia ixx="9.4e-07" ixy="0" ixz="0" iyy="1.1e-06" iyz="0" izz="5.3e-07"/></inertial>
     <visual name="rh_ffdistal_visual_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry><material name="pad"/></visual>
     <collision name="rh_ffdistal_collision_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_mfknuckle">
@@ -61,21 +61,21 @@
     <inertial><origin xyz="0 0 0.0225" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="9.8e-06" ixy="0" ixz="0" iyy="1e-05" iyz="0" izz="1.8e-06"/></inertial>
     <visual name="rh_mfproximal_visual_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry><material name="pad"/></visual>
     <collision name="rh_mfproximal_collision_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_mfmiddle">
     <inertial><origin xyz="0 0 0.0125" rpy="0 0 0"/><mass value="0.017"/><inertia ixx="2.6e-06" ixy="0" ixz="0" iyy="2.7e-06" iyz="0" izz="8.7e-07"/></inertial>
     <visual name="rh_mfmiddle_visual_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry><material name="pad"/></visual>
     <collision name="rh_mfmiddle_collision_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_mfdistal">
     <inertial><origin xyz="0 0 0.012" rpy="0 0 0"/><mass value="0.012"/><inertia ixx="9.4e-07" ixy="0" ixz="0" iyy="1.1e-06" iyz="0" izz="5.3e-07"/></inertial>
     <visual name="rh_mfdistal_visual_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry><material name="pad"/></visual>
     <collision name="rh_mfdistal_collision_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_rfknuckle">
@@ -86,21 +86,21 @@
     <inertial><origin xyz="0 0 0.0225" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="9.8e-06" ixy="0" ixz="0" iyy="1e-05" iyz="0" izz="1.8e-06"/></inertial>
     <visual name="rh_rfproximal_visual_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry><material name="pad"/></visual>
     <collision name="rh_rfproximal_collision_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_rfmiddle">
     <inertial><origin xyz="0 0 0.0125" rpy="0 0 0"/><mass value="0.017"/><inertia ixx="2.6e-06" ixy="0" ixz="0" iyy="2.7e-06" iyz="0" izz="8.7e-07"/></inertial>
     <visual name="rh_rfmiddle_visual_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry><material name="pad"/></visual>
     <collision name="rh_rfmiddle_collision_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_rfdistal">
     <inertial><origin xyz="0 0 0.012" rpy="0 0 0"/><mass value="0.012"/><inertia ixx="9.4e-07" ixy="0" ixz="0" iyy="1.1e-06" iyz="0" izz="5.3e-07"/></inertial>
     <visual name="rh_rfdistal_visual_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry><material name="pad"/></visual>
     <collision name="rh_rfdistal_collision_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_lfmetacarpal">
@@ -118,21 +118,21 @@
     <inertial><origin xyz="0 0 0.0225" rpy="0 0 0"/><mass value="0.03"/><inertia ixx="9.8e-06" ixy="0" ixz="0" iyy="1e-05" iyz="0" izz="1.8e-06"/></inertial>
     <visual name="rh_lfproximal_visual_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry><material name="pad"/></visual>
     <collision name="rh_lfproximal_collision_0"><origin xyz="0 0 0.0225" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.027"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_lfmiddle">
     <inertial><origin xyz="0 0 0.0125" rpy="0 0 0"/><mass value="0.017"/><inertia ixx="2.6e-06" ixy="0" ixz="0" iyy="2.7e-06" iyz="0" izz="8.7e-07"/></inertial>
     <visual name="rh_lfmiddle_visual_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry><material name="pad"/></visual>
     <collision name="rh_lfmiddle_collision_0"><origin xyz="0 0 0.0125" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.007"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_lfdistal">
     <inertial><origin xyz="0 0 0.012" rpy="0 0 0"/><mass value="0.012"/><inertia ixx="9.4e-07" ixy="0" ixz="0" iyy="1.1e-06" iyz="0" izz="5.3e-07"/></inertial>
     <visual name="rh_lfdistal_visual_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry><material name="pad"/></visual>
     <collision name="rh_lfdistal_collision_0"><origin xyz="0 0 0.013" rpy="0 0 0"/><geometry><capsule radius="0.009" length="0.008"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_thbase">
@@ -143,7 +143,7 @@
     <inertial><origin xyz="0 0 0.019" rpy="0 0 0"/><mass value="0.04"/><inertia ixx="1.36e-05" ixy="0" ixz="0" iyy="1.36e-05" iyz="0" izz="3.13e-06"/></inertial>
     <visual name="rh_thproximal_visual_0"><origin xyz="0 0 0.019" rpy="0 0 0"/><geometry><capsule radius="0.011" length="0.016"/></geometry><material name="pad"/></visual>
     <collision name="rh_thproximal_collision_0"><origin xyz="0 0 0.019" rpy="0 0 0"/><geometry><capsule radius="0.011" length="0.016"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_thhub">
@@ -154,14 +154,14 @@
     <inertial><origin xyz="0 0 0.016" rpy="0 0 0"/><mass value="0.02"/><inertia ixx="5.1e-06" ixy="0" ixz="0" iyy="5.1e-06" iyz="0" izz="1.21e-06"/></inertial>
     <visual name="rh_thmiddle_visual_0"><origin xyz="0 0 0.016" rpy="0 0 0"/><geometry><capsule radius="0.01" length="0.012"/></geometry><material name="pad"/></visual>
     <collision name="rh_thmiddle_collision_0"><origin xyz="0 0 0.016" rpy="0 0 0"/><geometry><capsule radius="0.01" length="0.012"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <link name="rh_thdistal">
     <inertial><origin xyz="0 0 0.01375" rpy="0 0 0"/><mass value="0.016"/><inertia ixx="2.1e-06" ixy="0" ixz="0" iyy="2.2e-06" iyz="0" izz="1e-06"/></inertial>
     <visual name="rh_thdistal_visual_0"><origin xyz="0 0 0.01375" rpy="0 0 0"/><geometry><capsule radius="0.01" length="0.0075"/></geometry><material name="pad"/></visual>
     <collision name="rh_thdistal_collision_0"><origin xyz="0 0 0.01375" rpy="0 0 0"/><geometry><capsule radius="0.01" length="0.0075"/></geometry>
-      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="300000"/><drake:mesh_resolution_hint value="0.008"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
+      <drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="3000000"/><drake:mesh_resolution_hint value="0.016"/><drake:hunt_crossley_dissipation value="5"/><drake:mu_dynamic value="1"/><drake:mu_static value="1"/></drake:proximity_properties>
     </collision>
   </link>
   <joint name="rh_WRJ2" type="revolute">

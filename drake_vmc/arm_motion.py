@@ -1,0 +1,171 @@
+"""The arm's motion in a trial: wait at the pre-grasp, approach along a
+straight Cartesian path with a contact guard, hold while the hand closes,
+lift, hold.
+
+Frames (the package key): W world, H the hand base.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.trajectories import PiecewisePolynomial
+
+
+@dataclasses.dataclass
+class TrialPhases:
+    """Start times of the trial's phases (s): the arm moves the hand from its
+    pre-grasp to its grasp pose from ``approach`` to ``close``, the hand
+    closes from ``close``, the arm lifts from ``lift`` to ``hold`` and holds
+    until ``end``."""
+
+    approach: float
+    close: float
+    lift: float
+    hold: float
+    end: float
+
+
+def smooth_fraction(tau: np.ndarray | float) -> np.ndarray | float:
+    """The cubic time scaling 3τ² − 2τ³: 0 to 1 with zero speed at both ends."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau * tau * (3.0 - 2.0 * tau)
+
+
+def _d_smooth_fraction(tau: float) -> float:
+    return 6.0 * tau * (1.0 - tau) if 0.0 < tau < 1.0 else 0.0
+
+
+class GuardedArmTrajectory(LeafSystem):
+    """The arm's desired state over a trial, with a guarded approach.
+
+    .. pydrake_system::
+
+        name: GuardedArmTrajectory
+        input_ports:
+        - object_contact
+        output_ports:
+        - arm_desired_state
+
+    ``q_path`` are the arm postures along the straight approach path at the
+    path fractions ``fractions`` (0: pre-grasp, 1: grasp), ``q_lift`` those
+    of the lift's end above the path at ``lift_fractions``. The hand waits
+    at the pre-grasp until ``phases.approach``, then moves along the path
+    with a cubic time scaling until ``phases.close``. The approach is
+    guarded, as a real arm's move to
+    contact is: once the hand presses on the object with more than
+    ``stop_force`` (``object_contact[0]``, an ``ObjectContactSensor``'s hand
+    force), sampled every ``period``, the path fraction it had reached is
+    frozen and the hand stays there (the fingers close from there; an object
+    larger than the primitive is not shoved across its support by a stiff
+    arm). From ``phases.lift`` the arm lifts from wherever the approach
+    ended, straight up, and holds from ``phases.hold``.
+    ``arm_desired_state`` is the six joint positions then velocities. With
+    ``stop_force`` = inf the approach is not guarded.
+    """
+
+    def __init__(
+        self,
+        q_path: list[np.ndarray],
+        fractions: np.ndarray,
+        q_lift: list[np.ndarray],
+        lift_fractions: np.ndarray,
+        phases: TrialPhases,
+        *,
+        stop_force: float,
+        period: float,
+    ):
+        super().__init__()
+        self._path = PiecewisePolynomial.CubicShapePreserving(
+            np.asarray(fractions, dtype=float), np.column_stack(q_path), True
+        )
+        # The lift as a joint displacement from the path, interpolated
+        # between the lift_fractions: it changes slowly along the path, so
+        # interpolating it (not the lifted postures) keeps the lift's end
+        # within 0.1 mm of lift_height above any stop (tests/test_station.py).
+        lift_s = np.asarray(lift_fractions, dtype=float)
+        dq = [
+            np.asarray(q, dtype=float) - self._path.value(s_k).ravel()
+            for q, s_k in zip(q_lift, lift_s, strict=True)
+        ]
+        self._lift = PiecewisePolynomial.CubicShapePreserving(
+            lift_s, np.column_stack(dq), True
+        )
+        self._dpath = self._path.derivative()
+        self._phases = phases
+        self._stop_force = float(stop_force)
+        self._contact = self.DeclareVectorInputPort("object_contact", 3)
+        # The path fraction the approach is frozen at (1: not stopped).
+        self._s_stop = self.DeclareDiscreteState([1.0])
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._guard)
+        self.DeclareVectorOutputPort(
+            "arm_desired_state",
+            12,
+            self._calc,
+            {self.time_ticket(), self.xd_ticket()},
+        )
+
+    def get_object_contact_input_port(self):
+        return self._contact
+
+    def get_arm_desired_state_output_port(self):
+        return self.get_output_port(0)
+
+    def stop_fraction(self, context: Context) -> float:
+        """The path fraction at which the approach stopped (1: it did not)."""
+        return float(context.get_discrete_state(self._s_stop).GetAtIndex(0))
+
+    def _fraction(self, t: float) -> tuple[float, float]:
+        """(s, ds/dt) of the unguarded approach at time t."""
+        p = self._phases
+        T = p.close - p.approach
+        if T <= 0:
+            return 1.0, 0.0
+        tau = (t - p.approach) / T
+        return float(smooth_fraction(tau)), _d_smooth_fraction(tau) / T
+
+    def _guard(self, context: Context, state) -> None:
+        t = context.get_time()
+        p = self._phases
+        s_stop = self.stop_fraction(context)
+        if s_stop < 1.0 or not (p.approach <= t < p.close):
+            return
+        if self._contact.HasValue(context):
+            force = self._contact.Eval(context)[0]
+            if force > self._stop_force:
+                s, _ = self._fraction(t)
+                state.get_mutable_vector(self._s_stop).SetAtIndex(0, s)
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        t = context.get_time()
+        p = self._phases
+        s_stop = self.stop_fraction(context)
+        if t < p.lift:
+            s, ds = self._fraction(t)
+            if s >= s_stop:
+                s, ds = s_stop, 0.0
+            q = self._path.value(s).ravel()
+            v = self._dpath.value(s).ravel() * ds
+        else:
+            q0 = self._path.value(s_stop).ravel()
+            q1 = q0 + self._lift.value(s_stop).ravel()
+            T = p.hold - p.lift
+            tau = (t - p.lift) / T if T > 0 else 1.0
+            q = q0 + float(smooth_fraction(tau)) * (q1 - q0)
+            v = (q1 - q0) * (_d_smooth_fraction(tau) / T if T > 0 else 0.0)
+        output.SetFromVector(np.concatenate([q, v]))
+
+    def q_at(self, t: float, s_stop: float = 1.0) -> np.ndarray:
+        """The desired positions at time t when the approach stops at s_stop
+        (for checking the path's clearance before simulating)."""
+        p = self._phases
+        if t < p.lift:
+            s = min(self._fraction(t)[0], s_stop)
+            return self._path.value(s).ravel()
+        q0 = self._path.value(s_stop).ravel()
+        q1 = q0 + self._lift.value(s_stop).ravel()
+        T = p.hold - p.lift
+        tau = (t - p.lift) / T if T > 0 else 1.0
+        return q0 + float(smooth_fraction(tau)) * (q1 - q0)
