@@ -212,7 +212,7 @@ class ValidationConfig(YamlLoadable):
     has only the plan's squeeze depth (``GraspParams.squeeze_depth``) as
     margin for a smaller object, and the squeeze turns into grip force
     through kp. The grasps' squeeze depths (``GraspParams.default``) were
-    chosen from 6-26 mm sweeps: see there.
+    chosen from 9-26 mm sweeps: see there.
     """
 
     time_step: float = 0.0075

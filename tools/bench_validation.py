@@ -1,12 +1,15 @@
 """Benchmark of grasp validation: wall time of full trials, per grasp.
 
-    .venv/bin/python tools/bench_validation.py [--repeats 3]
+    .venv/bin/python tools/bench_validation.py [--repeats 3] [--all-sizes]
 
 Per grasp type at its middle planning size (object = primitive): wall time of
-the plan, of the validation trial (settle on the support, close, lift 10 cm,
-hold 5 s) and the real-time factor, median of --repeats; then the same trial
-at a 4x finer time step, to show the outcome (success, slip) is the same.
-``--all-sizes`` runs that comparison on all nine planning sizes (~1 min).
+the plan, of the validation trial (settle 0.2 s on the support, approach
+1 s, close 2 s, lift 10 cm in 1 s, hold 5 s) and the real-time factor,
+median of --repeats (target: plan + trial <= 1.5 s), with the trial's wall
+time split into station build and phases; then the same trial at a 4x finer
+time step, to show the verdict is the same. ``--all-sizes`` runs that
+comparison on all nine planning sizes (~2 min). ``--time-step`` overrides
+the default step.
 """
 
 import argparse
@@ -24,7 +27,12 @@ from drake_vmc.primitives import (  # noqa: E402
     Sphere,
     planning_primitives,
 )
-from drake_vmc.scenario import ValidationConfig  # noqa: E402
+from drake_vmc.scenario import (  # noqa: E402
+    PrimitiveSpec,
+    ValidationConfig,
+    ValidationScenario,
+)
+from drake_vmc.station import build_station  # noqa: E402
 from drake_vmc.trial import validate_grasp  # noqa: E402
 
 CASES = {
@@ -42,8 +50,11 @@ def main(argv=None) -> int:
         action="store_true",
         help="compare with the 4x finer step on all nine planning sizes",
     )
+    ap.add_argument("--time-step", type=float, default=None)
     args = ap.parse_args(argv)
     cfg = ValidationConfig()
+    if args.time_step:
+        cfg = dataclasses.replace(cfg, time_step=args.time_step)
     fine = dataclasses.replace(cfg, time_step=cfg.time_step / 4)
     rows = []
     cases = planning_primitives() if args.all_sizes else CASES
@@ -53,23 +64,29 @@ def main(argv=None) -> int:
         ref = validate_grasp(plan, config=fine)
         wall = statistics.median(o.wall_time for o in outs)
         o = outs[0]
-        rows.append((g, plan.wall_time, wall, o.sim_time / wall, o, ref))
+        rows.append(
+            (g, plan.wall_time, wall, o.sim_time / wall, o, ref, _phases(plan, cfg))
+        )
     print(
         f"\nvalidation trial, median of {args.repeats}, time step "
-        f"{cfg.time_step * 1e3:.0f} ms (target: <= 2 s wall per trial)"
+        f"{cfg.time_step * 1e3:.1f} ms (target: plan + trial <= 1.5 s wall)"
     )
     print(
         f"{'case':<18} {'plan wall':>9} {'trial wall':>10} {'x real':>7} "
-        f"{'plan+trial':>10}"
+        f"{'plan+trial':>10} | {'build':>6} {'approach':>8} {'close':>6} "
+        f"{'lift':>6} {'hold':>6}"
     )
-    for g, pw, w, rt, _, _ in rows:
-        print(f"{g:<18} {pw:8.2f}s {w:9.2f}s {rt:6.1f}x {pw + w:9.2f}s")
+    for g, pw, w, rt, _, _, ph in rows:
+        split = " ".join(
+            f"{v:{n}.2f}" for v, n in zip(ph, (6, 8, 6, 6, 6), strict=True)
+        )
+        print(f"{g:<18} {pw:8.2f}s {w:9.2f}s {rt:6.1f}x {pw + w:9.2f}s | {split}")
     print(f"\nsame outcome at a 4x finer step ({fine.time_step * 1e3:.1f} ms)?")
     print(
         f"{'case':<18} {'reason':>16} {'fine':>16} {'slip mm':>8} {'fine':>6} "
         f"{'|Δslip| mm':>10} {'|Δtilt|°':>8} {'fine wall':>9}"
     )
-    for g, _, _, _, o, ref in rows:
+    for g, _, _, _, o, ref, _ in rows:
         dslip = abs(o.slip - ref.slip) * 1e3 if o.success else float("nan")
         print(
             f"{g:<18} {o.reason:>16} {ref.reason:>16} "
@@ -77,6 +94,31 @@ def main(argv=None) -> int:
             f"{abs(o.tilt_deg - ref.tilt_deg):8.1f} {ref.wall_time:8.2f}s"
         )
     return 0
+
+
+def _phases(plan, cfg) -> list[float]:
+    """Wall time (s) of building the station and of each trial phase."""
+    import time
+
+    from pydrake.systems.analysis import Simulator
+
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(plan.primitive),
+        grasp_type=plan.grasp_type.value,
+        params=plan.params,
+        validation=cfg,
+    )
+    t0 = time.perf_counter()
+    station = build_station(scenario, plan=plan)
+    out = [time.perf_counter() - t0]
+    sim = Simulator(station.diagram)
+    sim.Initialize()
+    ph = station.phases
+    for t_end in (ph.close, ph.lift, ph.hold, ph.end):
+        t0 = time.perf_counter()
+        sim.AdvanceTo(t_end)
+        out.append(time.perf_counter() - t0)
+    return out
 
 
 if __name__ == "__main__":

@@ -21,14 +21,19 @@ from xml.sax.saxutils import quoteattr
 
 MODELS = Path(__file__).resolve().parent.parent / "models"
 
-# Hydroelastic pads: soft silicone-like skin (DESIGN.md 5: 3e5 Pa pads held a
-# 0.15 kg cylinder with < 0.5 mm slip); the palm and forearm are stiffer.
+# Hydroelastic pads, against rigid objects. 3e6 Pa, meshed at 16 mm: with the
+# 15-22 mm squeeze of the grip margin the first choice, 3e5 Pa at 8 mm,
+# pressed fingers into each other and the object over 500+ contact polygons
+# (a trial cost 2.6 s); at 1e6 Pa (measured at 15 ms steps) the size and
+# pose trials failed in the same places but for slips within 1 mm of the
+# 1 cm bound, at 1.3x the wall time of 3e6.
 PAD_MODULUS = 3.0e6  # Pa
 PALM_MODULUS = 1.0e6  # Pa
 HC_DISSIPATION = 5.0  # s/m
 PAD_MU = 1.0  # rubber-like pad on a 3D-printed part
-# m; a finger diameter. Measured on the three middle-size trials: 4 mm meshes
-# took ~2x the validation wall time for the same verdicts, slip within 0.1 mm.
+# m; coarser than a finger (its capsule is then meshed coarsest). At 8 mm a
+# squeezed sphere grasp had 520 contact polygons against 210 at 16 mm, and
+# took twice the wall time for the same verdicts.
 PAD_RESOLUTION = 0.016
 
 
