@@ -10,6 +10,27 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 
+def contacts_with(results: ContactResults, ids: set[GeometryId]):
+    """(other geometry, force magnitude (N), hydroelastic?) of every contact
+    in ``results`` between one of ``ids`` and another geometry."""
+    for i in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(i)
+        s = info.contact_surface()
+        a, b = s.id_M(), s.id_N()
+        if (a in ids) != (b in ids):
+            f = float(np.linalg.norm(info.F_Ac_W().translational()))
+            yield (b if a in ids else a), f, True
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        a, b = info.point_pair().id_A, info.point_pair().id_B
+        if (a in ids) != (b in ids):
+            yield (
+                (b if a in ids else a),
+                float(np.linalg.norm(info.contact_force())),
+                False,
+            )
+
+
 class ObjectContactSensor(LeafSystem):
     """The object's contacts, split into hand and support.
 
@@ -44,38 +65,14 @@ class ObjectContactSensor(LeafSystem):
     def get_object_contact_output_port(self):
         return self.get_output_port(0)
 
-    def _other(self, a: GeometryId, b: GeometryId) -> GeometryId | None:
-        if a in self._object:
-            return b
-        if b in self._object:
-            return a
-        return None
-
     def _calc(self, context: Context, output: BasicVector) -> None:
-        results: ContactResults = self._results.Eval(context)
         force = 0.0
         n_hand = 0
         on_support = False
-        for i in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(i)
-            s = info.contact_surface()
-            other = self._other(s.id_M(), s.id_N())
-            if other is None:
-                continue
+        for other, f, _ in contacts_with(self._results.Eval(context), self._object):
             if other in self._support:
                 on_support = True
             else:
                 n_hand += 1
-                force += np.linalg.norm(info.F_Ac_W().translational())
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            pair = info.point_pair()
-            other = self._other(pair.id_A, pair.id_B)
-            if other is None:
-                continue
-            if other in self._support:
-                on_support = True
-            else:
-                n_hand += 1
-                force += np.linalg.norm(info.contact_force())
+                force += f
         output.SetFromVector([force, n_hand, float(on_support)])

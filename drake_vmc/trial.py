@@ -19,6 +19,7 @@ from pydrake.systems.framework import Context, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_vmc.arm_ik import UnreachableError
+from drake_vmc.object_contact import contacts_with
 from drake_vmc.objects import MeshObject, RealObject
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import planner_divergence
@@ -71,30 +72,18 @@ def _contact_summary(station: Station, plant_context):
     grip = 0.0
     touching_support = False
     n_hydro = n_point = 0
-    for i in range(results.num_hydroelastic_contacts()):
-        info = results.hydroelastic_contact_info(i)
-        s = info.contact_surface()
-        a, b = s.id_M(), s.id_N()
-        if a not in obj_geoms and b not in obj_geoms:
-            continue
-        other = b if a in obj_geoms else a
+    for other, f, hydro in contacts_with(results, obj_geoms):
         if other in station.support_ids:
             touching_support = True
             continue
-        n_hydro += 1
-        d = _digit_of(inspector.GetName(other))
-        if d is not None:
-            counts[d] += 1
-        grip += float(np.linalg.norm(info.F_Ac_W().translational()))
-    for i in range(results.num_point_pair_contacts()):
-        info = results.point_pair_contact_info(i)
-        a, b = info.point_pair().id_A, info.point_pair().id_B
-        if a in obj_geoms or b in obj_geoms:
-            other = b if a in obj_geoms else a
-            if other in station.support_ids:
-                touching_support = True
-            else:
-                n_point += 1
+        if hydro:
+            n_hydro += 1
+            grip += f
+            d = _digit_of(inspector.GetName(other))
+            if d is not None:
+                counts[d] += 1
+        else:
+            n_point += 1
     return counts, grip, touching_support, n_hydro, n_point
 
 
