@@ -327,9 +327,10 @@ class ValidationScenario:
     hand_reference: str = "plan"
     # The plan file of hand_reference "plan_file".
     plan_file: str = ""
-    # The arm's desired state: "trajectory" (hold the approach pose, lift,
-    # hold) or "input_port" (the station's ``arm_desired_state`` input: 6
-    # UR10e joint positions then 6 velocities).
+    # The arm's desired state: "trajectory" (wait at the pre-grasp, the
+    # guarded approach, hold, lift, hold: arm_motion.GuardedArmTrajectory)
+    # or "input_port" (the station's ``arm_desired_state`` input: 6 UR10e
+    # joint positions then 6 velocities).
     arm_reference: str = "trajectory"
     planner: PlannerConfig = dataclasses.field(default_factory=PlannerConfig)
     validation: ValidationConfig = dataclasses.field(default_factory=ValidationConfig)

@@ -11,8 +11,9 @@ an input port) inside.
 A trial runs as a real robot runs it: the hand waits at a pre-grasp pose
 ``approach_distance`` back from the grasp pose while the object settles,
 moves to the grasp pose along a straight Cartesian path (IK per waypoint,
-checked for clearance from the support), closes its fingers, and the arm
-lifts and holds. Where the real object differs from the primitive the hand
+checked for clearance from the support; guarded: it stops where the hand
+first presses on the object), closes its fingers, and the arm lifts from
+there and holds. Where the real object differs from the primitive the hand
 may touch it on the way, and push it: that is physics, not a verdict.
 
 Frames (the package key): W world, H the hand base, P the primitive the
@@ -561,15 +562,20 @@ def MakeValidationStation(
     scenario) as a Diagram whose default context is ready to simulate:
     ``Simulator(MakeValidationStation(s)).AdvanceTo(t)`` runs the trial.
 
-    Systems (named): ``plant``, ``scene_graph``, ``arm_trajectory``,
+    Systems (named): ``plant``, ``scene_graph``, ``arm_trajectory`` (a
+    ``GuardedArmTrajectory``), ``object_contact_sensor``,
     ``hand_reference_to_desired_state`` and, by ``hand_reference``,
     ``hand_trajectory`` (plan, plan_file) or ``planner`` (online).
     Input ports, only when the scenario asks for them:
     ``hand_position_reference`` (hand_reference "input_port"; 24, Shadow
     order) and ``arm_desired_state`` (arm_reference "input_port"; 12, UR10e
     positions then velocities). Output ports: ``plant_state``,
-    ``contact_results``, ``body_poses``. Raises ValueError on a bad scenario and
-    ``arm_ik.UnreachableError`` when the arm cannot reach the grasp.
+    ``contact_results``, ``body_poses``, ``object_contact`` (hand force,
+    hand contacts, support contact) and ``hand_net_actuation`` (the hand's
+    joint torques, actuator order). Raises ValueError on a bad scenario and
+    ``arm_ik.UnreachableError`` when the arm cannot reach the pre-grasp,
+    the path or the lift, or the path would come closer to the support
+    than ``support_clearance``.
     """
     if scenario is None:
         from drake_vmc.scenario import default_scenario

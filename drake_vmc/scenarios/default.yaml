@@ -1,7 +1,8 @@
 # The default trial (the README's main job): a medium wrap planned on a
 # 2.5 cm x 12 cm cylinder and validated on that cylinder, standing on a
-# table; the UR10e closes the Shadow Hand on it, lifts it 10 cm and holds
-# it for 5 s. Every field not given keeps its default
+# table; the UR10e brings the Shadow Hand from a pre-grasp 12 cm back to
+# the grasp along a guarded straight path, the hand closes on it, the arm
+# lifts it 10 cm and holds it for 5 s. Every field not given keeps its default
 # (drake_vmc.scenario.ValidationScenario).
 primitive:
   kind: cylinder
@@ -19,6 +20,6 @@ support:
   primitive_position: [0.75, 0.0]
 hand_reference: plan
 validation:
-  time_step: 0.015
+  time_step: 0.0075
   lift_height: 0.10
   hold_time: 5.0
