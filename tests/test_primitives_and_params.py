@@ -115,6 +115,15 @@ BAD_YAML = [
     ("time_step: -0.01\n", "ValidationConfig", "ValidationConfig.time_step"),
     ("finger_kd: .nan\n", "ValidationConfig", "ValidationConfig.finger_kd"),
     ("object_density: 0\n", "ValidationConfig", "ValidationConfig.object_density"),
+    ("rise_fraction: 1.5\n", "ValidationConfig", "ValidationConfig.rise_fraction"),
+    ("approach_distance: 0\n", "ValidationConfig", "approach_distance must be > 0"),
+    ("approach_stop_force: -1\n", "ValidationConfig", "approach_stop_force"),
+    (
+        "approach_direction: [0, 0, 0]\n",
+        "ValidationConfig",
+        "ValidationConfig.approach_direction must be empty or three",
+    ),
+    ("approach_direction: [1, 0]\n", "ValidationConfig", "approach_direction"),
 ]
 
 

@@ -14,7 +14,7 @@ from drake_vmc.hand_points import (
     HandPointKinematics,
     PointKinematics,
 )
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.robots import AddShadowHand
 from drake_vmc.virtual_interface import (
     VirtualInterface,
@@ -23,10 +23,13 @@ from drake_vmc.virtual_interface import (
     interface_stiffness,
 )
 from drake_vmc.virtual_object import (
+    MIN_REST_LENGTH,
     VirtualObject,
     core_vector,
     relu_damping,
     relu_spring_force,
+    rest_lengths,
+    surface_offset,
 )
 
 # --- Eq. (2) and (3) -------------------------------------------------------
@@ -285,3 +288,26 @@ def test_terminals_stay_on_their_surfaces(name):
         np.testing.assert_allclose(err, 0.0, atol=1e-12)
         travel = max(travel, float(np.linalg.norm(p - p0, axis=1).max()))
     assert travel > 0.005  # they did slide
+
+
+@pytest.mark.parametrize("name", list(planning_primitives()))
+def test_rest_lengths_stay_out_of_the_core(name):
+    """At each grasp's default squeeze the rest length is the designed
+    ``surface + rho - squeeze`` where that leaves the pad's centre at least
+    max(rho/2, MIN_REST_LENGTH) from the core, and that floor where the
+    primitive is thinner than the squeeze (the 1 cm box at 22 mm): never at
+    or behind the core, where Eq. (2)-(3) would not repel."""
+    prim = planning_primitives()[name]
+    g = {"cylinder": "medium_wrap", "sphere": "power_sphere", "box": "lateral_pinch"}
+    params = GraspParams.default(g[prim.kind])
+    rho = np.array([p.rho for p in HAND_POINTS])
+    z_rest = rest_lengths(prim, HAND_POINTS, params.squeeze_depth)
+    designed = surface_offset(prim) + rho - params.squeeze_depth
+    floor = np.maximum(0.5 * rho, MIN_REST_LENGTH)
+    np.testing.assert_array_equal(z_rest, np.maximum(designed, floor))
+    assert np.all(z_rest > 0)
+    # A point halfway between the core and its rest length is pushed out.
+    k = int(np.argmax(rho))
+    r = np.array([0.5 * z_rest[k]])
+    z = r[:, None] * np.array([[1.0, 0.0, 0.0]])
+    assert relu_spring_force(z, z_rest[[k]], 5.0)[0, 0] > 0
