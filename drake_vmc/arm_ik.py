@@ -109,11 +109,14 @@ def solve_cartesian_path(
     X_WH_end: RigidTransform,
     fractions: np.ndarray,
     q_seed: np.ndarray | None = None,
+    *,
+    what: str = "the approach path",
 ) -> list[np.ndarray]:
     """Arm postures along the straight line from X_WH_start to X_WH_end (same
     orientation) at the given path fractions in [0, 1], each solved from the
     previous one so that the path stays on one IK branch. Raises
-    UnreachableError naming the fraction at which no posture was found."""
+    UnreachableError naming ``what`` and the fraction at which no posture
+    was found."""
     p0, p1 = X_WH_start.translation(), X_WH_end.translation()
     R = X_WH_end.rotation()
     qs, q = [], q_seed
@@ -123,8 +126,7 @@ def solve_cartesian_path(
             q = solve_arm_ik(plant, arm, X, q)
         except UnreachableError as e:
             raise UnreachableError(
-                f"the approach path is unreachable {100 * s:.0f} % of the way "
-                f"to the grasp: {e}"
+                f"{what} is unreachable {100 * s:.0f} % of the way: {e}"
             ) from None
         qs.append(q)
     return qs

@@ -28,14 +28,21 @@ class TrialPhases:
     end: float
 
 
-def smooth_fraction(tau: np.ndarray | float) -> np.ndarray | float:
-    """The cubic time scaling 3τ² − 2τ³: 0 to 1 with zero speed at both ends."""
+def smooth_fraction(tau):
+    """The cubic time scaling 3τ² − 2τ³: 0 to 1 with zero speed at both ends
+    (τ clipped to [0, 1]; a float or an array)."""
     tau = np.clip(tau, 0.0, 1.0)
     return tau * tau * (3.0 - 2.0 * tau)
 
 
-def _d_smooth_fraction(tau: float) -> float:
-    return 6.0 * tau * (1.0 - tau) if 0.0 < tau < 1.0 else 0.0
+def _scaling(tau: float) -> tuple[float, float]:
+    """(3τ² − 2τ³, its derivative) for a scalar τ clipped to [0, 1]; plain
+    floats, as it runs at every simulation step."""
+    if tau <= 0.0:
+        return 0.0, 0.0
+    if tau >= 1.0:
+        return 1.0, 0.0
+    return tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau)
 
 
 class GuardedArmTrajectory(LeafSystem):
@@ -123,14 +130,13 @@ class GuardedArmTrajectory(LeafSystem):
         T = p.close - p.approach
         if T <= 0:
             return 1.0, 0.0
-        tau = (t - p.approach) / T
-        return float(smooth_fraction(tau)), _d_smooth_fraction(tau) / T
+        s, ds = _scaling((t - p.approach) / T)
+        return s, ds / T
 
     def _guard(self, context: Context, state) -> None:
         t = context.get_time()
         p = self._phases
-        s_stop = self.stop_fraction(context)
-        if s_stop < 1.0 or not (p.approach <= t < p.close):
+        if not (p.approach <= t < p.close) or self.stop_fraction(context) < 1.0:
             return
         if self._contact.HasValue(context):
             force = self._contact.Eval(context)[0]
@@ -138,34 +144,25 @@ class GuardedArmTrajectory(LeafSystem):
                 s, _ = self._fraction(t)
                 state.get_mutable_vector(self._s_stop).SetAtIndex(0, s)
 
-    def _calc(self, context: Context, output: BasicVector) -> None:
-        t = context.get_time()
+    def _state_at(self, t: float, s_stop: float) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) desired at time t when the approach stops at s_stop."""
         p = self._phases
-        s_stop = self.stop_fraction(context)
         if t < p.lift:
             s, ds = self._fraction(t)
             if s >= s_stop:
                 s, ds = s_stop, 0.0
-            q = self._path.value(s).ravel()
-            v = self._dpath.value(s).ravel() * ds
-        else:
-            q0 = self._path.value(s_stop).ravel()
-            q1 = q0 + self._lift.value(s_stop).ravel()
-            T = p.hold - p.lift
-            tau = (t - p.lift) / T if T > 0 else 1.0
-            q = q0 + float(smooth_fraction(tau)) * (q1 - q0)
-            v = (q1 - q0) * (_d_smooth_fraction(tau) / T if T > 0 else 0.0)
+            return self._path.value(s).ravel(), self._dpath.value(s).ravel() * ds
+        q0 = self._path.value(s_stop).ravel()
+        dq = self._lift.value(s_stop).ravel()
+        T = p.hold - p.lift
+        f, df = _scaling((t - p.lift) / T) if T > 0 else (1.0, 0.0)
+        return q0 + f * dq, dq * (df / T if T > 0 else 0.0)
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        q, v = self._state_at(context.get_time(), self.stop_fraction(context))
         output.SetFromVector(np.concatenate([q, v]))
 
     def q_at(self, t: float, s_stop: float = 1.0) -> np.ndarray:
         """The desired positions at time t when the approach stops at s_stop
         (for checking the path's clearance before simulating)."""
-        p = self._phases
-        if t < p.lift:
-            s = min(self._fraction(t)[0], s_stop)
-            return self._path.value(s).ravel()
-        q0 = self._path.value(s_stop).ravel()
-        q1 = q0 + self._lift.value(s_stop).ravel()
-        T = p.hold - p.lift
-        tau = (t - p.lift) / T if T > 0 else 1.0
-        return q0 + float(smooth_fraction(tau)) * (q1 - q0)
+        return self._state_at(t, s_stop)[0]

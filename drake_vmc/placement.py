@@ -58,11 +58,18 @@ def preshape_vector(params: GraspParams) -> np.ndarray:
     return q
 
 
-def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
-    """p_HQ of the named frames' origins at joint positions q."""
+@functools.cache
+def _kinematic_hand() -> MultibodyPlant:
+    """The 24-joint hand welded at H = W, for kinematics only (built once)."""
     plant = MultibodyPlant(0.0)
     AddShadowHand(plant, coupled=False, X_WH=RigidTransform(), hydroelastic=False)
     plant.Finalize()
+    return plant
+
+
+def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
+    """p_HQ of the named frames' origins at joint positions q."""
+    plant = _kinematic_hand()
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q)
     return {
@@ -70,21 +77,17 @@ def _hand_points_at(q: np.ndarray, frames: list[str]) -> dict[str, np.ndarray]:
     }
 
 
-@functools.lru_cache(maxsize=16)
-def _hand_point_positions(q: tuple[float, ...]) -> np.ndarray:
-    plant = MultibodyPlant(0.0)
-    AddShadowHand(plant, coupled=False, X_WH=RigidTransform(), hydroelastic=False)
-    plant.Finalize()
-    kin = HandPointKinematics(plant)
-    q = np.asarray(q)
-    return kin.CalcFromState(q, np.zeros_like(q)).p.copy()
+@functools.cache
+def _hand_point_kinematics() -> HandPointKinematics:
+    return HandPointKinematics(_kinematic_hand())
 
 
 def hand_extent_below(q: np.ndarray, R_WH: RotationMatrix) -> float:
     """How far (m) the hand at joint positions q reaches below its base
     frame's origin along world −z, when oriented R_WH: the lowest of its
     points (link centres of mass and fingertips) less their pad radii."""
-    p_HQ = _hand_point_positions(tuple(float(v) for v in q))
+    q = np.asarray(q, dtype=float)
+    p_HQ = _hand_point_kinematics().CalcFromState(q, np.zeros_like(q)).p
     rho = np.array([p.rho for p in HAND_POINTS])
     z = p_HQ @ R_WH.matrix()[2, :]
     return float(-(z - rho).min())

@@ -108,7 +108,7 @@ APPROACH_H = {
 
 # Waypoints of the approach path solved by IK (the joint path between them
 # is a shape-preserving cubic; it stays within 1 mm of the straight line
-# over the 12 cm approach, tests/test_station.py).
+# over the 12 cm approach, tests/test_approach.py).
 APPROACH_WAYPOINTS = 7
 
 
@@ -259,10 +259,8 @@ class Station:
     X_WH_pregrasp: RigidTransform
     # The object's initial pose.
     X_WO0: RigidTransform
-    # Arm postures along the approach (pre-grasp first, grasp last), and
-    # at the top of the lift.
+    # Arm postures along the approach (pre-grasp first, grasp last).
     q_arm_path: list[np.ndarray]
-    q_arm_lift: np.ndarray
     phases: TrialPhases
     # Least signed distance between the robot and the support along the
     # approach and the lift (m).
@@ -274,12 +272,6 @@ class Station:
     @property
     def q_arm_grasp(self) -> np.ndarray:
         return self.q_arm_path[-1]
-
-
-def _path_times(phases: TrialPhases, n: int) -> np.ndarray:
-    """Path fractions of the approach's IK waypoints: the cubic time scaling
-    sampled uniformly in time (denser where the hand moves slowly)."""
-    return smooth_fraction(np.linspace(0.0, 1.0, n))
 
 
 def _hand_trajectory(plan: GraspPlan, t0: float, close_time: float):
@@ -413,28 +405,29 @@ def build_station(
         hold=t_close + close_time + config.lift_time,
         end=t_close + close_time + config.lift_time + config.hold_time,
     )
-    path_s = _path_times(phases, APPROACH_WAYPOINTS)
+    # Waypoints at the cubic time scaling sampled uniformly in time (denser
+    # where the hand moves slowly).
+    path_s = smooth_fraction(np.linspace(0.0, 1.0, APPROACH_WAYPOINTS))
     q_pre = solve_arm_ik(plant, arm, X_pre)
     q_path = [q_pre] + solve_cartesian_path(plant, arm, X_pre, X_WH, path_s[1:], q_pre)
     # The lift, from wherever the guarded approach stops: postures
-    # lift_height above the pre-grasp, the middle of the path and the grasp
-    # (interpolated between; the joint path is smooth over 12 cm).
-    up = np.array([0.0, 0.0, config.lift_height])
+    # lift_height above the path at four fractions, solved from the grasp
+    # back (GuardedArmTrajectory interpolates between them).
+    up = [0.0, 0.0, config.lift_height]
     lift_s = np.linspace(0.0, 1.0, 4)
-    q_lift = []
-    for s_k in lift_s[::-1]:
-        p_k = (1 - s_k) * X_pre.translation() + s_k * X_WH.translation()
-        seed = q_lift[-1] if q_lift else q_path[-1]
-        try:
-            q_lift.append(
-                solve_arm_ik(plant, arm, RigidTransform(R_WH, p_k + up), seed)
-            )
-        except UnreachableError as e:
-            raise UnreachableError(f"the lift is unreachable: {e}") from None
+    q_lift = solve_cartesian_path(
+        plant,
+        arm,
+        RigidTransform(R_WH, X_pre.translation() + up),
+        RigidTransform(R_WH, X_WH.translation() + up),
+        lift_s[::-1],
+        q_path[-1],
+        what="the lift",
+    )[::-1]
     arm_traj = GuardedArmTrajectory(
         q_path,
         path_s,
-        q_lift[::-1],
+        q_lift,
         lift_s,
         phases,
         stop_force=config.approach_stop_force,
@@ -544,7 +537,6 @@ def build_station(
         X_WH_pregrasp=X_pre,
         X_WO0=X_WO,
         q_arm_path=q_path,
-        q_arm_lift=q_lift,
         phases=phases,
         approach_clearance=clearance,
         approach_overlap=overlap,

@@ -70,11 +70,9 @@ def _contact_summary(station: Station, plant_context):
     obj_geoms = set(plant.GetCollisionGeometriesForBody(_object_body(station)))
     counts = {d: 0 for d in DIGITS}
     grip = 0.0
-    touching_support = False
     n_hydro = n_point = 0
     for other, f, hydro in contacts_with(results, obj_geoms):
         if other in station.support_ids:
-            touching_support = True
             continue
         if hydro:
             n_hydro += 1
@@ -84,7 +82,7 @@ def _contact_summary(station: Station, plant_context):
                 counts[d] += 1
         else:
             n_point += 1
-    return counts, grip, touching_support, n_hydro, n_point
+    return counts, grip, n_hydro, n_point
 
 
 def _tilt_deg(station: Station, R_WO: RotationMatrix) -> float:
@@ -166,14 +164,15 @@ def run_trial(
         # planner: the trial has no verdict from physics; record it as
         # failed, with the message.
         t_fail = ctx.get_time()
-        outcome = _not_run(
-            Reason.DIVERGED, f"at t = {t_fail:.3f} s: {e}", wall0, plan, config
+        return _not_run(
+            Reason.DIVERGED,
+            f"at t = {t_fail:.3f} s: {e}",
+            wall0,
+            plan,
+            config,
+            station=station,
+            sim_time=t_fail,
         )
-        outcome.sim_time = t_fail
-        outcome.object_mass = station.object_model.mass
-        outcome.approach_overlap = station.approach_overlap
-        outcome.approach_clearance = station.approach_clearance
-        return outcome
     finally:
         if meshcat is not None:
             meshcat.StopRecording()
@@ -189,7 +188,7 @@ def run_trial(
             push_tolerance=config.push_tolerance,
         ),
     )
-    counts, grip, _, n_hydro, n_point = contacts
+    counts, grip, n_hydro, n_point = contacts
     tau = torque_log.FindLog(ctx)
     fingers = _finger_actuators(station)
     closing = tau.sample_times() >= station.phases.close - 1e-9
@@ -222,9 +221,17 @@ def run_trial(
 
 
 def _not_run(
-    reason: Reason, detail: str, wall0: float, plan, config: ValidationConfig
+    reason: Reason,
+    detail: str,
+    wall0: float,
+    plan,
+    config: ValidationConfig,
+    *,
+    station: Station | None = None,
+    sim_time: float = 0.0,
 ) -> GraspOutcome:
-    """The outcome of a trial that has no verdict from physics."""
+    """The outcome of a trial that has no verdict from physics (``station``:
+    the one built, if it was)."""
     return GraspOutcome(
         success=False,
         reason=reason,
@@ -235,10 +242,12 @@ def _not_run(
         grip_force=0.0,
         hydroelastic_contacts=0,
         point_contacts=0,
-        object_mass=0.0,
-        sim_time=0.0,
+        object_mass=station.object_model.mass if station else 0.0,
+        sim_time=sim_time,
         wall_time=time.perf_counter() - wall0,
         plan_wall_time=plan.wall_time if plan is not None else 0.0,
+        approach_overlap=station.approach_overlap if station else 0.0,
+        approach_clearance=station.approach_clearance if station else float("nan"),
         finger_torque_limit=config.finger_effort,
         detail=detail,
     )
