@@ -1,0 +1,330 @@
+"""The published evaluation as data: experiment specs and the trials they
+expand to.
+
+An ``ExperimentSpec`` (YAML, ``ExperimentSpec.load``) names one experiment
+of the published work's evaluation (E1 size, E2 pose, E3 parameters, E4 the
+baseline on the E1 and E2 cases); ``trials(spec)`` expands it to a list of
+``TrialSpec``, one per trial, each with a stable ``id``. The package ships
+each experiment at full size and a ``quick`` variant
+(``shipped_spec(name, quick=...)``).
+
+Object set and planning sizes: the published 27 objects (9 per shape) and
+the three planning sizes per grasp type (``primitives.planning_primitives``):
+cylinder radii 1.0-4.0 cm (12 cm long), sphere radii 2.0-4.5 cm, 7.5 cm
+square flat boxes of half-thickness 0.1-2.25 cm.
+"""
+
+# No `from __future__ import annotations`: yaml_load_typed reads the types.
+import dataclasses
+import random
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from drake_vmc.checks import YamlLoadable
+from drake_vmc.grasps import PRIMITIVE_FOR_GRASP, GraspParams, GraspType
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+
+# The published object set (m): cylinder radius, sphere radius, box
+# half-thickness.
+OBJECT_SET = {
+    "cylinder": (0.01, 0.015, 0.02, 0.0225, 0.025, 0.0275, 0.03, 0.035, 0.04),
+    "sphere": (0.02, 0.025, 0.03, 0.0325, 0.035, 0.0375, 0.04, 0.0425, 0.045),
+    "box": (0.001, 0.005, 0.0075, 0.01, 0.0125, 0.015, 0.0175, 0.02, 0.0225),
+}
+CYLINDER_LENGTH = 0.12
+BOX_FACE = 0.075
+KINDS = ("size", "pose", "params")
+METHODS = ("vmc", "baseline")
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+# Table I's stiffness and damping parameters (E3).
+TABLE_I_PARAMS = ("k_s", "k0", "alpha", "beta", "c_max", "c0", "c1")
+
+
+def make_object(kind: str, size: float):
+    """An object of the published set's shape ``kind`` and size (m)."""
+    if kind == "cylinder":
+        return Cylinder(radius=size, length=CYLINDER_LENGTH)
+    if kind == "sphere":
+        return Sphere(radius=size)
+    if kind == "box":
+        return FlatBox(size=(2 * size, BOX_FACE, BOX_FACE))
+    raise ValueError(f"object kind {kind!r} is not one of cylinder, sphere, box")
+
+
+def primitive_size(primitive) -> float:
+    """The size the experiments vary: radius, or a box's half-thickness."""
+    return primitive.half_thickness if primitive.kind == "box" else primitive.radius
+
+
+def perturbation(axis: str, magnitude: float) -> RigidTransform:
+    """X_PO: the object moved ``magnitude`` m along, or turned ``magnitude``
+    degrees about, the primitive frame's ``axis``."""
+    if axis == "":
+        return RigidTransform()
+    if axis not in AXES:
+        raise ValueError(f"axis {axis!r} is not one of {', '.join(AXES)}")
+    if axis.startswith("r"):
+        rpy = np.zeros(3)
+        rpy["xyz".index(axis[1])] = np.radians(magnitude)
+        return RigidTransform(RollPitchYaw(rpy), np.zeros(3))
+    p = np.zeros(3)
+    p["xyz".index(axis)] = magnitude
+    return RigidTransform(p)
+
+
+@dataclasses.dataclass(kw_only=True, frozen=True)
+class TrialSpec:
+    """One trial: a plan (method, planning size, parameter change) on one
+    object (shape and size) at one pose error."""
+
+    experiment: str
+    method: str
+    grasp_type: str
+    # Name in primitives.planning_primitives().
+    plan_size: str
+    object_kind: str
+    object_size: float
+    # Pose error (primitives frame axis; m or degrees); "" for none.
+    axis: str = ""
+    magnitude: float = 0.0
+    # Table I parameter scaled by factor; "" for none.
+    param: str = ""
+    factor: float = 1.0
+    seed: int = 0
+
+    @property
+    def id(self) -> str:
+        parts = [
+            self.experiment,
+            self.method,
+            self.plan_size,
+            f"{self.object_kind}_{self.object_size * 100:g}cm",
+        ]
+        if self.axis:
+            parts.append(f"{self.axis}{self.magnitude:+g}")
+        if self.param:
+            parts.append(f"{self.param}x{self.factor:g}")
+        return "/".join(parts)
+
+    @property
+    def plan_key(self) -> str:
+        """Trials with equal keys share one plan."""
+        key = f"{self.method}/{self.plan_size}"
+        return key + (f"/{self.param}x{self.factor:g}" if self.param else "")
+
+    def primitive(self):
+        return planning_primitives()[self.plan_size]
+
+    def params(self) -> GraspParams:
+        p = GraspParams.default(self.grasp_type)
+        if self.param:
+            p = p.replace(**{self.param: getattr(p, self.param) * self.factor})
+        return p
+
+    def object(self):
+        return make_object(self.object_kind, self.object_size)
+
+    def X_PO(self) -> RigidTransform:
+        return perturbation(self.axis, self.magnitude)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["id"] = self.id
+        return d
+
+
+@dataclasses.dataclass(kw_only=True)
+class ExperimentSpec(YamlLoadable):
+    """One experiment of the evaluation, expanded by ``trials``.
+
+    kind "size" (E1): every plan on every object of its shape in
+    ``object_sizes`` (empty: the published set). kind "pose" (E2): every plan
+    on its own primitive moved or turned along each of its grasp's ``axes``
+    by each magnitude, both signs (translations in m, rotations in degrees).
+    kind "params" (E3): each of ``params`` scaled by each of ``factors``,
+    re-planned, on its own primitive. ``methods`` lists "vmc" and/or
+    "baseline" (E4 runs both on the E1 and E2 cases: kinds "size" and
+    "pose" together, in ``also``).
+    """
+
+    name: str = "experiment"
+    kind: str = "size"
+    # A second kind expanded into the same sweep ("" for none): E4 is
+    # "size" + "pose".
+    also: str = ""
+    methods: list[str] = dataclasses.field(default_factory=lambda: ["vmc"])
+    grasp_types: list[str] = dataclasses.field(
+        default_factory=lambda: [g.value for g in GraspType]
+    )
+    # Names in primitives.planning_primitives(); empty: the three of each
+    # grasp type.
+    plan_sizes: list[str] = dataclasses.field(default_factory=list)
+    # Object sizes by shape (m); a shape not given: the published set.
+    object_sizes: dict[str, list[float]] = dataclasses.field(default_factory=dict)
+    # Pose axes by grasp type (x, y, z, rx, ry, rz of the primitive frame).
+    axes: dict[str, list[str]] = dataclasses.field(default_factory=dict)
+    translations: list[float] = dataclasses.field(default_factory=list)
+    rotations: list[float] = dataclasses.field(default_factory=list)
+    params: list[str] = dataclasses.field(default_factory=list)
+    factors: list[float] = dataclasses.field(default_factory=list)
+    # Shuffles the order the trials run in (the records do not depend on
+    # it: a trial is deterministic); a shuffled order keeps the ETA honest.
+    seed: int = 0
+
+    def __post_init__(self):
+        for k in (self.kind, self.also or self.kind):
+            if k not in KINDS:
+                raise ValueError(
+                    f"ExperimentSpec.kind/also must be one of {', '.join(KINDS)}, "
+                    f"got {k!r}"
+                )
+        bad = [m for m in self.methods if m not in METHODS]
+        if bad or not self.methods:
+            raise ValueError(
+                f"ExperimentSpec.methods must be a non-empty list of "
+                f"{', '.join(METHODS)}, got {self.methods!r}"
+            )
+        for g in self.grasp_types:
+            GraspType.parse(g)
+        names = planning_primitives()
+        for n in self.plan_sizes:
+            if n not in names:
+                raise ValueError(
+                    f"ExperimentSpec.plan_sizes: {n!r} is not one of {', '.join(names)}"
+                )
+        for shape, sizes in self.object_sizes.items():
+            if shape not in OBJECT_SET:
+                raise ValueError(
+                    f"ExperimentSpec.object_sizes: shape {shape!r} is not one of "
+                    "cylinder, sphere, box"
+                )
+            for s in sizes:
+                make_object(shape, s)  # raises on a bad size
+        for g, axes in self.axes.items():
+            GraspType.parse(g)
+            for a in axes:
+                if a not in AXES:
+                    raise ValueError(
+                        f"ExperimentSpec.axes[{g}]: {a!r} is not one of "
+                        f"{', '.join(AXES)}"
+                    )
+        for name, values in (
+            ("translations", self.translations),
+            ("rotations", self.rotations),
+            ("factors", self.factors),
+        ):
+            if any(not np.isfinite(v) or v <= 0 for v in values):
+                raise ValueError(
+                    f"ExperimentSpec.{name} must be positive numbers, got {values!r}"
+                )
+        bad = [p for p in self.params if p not in TABLE_I_PARAMS]
+        if bad:
+            raise ValueError(
+                f"ExperimentSpec.params: {bad} not among Table I's "
+                f"{', '.join(TABLE_I_PARAMS)}"
+            )
+        if "pose" in (self.kind, self.also) and not self.axes:
+            raise ValueError("ExperimentSpec: a pose experiment needs axes")
+        if self.kind == "params" and not (self.params and self.factors):
+            raise ValueError(
+                "ExperimentSpec: a params experiment needs params and factors"
+            )
+
+    def plans(self) -> list[tuple[str, str]]:
+        """(grasp type, planning size name) of every plan of the spec."""
+        out = []
+        for g in self.grasp_types:
+            g = GraspType.parse(g)
+            shape = PRIMITIVE_FOR_GRASP[g]
+            for name, prim in planning_primitives().items():
+                if prim.kind != shape:
+                    continue
+                if self.plan_sizes and name not in self.plan_sizes:
+                    continue
+                out.append((g.value, name))
+        return out
+
+
+def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
+    out = []
+    for g, plan_size in spec.plans():
+        prim = planning_primitives()[plan_size]
+        shape, own = prim.kind, primitive_size(prim)
+        base = dict(
+            experiment=spec.name,
+            method=method,
+            grasp_type=g,
+            plan_size=plan_size,
+            object_kind=shape,
+            seed=spec.seed,
+        )
+        if kind == "size":
+            for s in spec.object_sizes.get(shape, OBJECT_SET[shape]):
+                out.append(TrialSpec(**base, object_size=float(s)))
+        elif kind == "pose":
+            for axis in spec.axes.get(g, []):
+                mags = spec.rotations if axis.startswith("r") else spec.translations
+                for m in mags:
+                    for sign in (1.0, -1.0):
+                        out.append(
+                            TrialSpec(
+                                **base,
+                                object_size=own,
+                                axis=axis,
+                                magnitude=sign * float(m),
+                            )
+                        )
+        else:
+            for p in spec.params:
+                for f in spec.factors:
+                    out.append(
+                        TrialSpec(**base, object_size=own, param=p, factor=float(f))
+                    )
+    return out
+
+
+def trials(spec: ExperimentSpec) -> list[TrialSpec]:
+    """Every trial of ``spec``, in a seeded shuffled order, ids unique."""
+    kinds = [spec.kind] + ([spec.also] if spec.also else [])
+    out, seen = [], set()
+    for method in spec.methods:
+        for kind in kinds:
+            for t in _expand(spec, kind, method):
+                if t.id not in seen:
+                    seen.add(t.id)
+                    out.append(t)
+    random.Random(spec.seed).shuffle(out)
+    return out
+
+
+SHIPPED = ("e1_size", "e2_pose", "e3_params", "e4_baseline")
+
+
+def shipped_spec(name: str, *, quick: bool = False) -> Path:
+    """Path of a spec shipped with the package: ``e1_size``, ``e2_pose``,
+    ``e3_params`` or ``e4_baseline`` (``quick``: its short variant)."""
+    if name not in SHIPPED:
+        raise ValueError(f"experiment {name!r} is not one of {', '.join(SHIPPED)}")
+    stem = f"{name}_quick" if quick else name
+    return Path(str(resources.files("drake_vmc.experiment_specs") / f"{stem}.yaml"))
+
+
+def resolve_spec(arg: str, *, quick: bool = False) -> Path:
+    """A spec path from a shipped name or a file; ``quick`` picks the
+    file's ``*_quick.yaml`` sibling (or the shipped quick variant)."""
+    if arg in SHIPPED:
+        return shipped_spec(arg, quick=quick)
+    path = Path(arg)
+    if not path.is_file():
+        raise ValueError(
+            f"spec {arg!r} is neither a file nor one of {', '.join(SHIPPED)}"
+        )
+    if quick and not path.stem.endswith("_quick"):
+        sibling = path.with_name(f"{path.stem}_quick{path.suffix}")
+        if not sibling.is_file():
+            raise ValueError(f"--quick: no quick variant {sibling} beside {path}")
+        return sibling
+    return path

@@ -1,0 +1,225 @@
+"""Sweeps: the same records on local processes and on a Dask cluster, a
+killed sweep resumed without a trial lost or repeated, a failing trial
+recorded, and the report's figures from a results file."""
+
+import json
+import shutil
+
+import pytest
+from conftest import run_cli
+
+from drake_vmc.experiments import (
+    SHIPPED,
+    ExperimentSpec,
+    TrialSpec,
+    perturbation,
+    shipped_spec,
+    trials,
+)
+from drake_vmc.sweep import TIMING_FIELDS, read_records, run_sweep
+
+# Two trials on one plan, and one whose object cannot be built (a negative
+# radius): it raises inside the worker.
+TINY = [
+    TrialSpec(
+        experiment="tiny",
+        method="vmc",
+        grasp_type="medium_wrap",
+        plan_size="cylinder_2.5",
+        object_kind="cylinder",
+        object_size=s,
+    )
+    for s in (0.025, 0.03, -0.01)
+]
+
+
+def _comparable(records):
+    return sorted(
+        ({k: v for k, v in r.items() if k not in TIMING_FIELDS} for r in records),
+        key=lambda r: r["id"],
+    )
+
+
+@pytest.fixture(scope="module")
+def local_results(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "local.jsonl"
+    summary = run_sweep(TINY, out, workers=2, progress=False)
+    return out, summary
+
+
+def test_a_failing_trial_is_recorded_and_the_sweep_finishes(local_results):
+    out, summary = local_results
+    recs = {r["id"]: r for r in read_records(out)}
+    assert summary.ran == 3 and summary.errors == 1 and len(recs) == 3
+    bad = recs[TINY[2].id]
+    assert not bad["success"] and "radius" in bad["error"]
+    good = recs[TINY[0].id]
+    assert good["success"] and good["reason"] == "held" and good["error"] == ""
+    assert 0 <= good["slip_m"] <= 0.01 and good["lift_m"] > 0.09
+
+
+def test_dask_cluster_gives_the_same_records(local_results):
+    from distributed import LocalCluster
+
+    out, _ = local_results
+    dask_out = out.with_name("dask.jsonl")
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        summary = run_sweep(
+            TINY, dask_out, scheduler=cluster.scheduler_address, progress=False
+        )
+    assert summary.ran == 3
+    assert _comparable(read_records(dask_out)) == _comparable(read_records(out))
+
+
+def test_a_killed_sweep_resumes_without_losing_or_repeating(local_results):
+    out, _ = local_results
+    full = read_records(out)
+    killed = out.with_name("killed.jsonl")
+    shutil.copy(out, killed)
+    # Killed after the first record, in the middle of writing the second.
+    lines = killed.read_text().splitlines(keepends=True)
+    killed.write_text(lines[0] + lines[1][: len(lines[1]) // 2])
+    assert len(read_records(killed)) == 1
+    summary = run_sweep(TINY, killed, workers=1, progress=False)
+    assert (summary.already_done, summary.ran) == (1, 2)
+    again = run_sweep(TINY, killed, workers=1, progress=False)
+    assert again.ran == 0
+    recs = read_records(killed)
+    assert sorted(r["id"] for r in recs) == sorted(t.id for t in TINY)
+    assert _comparable(recs) == _comparable(full)
+
+
+def test_max_trials_stops_a_sweep_and_the_rest_runs_on_restart(tmp_path):
+    out = tmp_path / "partial.jsonl"
+    first = run_sweep(TINY[:2], out, workers=1, progress=False, max_trials=1)
+    assert first.ran == 1 and len(read_records(out)) == 1
+    rest = run_sweep(TINY[:2], out, workers=1, progress=False)
+    assert (rest.already_done, rest.ran) == (1, 1)
+    assert len({r["id"] for r in read_records(out)}) == 2
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_specs_expand_to_unique_trials(name):
+    full = trials(ExperimentSpec.load(shipped_spec(name)))
+    quick = trials(ExperimentSpec.load(shipped_spec(name, quick=True)))
+    assert 0 < len(quick) < len(full)
+    for ts in (full, quick):
+        assert len({t.id for t in ts}) == len(ts)
+    # Plans are shared: fewer plans than trials except in E3.
+    if name != "e3_params":
+        assert len({t.plan_key for t in full}) < len(full)
+
+
+def test_published_grids():
+    e1 = trials(ExperimentSpec.load(shipped_spec("e1_size")))
+    assert len(e1) == 81 and len({t.plan_size for t in e1}) == 9
+    e2 = trials(ExperimentSpec.load(shipped_spec("e2_pose")))
+    mags = {t.magnitude for t in e2 if t.axis == "x"}
+    assert max(mags) == pytest.approx(0.06) and min(mags) == pytest.approx(-0.06)
+    e3 = trials(ExperimentSpec.load(shipped_spec("e3_params")))
+    assert len(e3) == 7 * 4 * 9
+
+
+def test_perturbation_moves_and_turns_in_the_primitive_frame():
+    import numpy as np
+
+    X = perturbation("y", -0.02)
+    assert np.allclose(X.translation(), [0, -0.02, 0])
+    R = perturbation("rz", 90.0).rotation().matrix()
+    assert np.allclose(R @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("kind: sizes", "kind"),
+        ("methods: [vmc, magic]", "methods"),
+        ("plan_sizes: [cylinder_9]", "plan_sizes"),
+        ("kind: pose", "axes"),
+        ("kind: params\nparams: [gamma]\nfactors: [1.1]", "params"),
+        ("translations: [-0.01]", "translations"),
+    ],
+)
+def test_bad_spec_names_the_field(tmp_path, text, field):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text + "\n")
+    with pytest.raises(ValueError, match=field):
+        ExperimentSpec.load(f)
+
+
+def _synthetic_records():
+    """Records of all four experiment kinds, judged by a made-up rule."""
+    recs = []
+    for name, size in (("cylinder_1.5", 0.015), ("cylinder_2.5", 0.025)):
+        for s in (0.01, 0.015, 0.02, 0.025, 0.03, 0.035):
+            ok = abs(s - size) <= 0.0075
+            recs.append(
+                dict(
+                    id=f"e1/{name}/{s}",
+                    method="vmc",
+                    grasp_type="medium_wrap",
+                    plan_size=name,
+                    object_kind="cylinder",
+                    object_size=s,
+                    axis="",
+                    magnitude=0.0,
+                    param="",
+                    factor=1.0,
+                    success=ok,
+                    slip_m=0.002,
+                    tilt_deg=5.0,
+                    error="",
+                )
+            )
+            for m in (0.01, 0.02, 0.03):
+                for sign in (1, -1):
+                    recs.append(
+                        dict(
+                            recs[-1],
+                            id=f"e2/{name}/{s}/{sign * m}",
+                            object_size=size,
+                            axis="x",
+                            magnitude=sign * m,
+                            success=m <= 0.02,
+                        )
+                    )
+    recs = [r for r in recs if not (r["axis"] and r["object_size"] != 0.025)]
+    recs.append(
+        dict(recs[0], id="e3/a", param="alpha", factor=0.75, success=False, slip_m=None)
+    )
+    recs.append(dict(recs[0], id="e4/b", method="baseline", success=False))
+    return recs
+
+
+def test_report_renders_every_figure_and_table(tmp_path):
+    recs = _synthetic_records()
+    f = tmp_path / "results.jsonl"
+    f.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    proc = run_cli("report", str(f), "--out", str(tmp_path / "rep"))
+    assert proc.returncode == 0, proc.stderr
+    rep = tmp_path / "rep"
+    for png in ("e1_size.png", "e2_pose.png"):
+        assert (rep / png).stat().st_size > 5000
+    metrics = json.loads((rep / "summary.json").read_text())
+    plan = metrics["e1"]["plans"]["cylinder_2.5"]
+    assert plan["interval_m"] == [0.02, 0.03]
+    assert metrics["e1"]["plans"]["cylinder_1.5"]["interval_m"] == [0.01, 0.02]
+    assert metrics["e2"]["medium_wrap"]["x"]["shared"]["range"] == [-0.02, 0.02]
+    assert metrics["e3"]["failures"] == 1
+    assert metrics["e4"]["total"] == dict(trials=1, vmc_success=1, baseline_success=0)
+    text = (rep / "summary.md").read_text()
+    for heading in ("## E1", "## E2", "## E3", "## E4"):
+        assert heading in text
+
+
+def test_cli_rejects_bad_sweep_input(tmp_path):
+    proc = run_cli("sweep", "e9_nothing", "--out", str(tmp_path / "r.jsonl"))
+    assert proc.returncode == 2 and "e1_size" in proc.stderr
+    proc = run_cli("report", str(tmp_path / "missing.jsonl"), "--out", str(tmp_path))
+    assert proc.returncode == 2 and "does not exist" in proc.stderr
+    proc = run_cli(
+        "sweep", "e1_size", "--out", str(tmp_path / "r.jsonl"), "--workers", "0"
+    )
+    assert proc.returncode == 2 and "--workers" in proc.stderr
