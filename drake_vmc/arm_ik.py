@@ -20,6 +20,12 @@ from drake_vmc.robots import UR10E_JOINT_NAMES, joint_position_indices
 Q_ARM_NOMINAL = np.array([0.0, -1.9, 2.0, -1.7, -1.57, 0.0])
 
 
+# Largest joint change (rad) between consecutive postures of a Cartesian
+# path: its waypoints are centimetres apart, a change this large is a jump
+# to another IK branch.
+MAX_JOINT_STEP = 0.8
+
+
 class UnreachableError(ValueError):
     """No arm posture puts the hand at the requested pose."""
 
@@ -123,10 +129,20 @@ def solve_cartesian_path(
     for s in fractions:
         X = RigidTransform(R, (1 - s) * p0 + s * p1)
         try:
-            q = solve_arm_ik(plant, arm, X, q)
+            q_next = solve_arm_ik(plant, arm, X, q)
         except UnreachableError as e:
             raise UnreachableError(
                 f"{what} is unreachable {100 * s:.0f} % of the way: {e}"
             ) from None
+        if q is not None and np.abs(q_next - q).max() > MAX_JOINT_STEP:
+            # The seed did not converge and a fallback seed found another
+            # branch: the joint interpolation between them would swing the
+            # arm far off the line.
+            raise UnreachableError(
+                f"{what} leaves its IK branch {100 * s:.0f} % of the way (a "
+                f"joint moves {np.abs(q_next - q).max():.2f} rad between "
+                "waypoints)"
+            )
+        q = q_next
         qs.append(q)
     return qs

@@ -1,5 +1,5 @@
-"""A contact sensor on the real object: how hard the hand touches it and
-whether it rests on its support, as a vector signal to log."""
+"""A contact sensor on the real object: how hard the hand touches it, with
+which digit, and whether it rests on its support, as vector signals to log."""
 
 from __future__ import annotations
 
@@ -8,6 +8,20 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import GeometryId
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+# The hand's digits, in the order of ``digit_forces``.
+from drake_vmc.verdict import DIGITS
+
+
+def digit_of(name: str) -> str | None:
+    """The digit of a hand geometry or body name (``rh_ffdistal`` -> ff; the
+    palm and the little finger's metacarpal -> palm), None for others."""
+    for digit in ("ff", "mf", "rf", "lf", "th"):
+        if f"rh_{digit}" in name:
+            return digit
+    if "palm" in name or "lfmetacarpal" in name:
+        return "palm"
+    return None
 
 
 def contacts_with(results: ContactResults, ids: set[GeometryId]):
@@ -41,29 +55,44 @@ class ObjectContactSensor(LeafSystem):
         - contact_results
         output_ports:
         - object_contact
+        - digit_forces
 
     ``object_contact`` is (hand force, hand contacts, support contact): the
     sum of the force magnitudes (N) of every contact between the object and
     a geometry that is neither the object's nor the support's (the robot),
     their number (hydroelastic surfaces plus point pairs), and 1.0
     when the object touches any support geometry (else 0.0).
+    ``digit_forces`` splits the hand force by digit (``DIGITS``: ff, mf, rf,
+    lf, th, palm; N), from ``digit_ids`` (geometry -> digit).
     ``contact_results`` is the plant's ``ContactResults`` output.
     """
 
-    def __init__(self, object_ids: set[GeometryId], support_ids: set[GeometryId]):
+    def __init__(
+        self,
+        object_ids: set[GeometryId],
+        support_ids: set[GeometryId],
+        digit_ids: dict[GeometryId, str] | None = None,
+    ):
         super().__init__()
         self._object = set(object_ids)
         self._support = set(support_ids)
+        self._digit = {
+            g: DIGITS.index(d) for g, d in (digit_ids or {}).items() if d in DIGITS
+        }
         self._results = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults())
         )
         self.DeclareVectorOutputPort("object_contact", 3, self._calc)
+        self.DeclareVectorOutputPort("digit_forces", len(DIGITS), self._calc_digits)
 
     def get_contact_results_input_port(self):
         return self._results
 
     def get_object_contact_output_port(self):
         return self.get_output_port(0)
+
+    def get_digit_forces_output_port(self):
+        return self.get_output_port(1)
 
     def _calc(self, context: Context, output: BasicVector) -> None:
         force = 0.0
@@ -76,3 +105,11 @@ class ObjectContactSensor(LeafSystem):
                 n_hand += 1
                 force += f
         output.SetFromVector([force, n_hand, float(on_support)])
+
+    def _calc_digits(self, context: Context, output: BasicVector) -> None:
+        f = np.zeros(len(DIGITS))
+        for other, force, _ in contacts_with(self._results.Eval(context), self._object):
+            k = self._digit.get(other)
+            if k is not None:
+                f[k] += force
+        output.SetFromVector(f)

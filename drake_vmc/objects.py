@@ -109,8 +109,11 @@ def make_object_model(
     """Shape, mass and inertia of a real object. A primitive weighs ``mass``
     when given, else ``density`` x volume; a mesh weighs its own ``mass``.
 
-    Hydroelastic resolution: half the smallest dimension; a ball half its
-    radius (meshed coarser, a ball is a polyhedron that rolls off its
+    Hydroelastic resolution: half the smallest dimension; a cylinder a
+    quarter of its diameter (at half, the end of a 12 cm, r = 2.5 cm
+    cylinder was a polygon whose inscribed circle was too small for it to
+    stand tilted by 20 degrees, below its tipping tilt of 22); a ball half
+    its radius (meshed coarser, a ball is a polyhedron that rolls off its
     cradle: seen at R = 3 cm with 2.5 cm); a mesh's hull 1 cm.
     """
     if isinstance(obj, MeshObject):
@@ -131,7 +134,7 @@ def make_object_model(
         inertia = SpatialInertia.SolidCylinderWithMass(
             m, shape.radius(), shape.length(), [0, 0, 1]
         )
-        res = 0.5 * min(2 * shape.radius(), shape.length())
+        res = 0.25 * min(2 * shape.radius(), shape.length())
     else:
         inertia = SpatialInertia.SolidBoxWithMass(
             m, shape.width(), shape.depth(), shape.height()

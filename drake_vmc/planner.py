@@ -44,7 +44,7 @@ from drake_vmc.primitives import Primitive, as_rigid_transform
 from drake_vmc.robots import HAND_JOINT_NAMES
 from drake_vmc.virtual_interface import VirtualInterface, active_attractors
 from drake_vmc.virtual_object import VirtualObject, core_vector, rest_lengths
-from drake_vmc.visualization import TerminalVisualizer, look_at
+from drake_vmc.visualization import TerminalVisualizer, look_at_grasp
 
 
 class PlanningError(RuntimeError):
@@ -139,6 +139,7 @@ def MakeGraspPlanner(
     config: PlannerConfig | None = None,
     meshcat: Meshcat | None = None,
     settle: bool = False,
+    draw_springs: bool = False,
 ) -> Diagram:
     """Builds the grasp planner diagram.
 
@@ -148,7 +149,9 @@ def MakeGraspPlanner(
     Exported outputs: ``hand_position_reference`` (24, Shadow order),
     ``hand_state`` (48), ``terminal_positions`` (3 per terminal, in P).
     With ``meshcat`` the virtual hand, the primitive and the terminals are
-    drawn in the primitive's world pose ``primitive.X_WP``. ``settle=True``
+    drawn in the primitive's world pose ``primitive.X_WP``, and with
+    ``draw_springs`` the interface springs (attractor to terminal) too.
+    ``settle=True``
     integrates at ``config.settle_time_step`` instead of ``config.time_step``.
     """
     g, params, X_PH = _validate_inputs(primitive, grasp_type, params, X_PH)
@@ -198,15 +201,33 @@ def MakeGraspPlanner(
         vis = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, vis_params)
         vis.set_name("meshcat_visualizer")
         meshcat.SetTransform("planner", primitive.X_WP)
-        look_at(meshcat, primitive.X_WP.translation(), [0.3, -0.3, 0.25])
+        # From the far side of the primitive from the forearm.
+        look_at_grasp(
+            meshcat,
+            primitive.X_WP.translation(),
+            (primitive.X_WP @ X_PH).translation(),
+            distance=0.2,
+            height=0.08,
+            rise=0.0,
+        )
         tv = builder.AddNamedSystem(
             "terminal_visualizer",
-            TerminalVisualizer(meshcat, vi.num_terminals, primitive.X_WP),
+            TerminalVisualizer(
+                meshcat,
+                vi.num_terminals,
+                primitive.X_WP,
+                attractor_idx=list(vi.point_idx) if draw_springs else None,
+            ),
         )
         builder.Connect(
             vi.get_terminal_positions_output_port(),
             tv.get_terminal_positions_input_port(),
         )
+        if draw_springs:
+            builder.Connect(
+                hand.get_point_kinematics_output_port(),
+                tv.get_point_kinematics_input_port(),
+            )
     builder.ExportOutput(
         hand.get_hand_position_reference_output_port(), "hand_position_reference"
     )
@@ -320,14 +341,15 @@ def plan_grasp(
     X_PH: RigidTransform | None = None,
     config: PlannerConfig | None = None,
     meshcat: Meshcat | None = None,
+    draw_springs: bool = False,
 ) -> GraspPlan:
     """Plans a grasp: runs the planner diagram to its equilibrium.
 
     The closure phase is recorded in ``q_trajectory`` (and in ``meshcat``
-    when given); the settling phase continues the same mechanism with a
-    longer step (see ``PlannerConfig``). Raises ``PlanningError`` naming the
-    time and quantity if the mechanism diverges, and ``ValueError`` on bad
-    input.
+    when given, with the interface springs when ``draw_springs``); the
+    settling phase continues the same mechanism with a longer step (see
+    ``PlannerConfig``). Raises ``PlanningError`` naming the time and quantity
+    if the mechanism diverges, and ``ValueError`` on bad input.
     """
     g, params, X_PH = _validate_inputs(primitive, grasp_type, params, X_PH)
     config = config or PlannerConfig()
@@ -337,7 +359,13 @@ def plan_grasp(
     diagram = builder.AddNamedSystem(
         "planner",
         MakeGraspPlanner(
-            primitive, g, params, X_PH=X_PH, config=config, meshcat=meshcat
+            primitive,
+            g,
+            params,
+            X_PH=X_PH,
+            config=config,
+            meshcat=meshcat,
+            draw_springs=draw_springs,
         ),
     )
     logger = LogVectorOutput(

@@ -200,12 +200,17 @@ class ValidationConfig(YamlLoadable):
     MuJoCo twin for the fingers, kp 2 N·m/rad (within its 1.2-2.5), kd 0.1,
     torque limit 0.9 N·m (our capsule-hand calibration; the twin used 0.35;
     lower limits, 0.5 and 0.65, made larger objects slip more, measured on
-    the size range below, and 1.2-1.6 changed nothing). The wrist is stiffer
-    than the twin's 10 N·m/rad: at 10, once the object left its support
-    the wrist sagged under the hand's own weight and a held ball rose 8.6
-    of the 10 cm lift; at 200 it rises with the palm. The arm is position
-    controlled with stiff gains and, as the UR10e's own controller does,
-    carries its own links' weight (gravity off for the arm's bodies only).
+    the size range below, and 1.2-1.6 changed nothing). The arm and the
+    hand carry their own links' weight, as the UR10e's controller and a
+    gravity-compensated hand controller do (gravity off for their bodies;
+    the object keeps it). The wrist, 30 N·m/rad, lies between the twin's
+    10-12 and the 200 we first used: at 200 the closing palm pressed the
+    ball into its cradle with ~4 N·m at the wrist, a preload that the lift
+    released as 7-10 mm of slip of every ball in the hand (and 15 mm for a
+    box 1 cm further out); at 30, with the hand's weight compensated, the
+    wrist yields to the object and 35 of our 38 size and pose cases are
+    held against 32 (10 gave 34: it sags under the 4.5 cm ball). The arm is
+    position controlled with stiff gains.
 
     Grip margin (measured across the published object sizes, each middle
     plan on objects 1 cm smaller and larger): a position-controlled hand
@@ -222,8 +227,8 @@ class ValidationConfig(YamlLoadable):
     # Finger / thumb torque limit (N·m), > 0.
     finger_effort: float = 0.9
     # Wrist PD gains, > 0.
-    wrist_kp: float = 200.0
-    wrist_kd: float = 5.0
+    wrist_kp: float = 30.0
+    wrist_kd: float = 1.0
     # Arm joint PD gains, > 0.
     arm_kp: float = 2.0e4
     arm_kd: float = 1.0e3

@@ -35,11 +35,13 @@ from pydrake.geometry import (
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     ProximityProperties,
+    Rgba,
     Role,
 )
 from pydrake.geometry import Cylinder as CylinderShape
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
     CoulombFriction,
@@ -55,10 +57,10 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.arm_ik import UnreachableError, solve_arm_ik, solve_cartesian_path
+from drake_vmc.arm_ik import UnreachableError, solve_cartesian_path
 from drake_vmc.arm_motion import GuardedArmTrajectory, TrialPhases, smooth_fraction
 from drake_vmc.grasps import GraspType
-from drake_vmc.object_contact import ObjectContactSensor
+from drake_vmc.object_contact import ObjectContactSensor, digit_of
 from drake_vmc.objects import (
     ObjectModel,
     half_extents_W,
@@ -76,7 +78,7 @@ from drake_vmc.robots import (
     coupled_reference_matrix,
 )
 from drake_vmc.scenario import ValidationConfig, ValidationScenario
-from drake_vmc.visualization import look_at
+from drake_vmc.visualization import look_at_grasp
 
 # The support each grasp's object rests on (scenario support kind "auto").
 SUPPORT_FOR_GRASP = {
@@ -236,6 +238,33 @@ def box_pedestal(shape: Box, X_WO: RigidTransform) -> list:
     ]
 
 
+# rad; a cylinder whose axis is further than this from the vertical stands on
+# a post tilted with it (on a table it would rest on its rim and fall over).
+TILT_FOR_POST = np.radians(1.0)
+
+
+def _tilted(X_WO: RigidTransform) -> bool:
+    return abs(X_WO.rotation().matrix()[2, 2]) < np.cos(TILT_FOR_POST)
+
+
+def cylinder_post(shape: CylinderShape, X_WO: RigidTransform) -> list:
+    """[(shape, X_WS)]: a post under a tilted cylinder's lower end, coaxial
+    with it (as a test stand presents a turned object), 15 cm long and 1.8
+    radii wide (the fingers pass beside it). The object stands on its end
+    up to its tipping tilt, atan(radius / half-length) (22 degrees for a
+    12 cm cylinder of r = 2.5 cm), and by friction up to 29 degrees against
+    the support's 0.5. A box, not a cylinder: a compliant cylinder's
+    pressure field rises steeply under its end cap, and the object bounced
+    off it."""
+    a = X_WO.rotation().matrix()[:, 2]
+    n = -np.sign(a[2]) * a if a[2] != 0 else a
+    h = 0.15
+    R_WS = RotationMatrix.MakeFromOneVector(n, 2)
+    p_WS = X_WO.translation() + (0.5 * shape.length() + 0.5 * h) * n
+    w = 1.8 * shape.radius()
+    return [(Box(w, w, h), RigidTransform(R_WS, p_WS))]
+
+
 @dataclasses.dataclass
 class Station:
     """What ``build_station`` built: the Diagram and where things are."""
@@ -377,12 +406,17 @@ def build_station(
         kind = SUPPORT_FOR_GRASP[g]
     if kind == "pedestal" and isinstance(shape, Box):
         pieces = box_pedestal(shape, X_WO)
+    elif kind == "table" and isinstance(shape, CylinderShape) and _tilted(X_WO):
+        pieces = cylinder_post(shape, X_WO)
     else:
         pieces = support_pieces(
             half_extents_W(shape, X_WO.rotation()), p, support_top, kind
         )
     support_ids = _add_support(plant, pieces, config)
+    # The arm and the hand carry their own links' weight (their controllers
+    # compensate gravity); the object does not.
     plant.set_gravity_enabled(arm, False)
+    plant.set_gravity_enabled(hand, False)
     _set_gains(plant, arm, config)
     plant.Finalize()
     plant.SetDefaultFloatingBaseBodyPose(body, X_WO)
@@ -408,8 +442,12 @@ def build_station(
     # Waypoints at the cubic time scaling sampled uniformly in time (denser
     # where the hand moves slowly).
     path_s = smooth_fraction(np.linspace(0.0, 1.0, APPROACH_WAYPOINTS))
-    q_pre = solve_arm_ik(plant, arm, X_pre)
-    q_path = [q_pre] + solve_cartesian_path(plant, arm, X_pre, X_WH, path_s[1:], q_pre)
+    # Solved from the grasp back to the pre-grasp, each posture seeded from
+    # the next: the whole path then lies on the grasp's IK branch (solving
+    # the pre-grasp first once put it on another branch, and the joint
+    # interpolation to the path swung the hand through the table).
+    q_path = solve_cartesian_path(plant, arm, X_pre, X_WH, path_s[::-1])[::-1]
+    q_pre = q_path[0]
     # The lift, from wherever the guarded approach stops: postures
     # lift_height above the path at four fractions, solved from the grasp
     # back (GuardedArmTrajectory interpolates between them).
@@ -483,7 +521,14 @@ def build_station(
     sensor = builder.AddNamedSystem(
         "object_contact_sensor",
         ObjectContactSensor(
-            set(plant.GetCollisionGeometriesForBody(body)), support_ids
+            set(plant.GetCollisionGeometriesForBody(body)),
+            support_ids,
+            {
+                g: d
+                for b in plant.GetBodyIndices(hand)
+                if (d := digit_of(plant.get_body(b).name())) is not None
+                for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+            },
         ),
     )
     builder.Connect(
@@ -491,6 +536,7 @@ def build_station(
         sensor.get_contact_results_input_port(),
     )
     builder.ExportOutput(sensor.get_object_contact_output_port(), "object_contact")
+    builder.ExportOutput(sensor.get_digit_forces_output_port(), "digit_forces")
     if scenario.arm_reference != "input_port":
         builder.Connect(
             sensor.get_object_contact_output_port(),
@@ -506,8 +552,23 @@ def build_station(
             meshcat,
             MeshcatVisualizerParams(role=Role.kIllustration, prefix="station"),
         )
-        # Look at the object from beside the robot.
-        look_at(meshcat, X_WO.translation(), [-0.25, -0.75, 0.35])
+        # The primitive the plan believes in, translucent where it was
+        # planned (the real object may lie elsewhere), and the contact
+        # forces on the hand.
+        meshcat.SetObject(
+            "planned_primitive", primitive_shape(primitive), Rgba(0.2, 0.55, 1.0, 0.3)
+        )
+        meshcat.SetTransform("planned_primitive", X_WP)
+        ContactVisualizer.AddToBuilder(
+            builder,
+            plant,
+            meshcat,
+            ContactVisualizerParams(
+                prefix="station/contact_forces", newtons_per_meter=200.0
+            ),
+        )
+        # The hand and the object, from the far side of the object.
+        look_at_grasp(meshcat, X_WO.translation())
     if extend is not None:
         extend(builder, plant, scene_graph)
     diagram = builder.Build()
@@ -563,7 +624,8 @@ def MakeValidationStation(
     order) and ``arm_desired_state`` (arm_reference "input_port"; 12, UR10e
     positions then velocities). Output ports: ``plant_state``,
     ``contact_results``, ``body_poses``, ``object_contact`` (hand force,
-    hand contacts, support contact) and ``hand_net_actuation`` (the hand's
+    hand contacts, support contact), ``digit_forces`` (the hand force by
+    digit: ff, mf, rf, lf, th, palm) and ``hand_net_actuation`` (the hand's
     joint torques, actuator order). Raises ValueError on a bad scenario and
     ``arm_ik.UnreachableError`` when the arm cannot reach the pre-grasp,
     the path or the lift, or the path would come closer to the support

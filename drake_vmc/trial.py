@@ -19,7 +19,7 @@ from pydrake.systems.framework import Context, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_vmc.arm_ik import UnreachableError
-from drake_vmc.object_contact import contacts_with
+from drake_vmc.object_contact import contacts_with, digit_of
 from drake_vmc.objects import MeshObject, RealObject
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import planner_divergence
@@ -54,15 +54,6 @@ def _object_body(station: Station):
     return station.plant.GetBodyByName("object")
 
 
-def _digit_of(name: str) -> str | None:
-    for digit in ("ff", "mf", "rf", "lf", "th"):
-        if f"rh_{digit}" in name:
-            return digit
-    if "palm" in name or "lfmetacarpal" in name:
-        return "palm"
-    return None
-
-
 def _contact_summary(station: Station, plant_context):
     plant = station.plant
     results = plant.get_contact_results_output_port().Eval(plant_context)
@@ -77,7 +68,7 @@ def _contact_summary(station: Station, plant_context):
         if hydro:
             n_hydro += 1
             grip += f
-            d = _digit_of(inspector.GetName(other))
+            d = digit_of(inspector.GetName(other))
             if d is not None:
                 counts[d] += 1
         else:
@@ -144,6 +135,7 @@ def run_trial(
     contact_log = LogVectorOutput(
         sd.GetOutputPort("object_contact"), builder, LOG_PERIOD
     )
+    digit_log = LogVectorOutput(sd.GetOutputPort("digit_forces"), builder, LOG_PERIOD)
     torque_log = LogVectorOutput(
         sd.GetOutputPort("hand_net_actuation"), builder, LOG_PERIOD
     )
@@ -216,6 +208,7 @@ def run_trial(
         lift_history=signals.p_WO[:, 2] - signals.p_WO[0, 2],
         tilt_history=tilt,
         grip_history=signals.hand_force,
+        digit_force_history=digit_log.FindLog(ctx).data().T[: len(signals.times)],
         slip_history=slip_history(signals),
     )
 

@@ -183,6 +183,10 @@ class GraspOutcome:
     # Object position relative to the palm from the end of the closure,
     # minus its value there (samples, m).
     slip_history: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    # Hand force on the object by digit (DIGITS), at ``times`` (N, (n, 6)).
+    digit_force_history: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, len(DIGITS)))
+    )
     # For "unreachable" and "diverged": the solver's or simulator's message.
     detail: str = ""
 

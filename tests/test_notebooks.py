@@ -1,4 +1,5 @@
-"""Notebooks run end to end in their short mode (DRAKE_VMC_SHORT=1)."""
+"""Notebooks run end to end in their short mode (DRAKE_VMC_SHORT=1), with
+Drake deprecation warnings raised as errors, and are committed clean."""
 
 import os
 from pathlib import Path
@@ -7,18 +8,36 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
-NOTEBOOKS = sorted(
-    (Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb")
+NOTEBOOK_DIR = Path(__file__).resolve().parent.parent / "notebooks"
+# What each notebook must print in its short mode.
+EXPECTED = {
+    "01_quickstart.ipynb": ["converged=True", "held", "r 3 cm, 1 cm off"],
+    "02_virtual_mechanism.ipynb": ["alpha 1.0: converged=True", "alpha 1.5: th_distal"],
+    "03_interactive.ipynb": ["plan r 2.75 cm", "converged=True"],
+    "04_compose_your_diagram.ipynb": ["peak joint speed", "gripped with", "Graphviz"],
+    "05_experiments.ipynb": ["ran 2 trials", "Sweep report"],
+}
+STRICT = (
+    "import warnings\n"
+    "from pydrake.common.deprecation import DrakeDeprecationWarning\n"
+    "warnings.simplefilter('error', DrakeDeprecationWarning)"
 )
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
-def test_notebook_runs_and_is_committed_clean(path, monkeypatch):
+def test_every_notebook_has_expectations():
+    assert sorted(p.name for p in NOTEBOOK_DIR.glob("*.ipynb")) == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_notebook_runs_and_is_committed_clean(name, monkeypatch):
+    path = NOTEBOOK_DIR / name
     nb = nbformat.read(path, as_version=4)
     for cell in nb.cells:
         if cell.cell_type == "code":
-            assert not cell.outputs, f"{path.name}: commit notebooks without outputs"
+            assert not cell.outputs, f"{name}: commit notebooks without outputs"
+            assert cell.execution_count is None, f"{name}: clear execution counts"
     monkeypatch.setenv("DRAKE_VMC_SHORT", "1")
+    nb.cells.insert(0, nbformat.v4.new_code_cell(STRICT))
     client = NotebookClient(
         nb,
         timeout=300,
@@ -27,8 +46,11 @@ def test_notebook_runs_and_is_committed_clean(path, monkeypatch):
     )
     client.execute()
     text = "".join(
-        o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs
+        o.get("text", "") + str(o.get("data", {}).get("text/markdown", ""))
+        for c in nb.cells
+        if c.cell_type == "code"
+        for o in c.outputs
     )
-    assert "converged=True" in text
-    assert "held" in text
+    for expected in EXPECTED[name]:
+        assert expected in text, (name, expected, text[-2000:])
     assert os.environ["DRAKE_VMC_SHORT"] == "1"

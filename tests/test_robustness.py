@@ -53,12 +53,7 @@ SIZE_CASES = (
     [("medium_wrap", "cylinder", r) for r in (0.015, 0.02, 0.0225, 0.0275, 0.03, 0.035)]
     + [("power_sphere", "sphere", r) for r in (0.03, 0.0325, 0.035, 0.04, 0.0425)]
     + [
-        pytest.param(
-            "power_sphere",
-            "sphere",
-            0.045,
-            marks=_known("slips 10.4 mm: the ball settles in the finger cage on lift"),
-        ),
+        ("power_sphere", "sphere", 0.045),
         ("lateral_pinch", "box", 0.0075),
         ("lateral_pinch", "box", 0.01),
         ("lateral_pinch", "box", 0.015),
@@ -66,7 +61,10 @@ SIZE_CASES = (
             "lateral_pinch",
             "box",
             0.0175,
-            marks=_known("slips 11.6 mm: the box pivots in the pinch on lift"),
+            marks=_known(
+                "dropped: 1 cm thicker than planned, the box turns out of the "
+                "pinch on lift"
+            ),
         ),
     ]
 )
@@ -83,8 +81,8 @@ def test_middle_plan_holds_smaller_and_larger_objects(middle_plans, g, kind, siz
     assert out.success, (out.reason, out.slip, out.lift)
 
 
-def _pose(dx=0.0, dy=0.0, dz=0.0, rx=0.0, rz=0.0) -> RigidTransform:
-    return RigidTransform(RollPitchYaw(np.radians([rx, 0.0, rz])), [dx, dy, dz])
+def _pose(dx=0.0, dy=0.0, dz=0.0, rx=0.0, ry=0.0, rz=0.0) -> RigidTransform:
+    return RigidTransform(RollPitchYaw(np.radians([rx, ry, rz])), [dx, dy, dz])
 
 
 # X_PO of the pose-error experiment. The wrap's primitive frame has its
@@ -95,8 +93,8 @@ POSE_CASES = [
         "medium_wrap",
         _pose(dx=0.02),
         marks=_known(
-            "pushed away: 2 cm towards the palm, the fingers sweep it 10 cm "
-            "along the table during the approach"
+            "dropped: 2 cm towards the palm, the closing fingers push the "
+            "12 cm cylinder over (0.1 kg: 0.4 N at its middle tips it)"
         ),
         id="wrap_x+2cm",
     ),
@@ -109,19 +107,13 @@ POSE_CASES = [
         "power_sphere",
         _pose(dx=-0.02),
         marks=_known(
-            "slips 13 mm: 2 cm towards the little finger the thumb does not "
-            "oppose the ball"
+            "dropped: 2 cm towards the little finger the thumb does not oppose the ball"
         ),
         id="sphere_x-2cm",
     ),
     pytest.param("power_sphere", _pose(dz=0.02), id="sphere_z+2cm"),
     pytest.param("power_sphere", _pose(dz=-0.02), id="sphere_z-2cm"),
-    pytest.param(
-        "lateral_pinch",
-        _pose(dz=0.01),
-        marks=_known("slips 15 mm: 1 cm further out the box pivots in the pinch"),
-        id="box_face+1cm",
-    ),
+    pytest.param("lateral_pinch", _pose(dz=0.01), id="box_face+1cm"),
     pytest.param("lateral_pinch", _pose(dz=-0.01), id="box_face-1cm"),
     pytest.param("lateral_pinch", _pose(rx=15.0), id="box_turned+15deg"),
     pytest.param("lateral_pinch", _pose(rx=-15.0), id="box_turned-15deg"),
@@ -139,11 +131,11 @@ def test_middle_plan_holds_displaced_and_turned_objects(middle_plans, g, X_PO):
 
 
 def _reason_trial(middle_plans, case: str):
-    wrap, sphere = middle_plans["medium_wrap"], middle_plans["power_sphere"]
+    wrap = middle_plans["medium_wrap"]
     if case == "slipped":
-        # 2 cm towards the little finger: lifted, but it rolls 13 mm in
-        # the hand.
-        return validate_grasp(sphere, X_PO=_pose(dx=-0.02))
+        # The box turned 20 degrees about the vertical: lifted, but it
+        # turns 11 mm in the pinch.
+        return validate_grasp(middle_plans["lateral_pinch"], X_PO=_pose(ry=-20.0))
     if case == "dropped":
         # 4 cm towards the palm: the fingertips close on its edge, it
         # falls back on the table.
