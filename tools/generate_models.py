@@ -374,7 +374,7 @@ def shadow_hand() -> tuple[list[Link], list[Joint], list[tuple], list[tuple]]:
             ),
         ],
     )
-    palm.material = "dark"
+    palm.material = "light"
     links += [forearm, wrist, palm]
     joints += [
         Joint(
@@ -426,7 +426,7 @@ def shadow_hand() -> tuple[list[Link], list[Joint], list[tuple], list[tuple]]:
             )
         ],
     )
-    meta.material = "dark"
+    meta.material = "light"
     links.append(meta)
     joints.append(
         Joint(
@@ -585,6 +585,9 @@ def shadow_hand() -> tuple[list[Link], list[Joint], list[tuple], list[tuple]]:
 
 HAND_MATERIALS = {
     "dark": (0.12, 0.12, 0.12, 1.0),
+    # The palm and the little finger's metacarpal: light, as the real
+    # hand's palm covers (and so that the dark fingers stand out on it).
+    "light": (0.78, 0.78, 0.8, 1.0),
     "pad": (0.22, 0.22, 0.25, 1.0),
     "metal": (0.7, 0.7, 0.72, 1.0),
     "gray": (0.45, 0.45, 0.48, 1.0),
@@ -725,7 +728,7 @@ def ur10e() -> tuple[list[Link], list[Joint], list[tuple]]:
     return links, joints, []
 
 
-UR_MATERIALS = {"ur_blue": (0.49, 0.678, 0.8, 1.0), "ur_dark": (0.2, 0.2, 0.2, 1.0)}
+UR_MATERIALS = {"ur_blue": (0.49, 0.678, 0.8, 1.0), "ur_dark": (0.55, 0.57, 0.6, 1.0)}
 
 
 def generate() -> dict[Path, str]:

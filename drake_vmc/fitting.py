@@ -1,0 +1,475 @@
+"""A shape primitive fitted to an object's surface points.
+
+``fit_primitive(points)`` fits a sphere, a cylinder and a box to surface
+points of an object (metres, any frame F; sampled from a mesh, or from a
+depth camera), chooses the primitive whose grasp suits the object, and
+reports the residuals of all three, the runner-up and an uncertainty of the
+chosen size and pose.
+
+Estimation (robust, no assumption that the object is axis aligned):
+
+- normals, when not given, from the principal axes of each point's 16
+  nearest neighbours (scipy's cKDTree), turned away from the centroid;
+- sphere: RANSAC on four-point algebraic fits, then scipy's
+  ``least_squares`` with a soft-L1 loss on the geometric residual
+  ``|p - c| - R``;
+- cylinder: the axis is the direction the surface normals are most
+  perpendicular to (RANSAC on cross products of normal pairs, scored by the
+  points whose normal lies within 10 degrees of perpendicular), then a
+  soft-L1 ``least_squares`` of axis, centre and radius on those points; the
+  length from the 1-99 % span along the axis;
+- box: the orientation from the dominant normal directions (the most
+  populated one, then the most populated perpendicular to it), the extents
+  from the 1-99 % spans along them.
+
+The soft-L1 scale and the RANSAC inlier bound are ``max(2 mm, 2 % of the
+object's extent)``: a depth camera's 2 mm noise stays an inlier, a handle
+or a spout does not.
+
+Choice (our rule; the published work chose by hand from the dimensions):
+the residual of each fit is its RMS geometric distance, its *score* that
+RMS over the point spread; a fit is *graspable* when its size suits its
+grasp (``GRASPABLE``); the graspable fit with the lowest score wins, ties
+within 25 % going to the simpler shape (sphere, then cylinder, then box), so
+that a slightly noisy ball is a ball. A flat object is a flat box (pinched
+by an edge); an elongated one a cylinder (wrapped across its narrow part).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+
+# Graspable sizes (m): sphere radius, cylinder radius, box half-thickness
+# (with the other two half-extents at least FLAT times it: the published
+# set's thickest box, 4.5 x 7.5 x 7.5 cm, is flat by 1.67).
+GRASPABLE = {
+    "sphere": (0.015, 0.055),
+    "cylinder": (0.005, 0.045),
+    "box": (0.001, 0.025),
+}
+FLAT = 1.5
+SIMPLER_FIRST = ("sphere", "cylinder", "box")
+TIE = 1.25
+MIN_POINTS = 30
+
+
+class FitError(ValueError):
+    """The points are unusable or fit no primitive; the message says why."""
+
+
+@dataclasses.dataclass
+class ShapeFit:
+    """One shape's fit: the primitive (its ``X_WP`` in the points' frame),
+    the RMS and median geometric residual (m), the fraction of points
+    within the inlier bound, the score that ranks it and whether its size
+    is graspable."""
+
+    kind: str
+    # None when the fitted size is outside what a primitive may be (the
+    # object is then not graspable as this shape).
+    primitive: object | None
+    # Radius, or a box's half-thickness (m), and the centre in F (m).
+    size: float
+    centre: np.ndarray
+    rms: float
+    median: float
+    inlier_fraction: float
+    score: float
+    graspable: bool
+    # One standard deviation of the size (m), of the centre (m) and of the
+    # axis (rad) from the fit's Jacobian (NaN where it does not apply).
+    size_std: float = float("nan")
+    centre_std: float = float("nan")
+    axis_std: float = float("nan")
+
+
+@dataclasses.dataclass
+class PrimitiveFit:
+    """The chosen primitive and the report of the fit."""
+
+    kind: str
+    primitive: object
+    fits: dict
+    runner_up: str
+    reason: str
+
+    @property
+    def chosen(self) -> ShapeFit:
+        return self.fits[self.kind]
+
+    def to_dict(self) -> dict:
+        def one(f: ShapeFit) -> dict:
+            p = f.primitive
+            d = dict(
+                kind=f.kind,
+                size_m=f.size,
+                rms_m=f.rms,
+                median_m=f.median,
+                inlier_fraction=f.inlier_fraction,
+                score=f.score,
+                graspable=f.graspable,
+                centre_m=np.asarray(f.centre).tolist(),
+                size_std_m=_num(f.size_std),
+                centre_std_m=_num(f.centre_std),
+                axis_std_rad=_num(f.axis_std),
+            )
+            if p is None:
+                return d
+            if f.kind == "box":
+                d["box_size_m"] = list(p.size)
+                d["thin_axis"] = p.X_WP.rotation().col(p.thin_axis).tolist()
+            if f.kind == "cylinder":
+                d["length_m"] = p.length
+                d["axis"] = p.X_WP.rotation().col(2).tolist()
+            return d
+
+        return dict(
+            kind=self.kind,
+            runner_up=self.runner_up,
+            reason=self.reason,
+            fits={k: one(f) for k, f in self.fits.items()},
+        )
+
+
+def _num(v: float):
+    return None if not np.isfinite(v) else float(v)
+
+
+def _make(cls, **kw):
+    """The primitive, or None when its size is outside the allowed range."""
+    try:
+        return cls(**kw)
+    except ValueError:
+        return None
+
+
+def _frame_with_z(z: np.ndarray) -> RotationMatrix:
+    return RotationMatrix.MakeFromOneVector(z / np.linalg.norm(z), 2)
+
+
+def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
+    """Unit normals from the smallest principal axis of each point's k
+    nearest neighbours, turned away from the centroid."""
+    from scipy.spatial import cKDTree
+
+    k = min(k, len(points))
+    _, idx = cKDTree(points).query(points, k=k)
+    nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", nb, nb)
+    _, vecs = np.linalg.eigh(cov)
+    n = vecs[:, :, 0]
+    out = points - points.mean(axis=0)
+    n *= np.where(np.einsum("ni,ni->n", n, out) < 0, -1.0, 1.0)[:, None]
+    return n
+
+
+def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
+    from scipy.optimize import least_squares
+
+    A = np.column_stack([2 * p, np.ones(len(p))])
+    b = (p * p).sum(axis=1)
+    best, best_n = None, -1
+    for _ in range(200):
+        s = rng.choice(len(p), 4, replace=False)
+        try:
+            x = np.linalg.solve(A[s], b[s])
+        except np.linalg.LinAlgError:
+            continue
+        c, r2 = x[:3], x[3] + x[:3] @ x[:3]
+        if r2 <= 0:
+            continue
+        n_in = int((np.abs(np.linalg.norm(p - c, axis=1) - np.sqrt(r2)) < tau).sum())
+        if n_in > best_n:
+            best, best_n = (c, np.sqrt(r2)), n_in
+    if best is None:
+        raise FitError("sphere fit: degenerate points")
+    sol = least_squares(
+        lambda x: np.linalg.norm(p - x[:3], axis=1) - x[3],
+        np.r_[best[0], best[1]],
+        loss="soft_l1",
+        f_scale=tau,
+    )
+    c, r = sol.x[:3], abs(sol.x[3])
+    res = np.linalg.norm(p - c, axis=1) - r
+    std = _param_std(sol, res)
+    prim = _make(Sphere, radius=float(r), X_WP=RigidTransform(c))
+    info = dict(size_std=std[3], centre_std=float(np.linalg.norm(std[:3])))
+    return prim, res, dict(info, size=float(r), centre=c)
+
+
+def _param_std(sol, res) -> np.ndarray:
+    J = sol.jac
+    dof = max(len(res) - J.shape[1], 1)
+    s2 = float(res @ res) / dof
+    try:
+        cov = np.linalg.inv(J.T @ J) * s2
+        return np.sqrt(np.clip(np.diag(cov), 0, None))
+    except np.linalg.LinAlgError:
+        return np.full(J.shape[1], np.nan)
+
+
+def _axis_from_normals(n: np.ndarray, rng) -> np.ndarray:
+    """The direction most normals are perpendicular to (RANSAC on cross
+    products of normal pairs, refined by the least eigenvector of the
+    inliers' normal covariance)."""
+    sin10 = np.sin(np.radians(10.0))
+    best, best_n = None, -1
+    for _ in range(300):
+        i, j = rng.choice(len(n), 2, replace=False)
+        a = np.cross(n[i], n[j])
+        if np.linalg.norm(a) < 0.3:
+            continue
+        a /= np.linalg.norm(a)
+        n_in = int((np.abs(n @ a) < sin10).sum())
+        if n_in > best_n:
+            best, best_n = a, n_in
+    if best is None:
+        return np.linalg.eigh(n.T @ n)[1][:, 0]
+    inl = np.abs(n @ best) < sin10
+    a = np.linalg.eigh(n[inl].T @ n[inl])[1][:, 0]
+    return a if a @ best >= 0 else -a
+
+
+def _cylinder(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
+    from scipy.optimize import least_squares
+
+    a0 = _axis_from_normals(n, rng)
+    side = np.abs(n @ a0) < np.sin(np.radians(25.0))
+    q = p[side] if side.sum() >= 10 else p
+    R0 = _frame_with_z(a0).matrix()
+    o = q.mean(axis=0)
+
+    def unpack(x):
+        # Axis tilted by (x[0], x[1]) about R0's x and y; centre offset in
+        # the plane across it (x[2], x[3]); radius x[4].
+        a = R0 @ np.array([x[1], -x[0], 1.0])
+        a /= np.linalg.norm(a)
+        c = o + R0[:, 0] * x[2] + R0[:, 1] * x[3]
+        return a, c, x[4]
+
+    def radial(x):
+        a, c, r = unpack(x)
+        d = q - c
+        return np.linalg.norm(d - np.outer(d @ a, a), axis=1) - r
+
+    # Initial centre and radius: an algebraic circle fit across the axis.
+    uv = (q - o) @ R0[:, :2]
+    A = np.column_stack([2 * uv, np.ones(len(uv))])
+    sol0, *_ = np.linalg.lstsq(A, (uv * uv).sum(axis=1), rcond=None)
+    r0 = np.sqrt(max(sol0[2] + sol0[:2] @ sol0[:2], 1e-8))
+    sol = least_squares(
+        radial, np.r_[0.0, 0.0, sol0[0], sol0[1], r0], loss="soft_l1", f_scale=tau
+    )
+    a, c, r = unpack(sol.x)
+    t = (p - c) @ a
+    lo, hi = np.percentile(t, [1, 99])
+    centre = c + a * 0.5 * (lo + hi)
+    length = max(hi - lo, 2 * tau)
+    X_WP = RigidTransform(_frame_with_z(a), centre)
+    prim = _make(Cylinder, radius=float(abs(r)), length=float(length), X_WP=X_WP)
+    res = _cylinder_residual(p, X_WP, abs(r), length)
+    std = _param_std(sol, radial(sol.x))
+    return (
+        prim,
+        res,
+        dict(
+            size=float(abs(r)),
+            centre=centre,
+            size_std=std[4],
+            centre_std=float(np.hypot(std[2], std[3])),
+            axis_std=float(np.hypot(std[0], std[1])),
+        ),
+    )
+
+
+def _cylinder_residual(p, X_WP, radius: float, length: float) -> np.ndarray:
+    q = X_WP.inverse().multiply(p.T).T
+    rad = np.hypot(q[:, 0], q[:, 1]) - radius
+    ax = np.abs(q[:, 2]) - 0.5 * length
+    outside = np.hypot(np.maximum(rad, 0), np.maximum(ax, 0))
+    inside = np.minimum(np.maximum(rad, ax), 0)
+    return outside + inside
+
+
+def _dominant_direction(n: np.ndarray, within: float, rng, perp_to=None):
+    cos = np.cos(np.radians(within))
+    cand = n
+    if perp_to is not None:
+        cand = n[np.abs(n @ perp_to) < np.sin(np.radians(within))]
+        if len(cand) < 3:
+            return None
+    best, best_n = None, -1
+    for k in rng.choice(len(cand), min(len(cand), 200), replace=False):
+        d = cand[k]
+        if perp_to is not None:
+            d = d - (d @ perp_to) * perp_to
+            d /= np.linalg.norm(d)
+        n_in = int((np.abs(n @ d) > cos).sum())
+        if n_in > best_n:
+            best, best_n = d, n_in
+    return best
+
+
+def _box(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
+    d1 = _dominant_direction(n, 10.0, rng)
+    d2 = _dominant_direction(n, 10.0, rng, perp_to=d1)
+    if d2 is None:
+        # No second face: the principal axes of the points across d1.
+        q = p - p.mean(axis=0)
+        q = q - np.outer(q @ d1, d1)
+        d2 = np.linalg.eigh(q.T @ q)[1][:, -1]
+    d3 = np.cross(d1, d2)
+    R = np.column_stack([d1, d2, d3])
+    u = p @ R
+    lo, hi = np.percentile(u, [1, 99], axis=0)
+    # Each face at the median of its own points (those whose normal is
+    # within 10 degrees of the axis): unbiased by noise, unlike the spans.
+    aligned = np.abs(n @ R) > np.cos(np.radians(10.0))
+    for k in range(3):
+        mid = 0.5 * (lo[k] + hi[k])
+        for side, bound in ((-1, lo), (1, hi)):
+            sel = aligned[:, k] & (np.sign(u[:, k] - mid) == side)
+            if sel.sum() >= 5:
+                bound[k] = np.median(u[sel, k])
+    size = np.maximum(hi - lo, 2e-3)
+    centre = R @ (0.5 * (lo + hi))
+    prim = _make(
+        FlatBox,
+        size=tuple(float(s) for s in size),
+        X_WP=RigidTransform(RotationMatrix(R), centre),
+    )
+    q = u - 0.5 * (lo + hi)
+    over = np.abs(q) - 0.5 * size
+    res = np.linalg.norm(np.maximum(over, 0), axis=1) + np.minimum(over.max(axis=1), 0)
+    # Size std: the spread of the face points about each face.
+    k = int(np.argmin(size))
+    face = np.abs(np.abs(q[:, k]) - 0.5 * size[k]) < tau
+    size_std = float(np.std(np.abs(q[face, k]) - 0.5 * size[k])) if face.any() else tau
+    return (
+        prim,
+        res,
+        dict(
+            size=float(0.5 * size.min()),
+            centre=centre,
+            size_std=size_std,
+            centre_std=size_std,
+        ),
+    )
+
+
+def _graspable(kind: str, prim) -> bool:
+    if prim is None:
+        return False
+    lo, hi = GRASPABLE[kind]
+    if kind == "box":
+        h = prim.half_extents()
+        t = prim.half_thickness
+        others = np.delete(h, prim.thin_axis)
+        return lo <= t <= hi and bool(np.all(others >= FLAT * t))
+    if kind == "cylinder":
+        return lo <= prim.radius <= hi and prim.length >= prim.radius
+    return lo <= prim.radius <= hi
+
+
+def fit_primitive(
+    points,
+    *,
+    normals=None,
+    kind: str | None = None,
+    seed: int = 0,
+) -> PrimitiveFit:
+    """Fits sphere, cylinder and box to ``points`` ((N, 3), m, any frame F)
+    and chooses one (``kind`` forces it). The primitive's ``X_WP`` is its
+    pose in F. Raises FitError on too few or non-finite points, or when no
+    shape is graspable (with each fit's size)."""
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise FitError(f"points must be an (N, 3) array, got shape {p.shape}")
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) < MIN_POINTS:
+        raise FitError(
+            f"points: {len(p)} finite points, a fit needs at least {MIN_POINTS}"
+        )
+    if kind is not None and kind not in SIMPLER_FIRST:
+        raise FitError(f"kind must be None or one of {SIMPLER_FIRST}, got {kind!r}")
+    extent = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
+    if extent < 5e-3:
+        raise FitError(f"points span {extent * 1e3:.1f} mm: too small to fit")
+    n = np.asarray(normals, dtype=float) if normals is not None else estimate_normals(p)
+    n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    tau = max(2e-3, 0.02 * extent)
+    rng = np.random.default_rng(seed)
+    spread = float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
+    fits = {}
+    for k, fn in (
+        ("sphere", lambda: _sphere(p, tau, rng)),
+        ("cylinder", lambda: _cylinder(p, n, tau, rng)),
+        ("box", lambda: _box(p, n, tau, rng)),
+    ):
+        try:
+            prim, res, std = fn()
+        except (FitError, ValueError, np.linalg.LinAlgError):
+            continue
+        rms = float(np.sqrt(np.mean(res**2)))
+        fits[k] = ShapeFit(
+            kind=k,
+            primitive=prim,
+            rms=rms,
+            median=float(np.median(np.abs(res))),
+            inlier_fraction=float(np.mean(np.abs(res) < tau)),
+            score=rms / max(spread, 1e-6),
+            graspable=_graspable(k, prim),
+            **std,
+        )
+    if not fits:
+        raise FitError("no shape could be fitted to the points")
+    if kind is not None:
+        if kind not in fits or fits[kind].primitive is None:
+            raise FitError(f"the {kind} fit failed on these points")
+        order = sorted(fits.values(), key=lambda f: f.score)
+        runner = next((f.kind for f in order if f.kind != kind), "")
+        return PrimitiveFit(kind, fits[kind].primitive, fits, runner, "kind given")
+    ok = [f for f in fits.values() if f.graspable]
+    if not ok:
+        sizes = ", ".join(_describe(f) for f in fits.values())
+        raise FitError(f"no graspable primitive fits the points: {sizes}")
+    best = min(f.score for f in ok)
+    near = [f for f in ok if f.score <= TIE * best]
+    chosen = min(near, key=lambda f: SIMPLER_FIRST.index(f.kind))
+    rest = sorted((f for f in fits.values() if f is not chosen), key=lambda f: f.score)
+    reason = (
+        f"{chosen.kind}: score {chosen.score:.3f} (RMS {chosen.rms * 1e3:.1f} mm)"
+        + (f", simplest within {TIE:g}x of the best" if chosen.score > best else "")
+        + "".join(
+            f"; {f.kind} {f.score:.3f}" + ("" if f.graspable else " (not graspable)")
+            for f in rest
+        )
+    )
+    return PrimitiveFit(
+        chosen.kind, chosen.primitive, fits, rest[0].kind if rest else "", reason
+    )
+
+
+def _describe(f: ShapeFit) -> str:
+    p = f.primitive
+    if p is None:
+        what = "half-thickness" if f.kind == "box" else "radius"
+        return f"{f.kind} {what} {f.size * 100:.1f} cm"
+    if f.kind == "box":
+        return f"box {np.round(np.array(p.size) * 100, 1).tolist()} cm"
+    if f.kind == "cylinder":
+        return f"cylinder r {p.radius * 100:.1f} cm, length {p.length * 100:.1f} cm"
+    return f"sphere R {p.radius * 100:.1f} cm"
+
+
+def sample_surface(mesh, n: int = 3000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points and their normals sampled uniformly on a trimesh mesh."""
+    import trimesh
+
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    return np.asarray(pts), np.asarray(mesh.face_normals[face])
