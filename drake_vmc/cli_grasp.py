@@ -129,8 +129,6 @@ def _object_from_args(args: argparse.Namespace, primitive):
     from drake_vmc.scenario import ObjectSpec
 
     if args.object_mesh:
-        if args.object_mass is None:
-            raise ValueError("--object-mesh needs --object-mass (kg)")
         spec = ObjectSpec(kind="mesh", mesh=args.object_mesh, mass=args.object_mass)
     elif any(
         getattr(args, f"object_{k}") is not None for k in ("radius", "length", "size")
@@ -161,8 +159,24 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
         outcome = run_trial(scenario, meshcat=meshcat)
         g = scenario.grasp_type or scenario.primitive.kind
         return outcome, None, g, scenario.primitive.kind
+    if args.shape is None and args.object_mesh:
+        # No primitive: fit one to the mesh.
+        from drake_vmc.mesh_grasp import grasp_mesh
+
+        config = (
+            ValidationConfig.load(args.validation_config)
+            if args.validation_config
+            else None
+        )
+        got = grasp_mesh(
+            args.object_mesh, mass=args.object_mass, config=config, meshcat=meshcat
+        )
+        args.fit = got.fit
+        return got.outcome, got.plan, got.plan.grasp_type.value, got.fit.kind
     if args.shape is None:
-        raise ValueError("give a primitive (cylinder, sphere or box) or --scenario")
+        raise ValueError(
+            "give a primitive (cylinder, sphere or box), --object-mesh or --scenario"
+        )
     primitive = _primitive_from_args(args)
     obj = _object_from_args(args, primitive)
     X_PO = RigidTransform(
@@ -197,6 +211,9 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     d["plan_wall_s"] = outcome.plan_wall_time
     d["plan_converged"] = plan.converged if plan is not None else None
     d["online"] = bool(args.online)
+    fit = getattr(args, "fit", None)
+    if fit is not None:
+        d["fitted_primitive"] = fit.to_dict()
     if args.json:
         print(json.dumps(d, indent=2))
     else:
@@ -212,6 +229,8 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
                 f"approach moved it {outcome.approach_displacement * 1e3:.1f} mm, "
                 f"contacts {outcome.contacts}"
             )
+        if fit is not None:
+            print(f"fitted primitive: {fit.reason}")
         print(
             f"plan {outcome.plan_wall_time:.2f} s wall; validation "
             f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s wall"

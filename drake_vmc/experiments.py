@@ -16,6 +16,7 @@ square flat boxes of half-thickness 0.1-2.25 cm.
 
 # No `from __future__ import annotations`: yaml_load_typed reads the types.
 import dataclasses
+import functools
 import random
 from importlib import resources
 from pathlib import Path
@@ -24,7 +25,12 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_vmc.checks import YamlLoadable
-from drake_vmc.grasps import PRIMITIVE_FOR_GRASP, GraspParams, GraspType
+from drake_vmc.grasps import (
+    GRASP_FOR_PRIMITIVE,
+    PRIMITIVE_FOR_GRASP,
+    GraspParams,
+    GraspType,
+)
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 
 # The published object set (m): cylinder radius, sphere radius, box
@@ -36,7 +42,7 @@ OBJECT_SET = {
 }
 CYLINDER_LENGTH = 0.12
 BOX_FACE = 0.075
-KINDS = ("size", "pose", "params")
+KINDS = ("size", "pose", "params", "meshes")
 METHODS = ("vmc", "baseline")
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 # Table I's stiffness and damping parameters (E3).
@@ -75,6 +81,14 @@ def perturbation(axis: str, magnitude: float) -> RigidTransform:
     return RigidTransform(p)
 
 
+@functools.lru_cache(maxsize=256)
+def _fitted(mesh: str):
+    """The primitive fitted to a mesh (deterministic: seeded sampling)."""
+    from drake_vmc.mesh_grasp import fit_mesh
+
+    return fit_mesh(mesh)
+
+
 @dataclasses.dataclass(kw_only=True, frozen=True)
 class TrialSpec:
     """One trial: a plan (method, planning size, parameter change) on one
@@ -94,9 +108,14 @@ class TrialSpec:
     param: str = ""
     factor: float = 1.0
     seed: int = 0
+    # An everyday object's mesh file (E5): the plan is made on the primitive
+    # fitted to it (plan_size "fit"), the trial on the mesh.
+    mesh: str = ""
 
     @property
     def id(self) -> str:
+        if self.mesh:
+            return f"{self.experiment}/{self.method}/{Path(self.mesh).stem}"
         parts = [
             self.experiment,
             self.method,
@@ -112,22 +131,35 @@ class TrialSpec:
     @property
     def plan_key(self) -> str:
         """Trials with equal keys share one plan."""
+        if self.mesh:
+            return f"{self.method}/fit/{Path(self.mesh).stem}"
         key = f"{self.method}/{self.plan_size}"
         return key + (f"/{self.param}x{self.factor:g}" if self.param else "")
 
     def primitive(self):
+        if self.mesh:
+            from drake_vmc.mesh_grasp import _at_origin
+
+            return _at_origin(_fitted(self.mesh).primitive)
         return planning_primitives()[self.plan_size]
 
     def params(self) -> GraspParams:
-        p = GraspParams.default(self.grasp_type)
+        g = self.grasp_type or GRASP_FOR_PRIMITIVE[_fitted(self.mesh).kind].value
+        p = GraspParams.default(g)
         if self.param:
             p = p.replace(**{self.param: getattr(p, self.param) * self.factor})
         return p
 
     def object(self):
+        if self.mesh:
+            from drake_vmc.objects import MeshObject
+
+            return MeshObject(path=self.mesh)
         return make_object(self.object_kind, self.object_size)
 
     def X_PO(self) -> RigidTransform:
+        if self.mesh:
+            return _fitted(self.mesh).primitive.X_WP.inverse()
         return perturbation(self.axis, self.magnitude)
 
     def to_dict(self) -> dict:
@@ -170,6 +202,11 @@ class ExperimentSpec(YamlLoadable):
     rotations: list[float] = dataclasses.field(default_factory=list)
     params: list[str] = dataclasses.field(default_factory=list)
     factors: list[float] = dataclasses.field(default_factory=list)
+    # kind "meshes" (E5): every mesh file (.obj, .stl, .ply) in this folder
+    # (relative paths: to the working directory), the primitive fitted.
+    mesh_dir: str = ""
+    # At most this many of them, in name order (0: all).
+    mesh_limit: int = 0
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -228,6 +265,8 @@ class ExperimentSpec(YamlLoadable):
             )
         if "pose" in (self.kind, self.also) and not self.axes:
             raise ValueError("ExperimentSpec: a pose experiment needs axes")
+        if self.kind == "meshes" and not self.mesh_dir:
+            raise ValueError("ExperimentSpec: a meshes experiment needs mesh_dir")
         if self.kind == "params" and not (self.params and self.factors):
             raise ValueError(
                 "ExperimentSpec: a params experiment needs params and factors"
@@ -248,7 +287,38 @@ class ExperimentSpec(YamlLoadable):
         return out
 
 
+def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
+    folder = Path(spec.mesh_dir)
+    if not folder.is_dir():
+        raise ValueError(
+            f"ExperimentSpec.mesh_dir {spec.mesh_dir!r} is not a folder (give the "
+            "folder of your object meshes)"
+        )
+    files = sorted(
+        f for f in folder.iterdir() if f.suffix.lower() in (".obj", ".stl", ".ply")
+    )
+    if not files:
+        raise ValueError(f"ExperimentSpec.mesh_dir {spec.mesh_dir!r} has no meshes")
+    if spec.mesh_limit > 0:
+        files = files[: spec.mesh_limit]
+    return [
+        TrialSpec(
+            experiment=spec.name,
+            method=method,
+            grasp_type="",
+            plan_size="fit",
+            object_kind="mesh",
+            object_size=0.0,
+            seed=spec.seed,
+            mesh=str(f.resolve()),
+        )
+        for f in files
+    ]
+
+
 def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
+    if kind == "meshes":
+        return _expand_meshes(spec, method)
     out = []
     for g, plan_size in spec.plans():
         prim = planning_primitives()[plan_size]
@@ -300,7 +370,7 @@ def trials(spec: ExperimentSpec) -> list[TrialSpec]:
     return out
 
 
-SHIPPED = ("e1_size", "e2_pose", "e3_params", "e4_baseline")
+SHIPPED = ("e1_size", "e2_pose", "e3_params", "e4_baseline", "e5_everyday")
 
 
 def shipped_spec(name: str, *, quick: bool = False) -> Path:

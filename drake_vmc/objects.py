@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Box, Convex
+from pydrake.geometry import Box, Convex, Mesh
 from pydrake.geometry import Cylinder as CylinderShape
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RotationMatrix
@@ -32,21 +32,26 @@ class ObjectError(ValueError):
 class MeshObject:
     """A real object given as a triangle mesh (OBJ; STL/PLY read by trimesh).
 
-    Its collision geometry is the mesh's convex hull, compliant
-    hydroelastic; the mesh frame is the object frame O, centred as the file
+    Its collision geometry is the mesh itself, non-convex (a mug's handle
+    and a bowl's hollow stay open): the object is rigid hydroelastic, which
+    needs only its closed surface mesh, against the compliant finger pads
+    and support. The mesh frame is the object frame O, centred as the file
     is. It rests on the support of the grasp it is validated with.
     """
 
     # Path to an .obj (or .stl / .ply) file, in metres.
     path: str
-    # Mass (kg), > 0.
-    mass: float
+    # Mass (kg), > 0; None: the validation's object density x the mesh's
+    # volume.
+    mass: float | None = None
 
     def __post_init__(self):
         if not Path(self.path).is_file():
             raise ObjectError(f"object mesh file {self.path!r} does not exist")
-        if not np.isfinite(self.mass) or self.mass <= 0:
-            raise ObjectError(f"MeshObject.mass must be > 0 kg, got {self.mass!r}")
+        if self.mass is not None and (not np.isfinite(self.mass) or self.mass <= 0):
+            raise ObjectError(
+                f"MeshObject.mass must be > 0 kg or None, got {self.mass!r}"
+            )
 
 
 RealObject = Primitive | MeshObject
@@ -66,7 +71,7 @@ def primitive_shape(primitive: Primitive):
 
 
 @functools.lru_cache(maxsize=32)
-def _read_mesh(path: str) -> tuple[Convex, SpatialInertia]:
+def _read_mesh(path: str) -> tuple[Mesh, SpatialInertia]:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in MESH_SUFFIXES:
@@ -81,7 +86,7 @@ def _read_mesh(path: str) -> tuple[Convex, SpatialInertia]:
         mesh.export(out)
         p = out
     try:
-        shape = Convex(str(p))
+        shape = Mesh(str(p))
         M = CalcSpatialInertia(shape, 1.0)
     except Exception as e:  # noqa: BLE001 - Drake raises RuntimeError variants
         raise ObjectError(f"object mesh {path!r} could not be read: {e}") from None
@@ -118,8 +123,9 @@ def make_object_model(
     """
     if isinstance(obj, MeshObject):
         shape, unit = _read_mesh(str(obj.path))
-        inertia = SpatialInertia(obj.mass, unit.get_com(), unit.get_unit_inertia())
-        return ObjectModel(shape, obj.mass, inertia, 0.01, True)
+        m = obj.mass or mass or density * float(unit.get_mass())
+        inertia = SpatialInertia(m, unit.get_com(), unit.get_unit_inertia())
+        return ObjectModel(shape, m, inertia, 0.01, True)
     if not isinstance(obj, (Cylinder, Sphere, FlatBox)):
         raise ObjectError(
             f"obj must be a Cylinder, Sphere, FlatBox or MeshObject, got "
@@ -152,7 +158,7 @@ def shape_volume(shape) -> float:
     return shape.width() * shape.depth() * shape.height()
 
 
-def _hull_vertices(shape: Convex) -> np.ndarray:
+def _hull_vertices(shape: Convex | Mesh) -> np.ndarray:
     hull = shape.GetConvexHull()
     return np.array([hull.vertex(i) for i in range(hull.num_vertices())])
 
@@ -160,7 +166,7 @@ def _hull_vertices(shape: Convex) -> np.ndarray:
 def half_extents_W(shape, R_WO: RotationMatrix) -> np.ndarray:
     """Half extents of the shape's bounding box along the world axes."""
     R = R_WO.matrix()
-    if isinstance(shape, Convex):
+    if isinstance(shape, (Convex, Mesh)):
         V = _hull_vertices(shape) @ R.T
         return 0.5 * (V.max(axis=0) - V.min(axis=0))
     if isinstance(shape, SphereShape):
@@ -175,7 +181,7 @@ def half_extents_W(shape, R_WO: RotationMatrix) -> np.ndarray:
 def lowest_point(shape, R_WO: RotationMatrix) -> float:
     """Distance from O's origin down (along W's −z) to the shape's lowest
     point."""
-    if isinstance(shape, Convex):
+    if isinstance(shape, (Convex, Mesh)):
         return float(-(_hull_vertices(shape) @ R_WO.matrix().T)[:, 2].min())
     # The primitives are centred on O: half their world-aligned extent.
     return float(half_extents_W(shape, R_WO)[2])

@@ -36,6 +36,8 @@ def _ok(r: dict) -> bool:
 
 
 def _kind(r: dict) -> str:
+    if r.get("mesh"):
+        return "meshes"
     if r.get("param"):
         return "params"
     if r.get("axis"):
@@ -153,6 +155,49 @@ def params_table(records: list[dict]) -> dict:
             mean_tilt_deg=_mean(r.get("tilt_deg") for r in rs),
         )
     return dict(rows=table, failures=sum(v["failures"] for v in table.values()))
+
+
+def meshes_table(records: list[dict]) -> dict:
+    """E5: success overall, by fitted primitive and by failure reason; the
+    procedurally generated abstract shapes (``*random*``) apart from the
+    everyday objects."""
+    from pathlib import Path
+
+    rows = []
+    for r in sorted(records, key=lambda r: r["id"]):
+        name = Path(r["mesh"]).stem
+        rows.append(
+            dict(
+                object=name,
+                abstract="random" in name,
+                fitted=r.get("fitted_kind", ""),
+                size_m=r.get("fitted_size_m"),
+                grasp=r.get("grasp_type", ""),
+                held=_ok(r),
+                reason=r.get("reason") or "error",
+                slip_m=r.get("slip_m"),
+                detail=(r.get("detail") or r.get("error") or "")[:120],
+            )
+        )
+    out = {}
+    for group, sel in (
+        ("everyday", [x for x in rows if not x["abstract"]]),
+        ("abstract", [x for x in rows if x["abstract"]]),
+    ):
+        by_kind = defaultdict(lambda: [0, 0])
+        reasons = defaultdict(int)
+        for x in sel:
+            by_kind[x["fitted"] or "no fit"][0] += x["held"]
+            by_kind[x["fitted"] or "no fit"][1] += 1
+            reasons[x["reason"]] += 1
+        out[group] = dict(
+            held=sum(x["held"] for x in sel),
+            tried=len(sel),
+            by_fitted=dict(by_kind),
+            reasons=dict(reasons),
+        )
+    out["objects"] = rows
+    return out
 
 
 def _case(r: dict) -> tuple:
@@ -390,6 +435,35 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
                 f"{', '.join(row['failed']) or '-'} | "
                 f"{'-' if slip is None else f'{slip * 1e3:.1f}'} | "
                 f"{'-' if tilt is None else f'{tilt:.0f}'} |"
+            )
+    if kinds["meshes"]:
+        m = meshes_table(kinds["meshes"])
+        metrics["e5"] = m
+        md += ["", "## E5 everyday objects (primitive fitted by drake_vmc.fitting)", ""]
+        for group in ("everyday", "abstract"):
+            g = m[group]
+            if not g["tried"]:
+                continue
+            kinds_txt = ", ".join(
+                f"{k} {h}/{n}" for k, (h, n) in sorted(g["by_fitted"].items())
+            )
+            why = ", ".join(f"{k} {v}" for k, v in sorted(g["reasons"].items()))
+            md.append(
+                f"- {group}: held {g['held']} of {g['tried']} "
+                f"({100 * g['held'] / g['tried']:.0f} %); by fitted primitive: "
+                f"{kinds_txt}; outcomes: {why}"
+            )
+        md += [
+            "",
+            "| object | fitted | size (cm) | grasp | outcome | slip (mm) |",
+            "|---|---|---|---|---|---|",
+        ]
+        for x in m["objects"]:
+            size = "-" if x["size_m"] is None else f"{x['size_m'] * 100:.2f}"
+            slip = "-" if x["slip_m"] is None else f"{x['slip_m'] * 1e3:.1f}"
+            md.append(
+                f"| {x['object']} | {x['fitted'] or '-'} | {size} | "
+                f"{x['grasp'] or '-'} | {x['reason']} | {slip} |"
             )
     if any(r.get("method") == "baseline" for r in records):
         m = baseline_table(records)

@@ -98,7 +98,7 @@ class ObjectSpec:
     size: list[float] | None = None
     # A mesh object's file (.obj, .stl, .ply), in metres.
     mesh: str = ""
-    # Mass (kg), > 0; None: density x volume (required for a mesh).
+    # Mass (kg), > 0; None: density x volume.
     mass: float | None = None
     # Pose of the object in the primitive frame (identity: the object is
     # where the planner believed).
@@ -116,8 +116,8 @@ class ObjectSpec:
             and self.mass > 0
         ):
             raise ValueError(f"ObjectSpec.mass must be > 0 kg, got {self.mass!r}")
-        if self.kind == "mesh" and (not self.mesh or self.mass is None):
-            raise ValueError("ObjectSpec: a mesh object needs mesh (a file) and mass")
+        if self.kind == "mesh" and not self.mesh:
+            raise ValueError("ObjectSpec: a mesh object needs mesh (a file)")
 
     def make(self, primitive: Primitive) -> RealObject:
         """The real object, given the planned primitive."""

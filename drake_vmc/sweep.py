@@ -43,15 +43,13 @@ def make_plan(trial: TrialSpec):
     """The plan of ``trial`` (VMC or the static-pose baseline), or the
     failure message (str) when planning fails."""
     from drake_vmc.baseline import BaselineError, plan_static_grasp
+    from drake_vmc.fitting import FitError
     from drake_vmc.planner import PlanningError, plan_grasp
 
+    make = plan_static_grasp if trial.method == "baseline" else plan_grasp
     try:
-        if trial.method == "baseline":
-            return plan_static_grasp(
-                trial.primitive(), trial.grasp_type, trial.params()
-            )
-        return plan_grasp(trial.primitive(), trial.grasp_type, trial.params())
-    except (PlanningError, BaselineError, ValueError) as e:
+        return make(trial.primitive(), trial.grasp_type or None, trial.params())
+    except (PlanningError, BaselineError, FitError, ValueError) as e:
         return f"{type(e).__name__}: {e}"
 
 
@@ -80,6 +78,12 @@ def run_one(trial: TrialSpec, plan) -> dict:
         rec.update(reason="no_plan", detail=plan)
         return rec
     rec["plan_wall_s"] = plan.wall_time
+    rec["grasp_type"] = plan.grasp_type.value
+    if trial.mesh:
+        from drake_vmc.experiments import _fitted
+
+        fit = _fitted(trial.mesh)
+        rec.update(fitted_kind=fit.kind, fitted_size_m=fit.chosen.size)
     try:
         out = validate_grasp(plan, trial.object(), X_PO=trial.X_PO())
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on

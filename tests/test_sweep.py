@@ -4,6 +4,7 @@ recorded, and the report's figures from a results file."""
 
 import json
 import shutil
+from pathlib import Path
 
 import pytest
 from conftest import run_cli
@@ -16,6 +17,7 @@ from drake_vmc.experiments import (
     shipped_spec,
     trials,
 )
+from drake_vmc.report import write_report
 from drake_vmc.sweep import TIMING_FIELDS, read_records, run_sweep
 
 # Two trials on one plan, and one whose object cannot be built (a negative
@@ -102,13 +104,16 @@ def test_max_trials_stops_a_sweep_and_the_rest_runs_on_restart(tmp_path):
 
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_specs_expand_to_unique_trials(name):
-    full = trials(ExperimentSpec.load(shipped_spec(name)))
+    spec = ExperimentSpec.load(shipped_spec(name))
+    if spec.kind == "meshes" and not Path(spec.mesh_dir).is_dir():
+        pytest.skip(f"{spec.mesh_dir} absent")
+    full = trials(spec)
     quick = trials(ExperimentSpec.load(shipped_spec(name, quick=True)))
     assert 0 < len(quick) < len(full)
     for ts in (full, quick):
         assert len({t.id for t in ts}) == len(ts)
-    # Plans are shared: fewer plans than trials except in E3.
-    if name != "e3_params":
+    # Plans are shared: fewer plans than trials except in E3 and E5.
+    if name not in ("e3_params", "e5_everyday"):
         assert len({t.plan_key for t in full}) < len(full)
 
 
@@ -223,3 +228,29 @@ def test_cli_rejects_bad_sweep_input(tmp_path):
         "sweep", "e1_size", "--out", str(tmp_path / "r.jsonl"), "--workers", "0"
     )
     assert proc.returncode == 2 and "--workers" in proc.stderr
+
+
+def test_meshes_experiment_fits_plans_and_grasps_each_mesh(tmp_path):
+    """E5 machinery on two meshes of our own: each gets its fitted
+    primitive's grasp, is validated as a mesh, and is reported."""
+    import trimesh
+
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    can = trimesh.creation.cylinder(radius=0.025, height=0.1, sections=48)
+    can.export(meshes / "can.obj")
+    trimesh.creation.icosphere(4, radius=0.035).export(meshes / "ball.obj")
+    spec = tmp_path / "e5.yaml"
+    spec.write_text(f"name: e5_test\nkind: meshes\nmesh_dir: {meshes}\n")
+    out = tmp_path / "e5.jsonl"
+    proc = run_cli("sweep", str(spec), "--out", str(out), "--workers", "2")
+    assert proc.returncode == 0, proc.stderr
+    recs = {Path(r["mesh"]).stem: r for r in read_records(out)}
+    assert recs["can"]["fitted_kind"] == "cylinder"
+    assert recs["can"]["grasp_type"] == "medium_wrap"
+    assert abs(recs["can"]["fitted_size_m"] - 0.025) < 0.002
+    assert recs["ball"]["fitted_kind"] == "sphere"
+    assert recs["can"]["success"], recs["can"]
+    metrics = write_report(list(recs.values()), tmp_path / "rep")
+    assert metrics["e5"]["everyday"]["tried"] == 2
+    assert "## E5" in (tmp_path / "rep" / "summary.md").read_text()

@@ -203,6 +203,38 @@ def test_bad_input(plans, tmp_path):
     assert "unreachable for the UR10e" in out.detail
 
 
+def test_mesh_object_is_non_convex_and_weighs_its_volume(tmp_path):
+    """A U-shaped mesh keeps its hollow (rigid non-convex Mesh, not its
+    hull), and without a mass weighs density x its own volume."""
+    import trimesh
+
+    from drake_vmc.objects import make_object_model
+
+    # A base and two uprights, touching, not overlapping.
+    mesh = trimesh.util.concatenate(
+        [
+            trimesh.creation.box([0.06, 0.02, 0.02], transform=_shift(0, 0, -0.02)),
+            trimesh.creation.box([0.01, 0.02, 0.04], transform=_shift(-0.025, 0, 0.01)),
+            trimesh.creation.box([0.01, 0.02, 0.04], transform=_shift(0.025, 0, 0.01)),
+        ]
+    )
+    path = tmp_path / "u.obj"
+    mesh.export(path)
+    model = make_object_model(MeshObject(path=str(path)), density=400.0)
+    from pydrake.geometry import Mesh
+
+    assert isinstance(model.shape, Mesh)
+    hull = mesh.convex_hull.volume
+    assert model.mass == pytest.approx(400.0 * 4.0e-5, rel=1e-3)
+    assert model.mass < 0.6 * 400.0 * hull
+
+
+def _shift(x, y, z):
+    T = np.eye(4)
+    T[:3, 3] = [x, y, z]
+    return T
+
+
 @pytest.mark.skipif(not SHARED_MESHES.is_dir(), reason="../shared/objects not present")
 def test_mesh_object_can():
     plan = plan_grasp(Cylinder(radius=0.025, length=0.08))
