@@ -109,13 +109,16 @@ class TrialSpec:
     factor: float = 1.0
     seed: int = 0
     # An everyday object's mesh file (E5): the plan is made on the primitive
-    # fitted to it (plan_size "fit"), the trial on the mesh.
+    # fitted to it (plan_size "fit"), the trial on the mesh, whose collision
+    # geometry is the mesh itself or ("hull") its convex hull.
     mesh: str = ""
+    mesh_collision: str = "mesh"
 
     @property
     def id(self) -> str:
         if self.mesh:
-            return f"{self.experiment}/{self.method}/{Path(self.mesh).stem}"
+            hull = "/hull" if self.mesh_collision == "hull" else ""
+            return f"{self.experiment}/{self.method}/{Path(self.mesh).stem}{hull}"
         parts = [
             self.experiment,
             self.method,
@@ -154,7 +157,7 @@ class TrialSpec:
         if self.mesh:
             from drake_vmc.objects import MeshObject
 
-            return MeshObject(path=self.mesh)
+            return MeshObject(path=self.mesh, collision=self.mesh_collision)
         return make_object(self.object_kind, self.object_size)
 
     def X_PO(self) -> RigidTransform:
@@ -207,6 +210,9 @@ class ExperimentSpec(YamlLoadable):
     mesh_dir: str = ""
     # At most this many of them, in name order (0: all).
     mesh_limit: int = 0
+    # Their collision geometry: "mesh" (non-convex), "hull", or "both" (each
+    # object twice, to measure what the hull changes).
+    mesh_collision: str = "mesh"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -265,6 +271,11 @@ class ExperimentSpec(YamlLoadable):
             )
         if "pose" in (self.kind, self.also) and not self.axes:
             raise ValueError("ExperimentSpec: a pose experiment needs axes")
+        if self.mesh_collision not in ("mesh", "hull", "both"):
+            raise ValueError(
+                "ExperimentSpec.mesh_collision must be mesh, hull or both, got "
+                f"{self.mesh_collision!r}"
+            )
         if self.kind == "meshes" and not self.mesh_dir:
             raise ValueError("ExperimentSpec: a meshes experiment needs mesh_dir")
         if self.kind == "params" and not (self.params and self.factors):
@@ -301,6 +312,9 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
         raise ValueError(f"ExperimentSpec.mesh_dir {spec.mesh_dir!r} has no meshes")
     if spec.mesh_limit > 0:
         files = files[: spec.mesh_limit]
+    collisions = (
+        ("mesh", "hull") if spec.mesh_collision == "both" else (spec.mesh_collision,)
+    )
     return [
         TrialSpec(
             experiment=spec.name,
@@ -311,8 +325,10 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             object_size=0.0,
             seed=spec.seed,
             mesh=str(f.resolve()),
+            mesh_collision=c,
         )
         for f in files
+        for c in collisions
     ]
 
 

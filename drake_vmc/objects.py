@@ -44,8 +44,15 @@ class MeshObject:
     # Mass (kg), > 0; None: the validation's object density x the mesh's
     # volume.
     mass: float | None = None
+    # "mesh": the mesh itself (non-convex); "hull": its convex hull (what a
+    # compliant .obj gets in Drake; for comparison).
+    collision: str = "mesh"
 
     def __post_init__(self):
+        if self.collision not in ("mesh", "hull"):
+            raise ObjectError(
+                f"MeshObject.collision must be 'mesh' or 'hull', got {self.collision!r}"
+            )
         if not Path(self.path).is_file():
             raise ObjectError(f"object mesh file {self.path!r} does not exist")
         if self.mass is not None and (not np.isfinite(self.mass) or self.mass <= 0):
@@ -71,7 +78,7 @@ def primitive_shape(primitive: Primitive):
 
 
 @functools.lru_cache(maxsize=32)
-def _read_mesh(path: str) -> tuple[Mesh, SpatialInertia]:
+def _read_mesh(path: str, hull: bool = False) -> tuple[Mesh | Convex, SpatialInertia]:
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix not in MESH_SUFFIXES:
@@ -86,7 +93,7 @@ def _read_mesh(path: str) -> tuple[Mesh, SpatialInertia]:
         mesh.export(out)
         p = out
     try:
-        shape = Mesh(str(p))
+        shape = Convex(str(p)) if hull else Mesh(str(p))
         M = CalcSpatialInertia(shape, 1.0)
     except Exception as e:  # noqa: BLE001 - Drake raises RuntimeError variants
         raise ObjectError(f"object mesh {path!r} could not be read: {e}") from None
@@ -115,14 +122,15 @@ def make_object_model(
     when given, else ``density`` x volume; a mesh weighs its own ``mass``.
 
     Hydroelastic resolution: half the smallest dimension; a cylinder a
-    quarter of its diameter (at half, the end of a 12 cm, r = 2.5 cm
-    cylinder was a polygon whose inscribed circle was too small for it to
-    stand tilted by 20 degrees, below its tipping tilt of 22); a ball half
+    third of its diameter (at half, the end of a 12 cm, r = 2.5 cm cylinder
+    was a polygon whose inscribed circle was too small for it to stand
+    tilted by 15 degrees, below its tipping tilt of 22; a quarter cost the
+    wrap's trial 0.25 s more for the same verdicts at ±15); a ball half
     its radius (meshed coarser, a ball is a polyhedron that rolls off its
     cradle: seen at R = 3 cm with 2.5 cm); a mesh's hull 1 cm.
     """
     if isinstance(obj, MeshObject):
-        shape, unit = _read_mesh(str(obj.path))
+        shape, unit = _read_mesh(str(obj.path), obj.collision == "hull")
         m = obj.mass or mass or density * float(unit.get_mass())
         inertia = SpatialInertia(m, unit.get_com(), unit.get_unit_inertia())
         return ObjectModel(shape, m, inertia, 0.01, True)
@@ -140,7 +148,7 @@ def make_object_model(
         inertia = SpatialInertia.SolidCylinderWithMass(
             m, shape.radius(), shape.length(), [0, 0, 1]
         )
-        res = 0.25 * min(2 * shape.radius(), shape.length())
+        res = min(2 * shape.radius(), shape.length()) / 3.0
     else:
         inertia = SpatialInertia.SolidBoxWithMass(
             m, shape.width(), shape.depth(), shape.height()

@@ -168,6 +168,7 @@ def meshes_table(records: list[dict]) -> dict:
         name = Path(r["mesh"]).stem
         rows.append(
             dict(
+                collision=r.get("mesh_collision", "mesh"),
                 object=name,
                 abstract="random" in name,
                 fitted=r.get("fitted_kind", ""),
@@ -180,10 +181,15 @@ def meshes_table(records: list[dict]) -> dict:
             )
         )
     out = {}
-    for group, sel in (
-        ("everyday", [x for x in rows if not x["abstract"]]),
-        ("abstract", [x for x in rows if x["abstract"]]),
-    ):
+    groups = []
+    for c in ("mesh", "hull"):
+        sel = [x for x in rows if x["collision"] == c]
+        suffix = "" if c == "mesh" else " (hull)"
+        groups += [
+            ("everyday" + suffix, [x for x in sel if not x["abstract"]]),
+            ("abstract" + suffix, [x for x in sel if x["abstract"]]),
+        ]
+    for group, sel in groups:
         by_kind = defaultdict(lambda: [0, 0])
         reasons = defaultdict(int)
         for x in sel:
@@ -372,11 +378,12 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
             )
         md.append("")
         for g, c in m["coverage"].items():
-            un = ", ".join(f"{s * 100:g}" for s in c["uncovered"]) or "none"
+            un = ", ".join(f"{s * 100:g}" for s in c["uncovered"])
+            un = f"{un} cm" if un else "none"
             n = len(c["covered"]) + len(c["uncovered"])
             line = (
                 f"- {g}: {len(c['covered'])} of the {n} objects tried held by "
-                f"some plan; not held: {un} cm"
+                f"some plan; not held: {un}"
             )
             if c["untried"]:
                 line += f" ({len(c['untried'])} of the set not tried)"
@@ -440,7 +447,7 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
         m = meshes_table(kinds["meshes"])
         metrics["e5"] = m
         md += ["", "## E5 everyday objects (primitive fitted by drake_vmc.fitting)", ""]
-        for group in ("everyday", "abstract"):
+        for group in [k for k in m if k != "objects"]:
             g = m[group]
             if not g["tried"]:
                 continue
@@ -455,14 +462,14 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
             )
         md += [
             "",
-            "| object | fitted | size (cm) | grasp | outcome | slip (mm) |",
-            "|---|---|---|---|---|---|",
+            "| object | collision | fitted | size (cm) | grasp | outcome | slip (mm) |",
+            "|---|---|---|---|---|---|---|",
         ]
         for x in m["objects"]:
             size = "-" if x["size_m"] is None else f"{x['size_m'] * 100:.2f}"
             slip = "-" if x["slip_m"] is None else f"{x['slip_m'] * 1e3:.1f}"
             md.append(
-                f"| {x['object']} | {x['fitted'] or '-'} | {size} | "
+                f"| {x['object']} | {x['collision']} | {x['fitted'] or '-'} | {size} | "
                 f"{x['grasp'] or '-'} | {x['reason']} | {slip} |"
             )
     if any(r.get("method") == "baseline" for r in records):

@@ -100,6 +100,8 @@ class ObjectSpec:
     mesh: str = ""
     # Mass (kg), > 0; None: density x volume.
     mass: float | None = None
+    # A mesh's collision geometry: "mesh" (non-convex) or "hull".
+    mesh_collision: str = "mesh"
     # Pose of the object in the primitive frame (identity: the object is
     # where the planner believed).
     X_PO: Transform = dataclasses.field(default_factory=Transform)
@@ -122,7 +124,9 @@ class ObjectSpec:
     def make(self, primitive: Primitive) -> RealObject:
         """The real object, given the planned primitive."""
         if self.kind == "mesh":
-            return MeshObject(path=self.mesh, mass=self.mass)
+            return MeshObject(
+                path=self.mesh, mass=self.mass, collision=self.mesh_collision
+            )
         if self.kind == "primitive" and (self.radius, self.length, self.size) == (
             None,
             None,

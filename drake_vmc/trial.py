@@ -301,7 +301,13 @@ def object_spec(
     if obj is None:
         return ObjectSpec(kind="primitive", mass=mass, X_PO=X)
     if isinstance(obj, MeshObject):
-        return ObjectSpec(kind="mesh", mesh=str(obj.path), mass=obj.mass, X_PO=X)
+        return ObjectSpec(
+            kind="mesh",
+            mesh=str(obj.path),
+            mass=obj.mass,
+            mesh_collision=obj.collision,
+            X_PO=X,
+        )
     if not isinstance(obj, (Cylinder, Sphere, FlatBox)):
         raise ValueError(
             f"obj must be a Cylinder, Sphere, FlatBox or MeshObject, got "

@@ -37,7 +37,7 @@ def look_at_grasp(
     p_WO: np.ndarray,
     p_WB: np.ndarray | None = None,
     *,
-    distance: float = 0.27,
+    distance: float = 0.21,
     azimuth_deg: float = 50.0,
     height: float = 0.07,
     rise: float = 0.05,

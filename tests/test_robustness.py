@@ -137,12 +137,12 @@ def _reason_trial(middle_plans, case: str):
         # turns 11 mm in the pinch.
         return validate_grasp(middle_plans["lateral_pinch"], X_PO=_pose(ry=-20.0))
     if case == "dropped":
-        # 4 cm towards the palm: the fingertips close on its edge, it
-        # falls back on the table.
-        return validate_grasp(wrap, X_PO=_pose(dx=0.04))
+        # 4 cm away from the palm: only the fingertips reach it, and it
+        # falls over as they close.
+        return validate_grasp(wrap, X_PO=_pose(dx=-0.04))
     if case == "pushed_away":
-        # 5 cm towards the palm: the fingers sweep it 9 cm along the table.
-        return validate_grasp(wrap, X_PO=_pose(dx=0.05))
+        # 6 cm towards the palm: the hand sweeps it 8.5 cm along the table.
+        return validate_grasp(wrap, X_PO=_pose(dx=0.06))
     if case == "missed":
         # 30 cm off, on its own table: the hand closes on air.
         return validate_grasp(wrap, X_PO=_pose(dx=0.3))

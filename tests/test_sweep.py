@@ -241,16 +241,21 @@ def test_meshes_experiment_fits_plans_and_grasps_each_mesh(tmp_path):
     can.export(meshes / "can.obj")
     trimesh.creation.icosphere(4, radius=0.035).export(meshes / "ball.obj")
     spec = tmp_path / "e5.yaml"
-    spec.write_text(f"name: e5_test\nkind: meshes\nmesh_dir: {meshes}\n")
+    spec.write_text(
+        f"name: e5_test\nkind: meshes\nmesh_dir: {meshes}\nmesh_collision: both\n"
+    )
     out = tmp_path / "e5.jsonl"
     proc = run_cli("sweep", str(spec), "--out", str(out), "--workers", "2")
     assert proc.returncode == 0, proc.stderr
-    recs = {Path(r["mesh"]).stem: r for r in read_records(out)}
+    every = read_records(out)
+    assert sorted(r["mesh_collision"] for r in every) == ["hull"] * 2 + ["mesh"] * 2
+    recs = {Path(r["mesh"]).stem: r for r in every if r["mesh_collision"] == "mesh"}
     assert recs["can"]["fitted_kind"] == "cylinder"
     assert recs["can"]["grasp_type"] == "medium_wrap"
     assert abs(recs["can"]["fitted_size_m"] - 0.025) < 0.002
     assert recs["ball"]["fitted_kind"] == "sphere"
     assert recs["can"]["success"], recs["can"]
-    metrics = write_report(list(recs.values()), tmp_path / "rep")
+    metrics = write_report(every, tmp_path / "rep")
     assert metrics["e5"]["everyday"]["tried"] == 2
+    assert metrics["e5"]["everyday (hull)"]["tried"] == 2
     assert "## E5" in (tmp_path / "rep" / "summary.md").read_text()
