@@ -131,6 +131,7 @@ class HandDynamics(LeafSystem):
         q0: np.ndarray,
         *,
         time_step: float,
+        start_time: float = 0.0,
     ):
         super().__init__()
         self._plant = plant
@@ -147,7 +148,8 @@ class HandDynamics(LeafSystem):
         n = self._nq
         x0 = np.concatenate([np.asarray(q0, dtype=float), np.zeros(n)])
         self._state = self.DeclareDiscreteState(BasicVector(x0))
-        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+        # The first step at start_time: until then the hand holds q0.
+        self.DeclarePeriodicDiscreteUpdateEvent(time_step, start_time, self._update)
         zero = AbstractValue.Make(GeneralizedForce.Zero(n))
         self._vo_port = self.DeclareAbstractInputPort("virtual_object_force", zero)
         self._vi_port = self.DeclareAbstractInputPort("virtual_interface_force", zero)

@@ -140,6 +140,7 @@ def MakeGraspPlanner(
     meshcat: Meshcat | None = None,
     settle: bool = False,
     draw_springs: bool = False,
+    start_time: float = 0.0,
 ) -> Diagram:
     """Builds the grasp planner diagram.
 
@@ -153,6 +154,9 @@ def MakeGraspPlanner(
     ``draw_springs`` the interface springs (attractor to terminal) too.
     ``settle=True``
     integrates at ``config.settle_time_step`` instead of ``config.time_step``.
+    The virtual hand holds its preshape until ``start_time`` (s), when it
+    takes its first step (a station streaming it starts it when the
+    approach ends).
     """
     g, params, X_PH = _validate_inputs(primitive, grasp_type, params, X_PH)
     config = config or PlannerConfig()
@@ -163,14 +167,14 @@ def MakeGraspPlanner(
     q0 = preshape_vector(params)
     hand = builder.AddNamedSystem(
         "hand_dynamics",
-        HandDynamics(plant, g, params, q0, time_step=h),
+        HandDynamics(plant, g, params, q0, time_step=h, start_time=start_time),
     )
     vo = builder.AddNamedSystem("virtual_object", VirtualObject(primitive, params))
     # Terminals start at the projections of their points at the preshape.
     p0 = hand.CalcPointKinematics(q0).p[list(active_attractors(g))]
     vi = builder.AddNamedSystem(
         "virtual_interface",
-        VirtualInterface(primitive, g, params, p0, time_step=h),
+        VirtualInterface(primitive, g, params, p0, time_step=h, start_time=start_time),
     )
     builder.Connect(
         hand.get_point_kinematics_output_port(), vo.get_point_kinematics_input_port()

@@ -502,8 +502,10 @@ def build_station(
         builder.ExportInput(hand_gain.get_input_port(), "hand_position_reference")
         q_hand0 = preshape_vector(params)
     elif source == "online":
+        # The virtual hand starts closing when the approach ends.
         planner = builder.AddNamedSystem(
-            "planner", MakeGraspPlanner(primitive, g, params, X_PH=X_PH)
+            "planner",
+            MakeGraspPlanner(primitive, g, params, X_PH=X_PH, start_time=phases.close),
         )
         builder.Connect(
             planner.GetOutputPort("hand_position_reference"), hand_gain.get_input_port()

@@ -166,6 +166,7 @@ class VirtualInterface(LeafSystem):
         *,
         time_step: float,
         nv: int = 24,
+        start_time: float = 0.0,
     ):
         super().__init__()
         self._prim = primitive
@@ -199,7 +200,8 @@ class VirtualInterface(LeafSystem):
             self._setup_corners(pts)
         x0 = np.concatenate([self.p_T0.ravel(), np.zeros(3 * n)])
         self._state = self.DeclareDiscreteState(BasicVector(x0))
-        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._update)
+        # The first step at start_time: until then the terminals rest.
+        self.DeclarePeriodicDiscreteUpdateEvent(time_step, start_time, self._update)
         self._kin_port = self.DeclareAbstractInputPort(
             "point_kinematics",
             AbstractValue.Make(PointKinematics.Empty(nv)),

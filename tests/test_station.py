@@ -122,4 +122,27 @@ def test_online_planner_divergence_is_a_diverged_outcome():
     assert (out.success, out.reason) == (False, "diverged")
     assert "online planner: virtual hand diverged" in out.detail
     assert "velocity of rh_" in out.detail
-    assert out.sim_time < 1.0
+    # The virtual hand starts when the approach ends (1.2 s) and diverges
+    # within its first second.
+    assert 1.2 <= out.sim_time < 2.2
+
+
+def test_online_hand_holds_its_preshape_until_the_approach_ends():
+    """Streamed references: the fingers stay in the preshape while the arm
+    approaches, and close after."""
+    from drake_vmc.placement import preshape_vector
+    from drake_vmc.station import build_station
+
+    scenario = ValidationScenario(hand_reference="online")
+    station = build_station(scenario)
+    sim = Simulator(station.diagram)
+    ctx = sim.get_mutable_context()
+    planner = station.diagram.GetSubsystemByName("planner")
+    port = planner.GetOutputPort("hand_position_reference")
+    q0 = preshape_vector(scenario.make_params())
+    sim.AdvanceTo(station.phases.close - 0.05)
+    q = port.Eval(planner.GetMyContextFromRoot(ctx))
+    assert np.allclose(q, q0, atol=1e-9)
+    sim.AdvanceTo(station.phases.close + 1.0)
+    q = port.Eval(planner.GetMyContextFromRoot(ctx))
+    assert np.abs(q - q0).max() > 0.3
