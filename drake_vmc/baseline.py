@@ -182,6 +182,19 @@ def _solve(primitive, g, X_HP, q0, q_guess, depth: float, sides) -> np.ndarray:
     return result.GetSolution(q)
 
 
+def _anchor_positions(g: GraspType, q: np.ndarray, X_PH: RigidTransform):
+    """p_PQ of each anchor of grasp ``g`` at joint positions ``q``."""
+    plant = _kinematic_hand()
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    out = []
+    for name in ANCHORS[g]:
+        point = HAND_POINTS[POINT_INDEX[name]]
+        X_HB = plant.GetBodyByName(point.body).EvalPoseInWorld(ctx)
+        out.append(X_PH @ (X_HB @ np.array(point.p_BP)))
+    return np.array(out)
+
+
 def anchor_distances(plan: GraspPlan, q: np.ndarray | None = None) -> dict[str, float]:
     """Distance (m) from each anchor's pad surface to the primitive's
     surface at joint positions ``q`` (default: the anchored configuration,
@@ -191,20 +204,13 @@ def anchor_distances(plan: GraspPlan, q: np.ndarray | None = None) -> dict[str, 
 
     if q is None:
         q = plan.q_trajectory.value(CONTACT_FRACTION * DURATION).ravel()
-    plant = _kinematic_hand()
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    X_PH = plan.X_PH
-    out = {}
-    for name in ANCHORS[plan.grasp_type]:
-        point = HAND_POINTS[POINT_INDEX[name]]
-        X_HB = plant.GetBodyByName(point.body).EvalPoseInWorld(ctx)
-        p_PQ = X_PH @ (X_HB @ np.array(point.p_BP))
-        z = core_vector(plan.primitive, p_PQ.reshape(1, 3))[0]
-        out[name] = float(
-            np.linalg.norm(z) - surface_offset(plan.primitive) - point.rho
-        )
-    return out
+    p_PQ = _anchor_positions(plan.grasp_type, q, plan.X_PH)
+    r = np.linalg.norm(core_vector(plan.primitive, p_PQ), axis=1)
+    offset = surface_offset(plan.primitive)
+    return {
+        name: float(r[k] - offset - HAND_POINTS[POINT_INDEX[name]].rho)
+        for k, name in enumerate(ANCHORS[plan.grasp_type])
+    }
 
 
 def plan_static_grasp(
@@ -230,15 +236,8 @@ def plan_static_grasp(
     traj = PiecewisePolynomial.FirstOrderHold(
         times, np.column_stack([q0, q_contact, q_final])
     )
-    plant = _kinematic_hand()
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q_contact)
     names = ANCHORS[g]
-    p_PT = []
-    for name in names:
-        point = HAND_POINTS[POINT_INDEX[name]]
-        X_HB = plant.GetBodyByName(point.body).EvalPoseInWorld(ctx)
-        p_PT.append(X_PH @ (X_HB @ np.array(point.p_BP)))
+    p_PT = _anchor_positions(g, q_contact, X_PH)
     wall = time.perf_counter() - wall0
     plan = GraspPlan(
         grasp_type=g,
@@ -248,7 +247,7 @@ def plan_static_grasp(
         joint_names=HAND_JOINT_NAMES,
         q_trajectory=traj,
         q_final=q_final,
-        terminal_positions=np.array(p_PT),
+        terminal_positions=p_PT,
         terminal_points=names,
         converged=True,
         end_reason="static_ik",
