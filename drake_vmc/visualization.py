@@ -37,14 +37,15 @@ def look_at_grasp(
     p_WO: np.ndarray,
     p_WB: np.ndarray | None = None,
     *,
-    distance: float = 0.21,
+    distance: float = 0.19,
     azimuth_deg: float = 50.0,
     height: float = 0.07,
-    rise: float = 0.05,
+    rise: float = 0.08,
 ) -> None:
     """Frames the hand and the object: the camera looks at ``rise`` above
-    the object (half the lift: the grasp stays in view from the approach to
-    the hold) from ``distance`` away on the far side from the robot base
+    the object (most of the 10 cm lift: the hand and the object fill the
+    view while it is held, and stay in it from the approach on) from
+    ``distance`` away on the far side from the robot base
     ``p_WB`` (turned ``azimuth_deg`` about the vertical, so that the arm
     runs into the view from one side instead of filling it) and ``height``
     above it."""

@@ -45,7 +45,13 @@ def shoot(html: Path, png: Path) -> None:
         f"--screenshot={png}",
         html.resolve().as_uri(),
     ]
-    subprocess.run(cmd, check=True, capture_output=True)
+    # Headless Chromium now and then hangs at start-up: one retry.
+    for attempt in range(2):
+        done = subprocess.run(cmd, capture_output=True)
+        if done.returncode == 0:
+            break
+        if attempt:
+            sys.exit(f"screenshots: chromium failed on {html}: {done.stderr[-500:]}")
     print(f"wrote {png} ({png.stat().st_size // 1024} KB)")
 
 
