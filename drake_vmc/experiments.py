@@ -139,15 +139,17 @@ class TrialSpec:
         key = f"{self.method}/{self.plan_size}"
         return key + (f"/{self.param}x{self.factor:g}" if self.param else "")
 
+    def fit(self):
+        """The primitive fitted to ``mesh`` (a ``fitting.PrimitiveFit``)."""
+        return _fitted(self.mesh)
+
     def primitive(self):
         if self.mesh:
-            from drake_vmc.mesh_grasp import _at_origin
-
-            return _at_origin(_fitted(self.mesh).primitive)
+            return dataclasses.replace(self.fit().primitive, X_WP=RigidTransform())
         return planning_primitives()[self.plan_size]
 
     def params(self) -> GraspParams:
-        g = self.grasp_type or GRASP_FOR_PRIMITIVE[_fitted(self.mesh).kind].value
+        g = self.grasp_type or GRASP_FOR_PRIMITIVE[self.fit().kind].value
         p = GraspParams.default(g)
         if self.param:
             p = p.replace(**{self.param: getattr(p, self.param) * self.factor})
@@ -162,7 +164,7 @@ class TrialSpec:
 
     def X_PO(self) -> RigidTransform:
         if self.mesh:
-            return _fitted(self.mesh).primitive.X_WP.inverse()
+            return self.fit().primitive.X_WP.inverse()
         return perturbation(self.axis, self.magnitude)
 
     def to_dict(self) -> dict:

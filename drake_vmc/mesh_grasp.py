@@ -14,11 +14,12 @@ from __future__ import annotations
 
 import dataclasses
 
+from pydrake.math import RigidTransform
+
 from drake_vmc.fitting import PrimitiveFit, fit_primitive, sample_surface
 from drake_vmc.objects import MeshObject, ObjectError
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere
 from drake_vmc.scenario import ValidationConfig
 from drake_vmc.trial import validate_grasp
 from drake_vmc.verdict import GraspOutcome
@@ -42,15 +43,6 @@ def fit_mesh(path: str, *, kind: str | None = None, seed: int = 0) -> PrimitiveF
     return fit_primitive(points, normals=normals, kind=kind, seed=seed)
 
 
-def _at_origin(p):
-    """The primitive's sizes in its own frame (X_WP = identity)."""
-    if isinstance(p, Cylinder):
-        return Cylinder(radius=p.radius, length=p.length)
-    if isinstance(p, Sphere):
-        return Sphere(radius=p.radius)
-    return FlatBox(size=p.size)
-
-
 @dataclasses.dataclass
 class MeshGrasp:
     fit: PrimitiveFit
@@ -71,7 +63,8 @@ def grasp_mesh(
     None: the validation's density x its volume; ``kind`` forces the
     primitive). Raises FitError when no graspable primitive fits it."""
     fit = fit_mesh(path, kind=kind, seed=seed)
-    primitive = _at_origin(fit.primitive)
+    # The primitive's sizes in its own frame: the plan's primitive frame.
+    primitive = dataclasses.replace(fit.primitive, X_WP=RigidTransform())
     plan = plan_grasp(primitive)
     outcome = validate_grasp(
         plan,

@@ -20,7 +20,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import json
-import math
 import multiprocessing
 import os
 import time
@@ -30,13 +29,7 @@ from pathlib import Path
 from drake_vmc.experiments import TrialSpec
 
 # Record fields that measure the machine, not the trial.
-TIMING_FIELDS = ("wall_s", "plan_wall_s")
-
-
-def _finite(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
+TIMING_FIELDS = ("wall_s", "plan_wall_s", "validation_wall_s")
 
 
 def make_plan(trial: TrialSpec):
@@ -54,8 +47,8 @@ def make_plan(trial: TrialSpec):
 
 
 def run_one(trial: TrialSpec, plan) -> dict:
-    """One record: the trial's fields and its outcome (``error`` when it
-    raised)."""
+    """One record: the trial's fields and its outcome
+    (``GraspOutcome.to_dict``; ``error`` when it raised)."""
     from drake_vmc.trial import validate_grasp
 
     rec = trial.to_dict()
@@ -80,27 +73,14 @@ def run_one(trial: TrialSpec, plan) -> dict:
     rec["plan_wall_s"] = plan.wall_time
     rec["grasp_type"] = plan.grasp_type.value
     if trial.mesh:
-        from drake_vmc.experiments import _fitted
-
-        fit = _fitted(trial.mesh)
+        fit = trial.fit()
         rec.update(fitted_kind=fit.kind, fitted_size_m=fit.chosen.size)
     try:
         out = validate_grasp(plan, trial.object(), X_PO=trial.X_PO())
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)
         return rec
-    rec.update(
-        success=bool(out.success),
-        reason=str(out.reason.value if hasattr(out.reason, "value") else out.reason),
-        slip_m=_finite(float(out.slip)),
-        tilt_deg=_finite(float(out.tilt_deg)),
-        lift_m=_finite(float(out.lift)),
-        grip_force_n=_finite(float(out.grip_force)),
-        max_finger_torque_nm=_finite(float(out.max_finger_torque)),
-        approach_displacement_m=_finite(float(out.approach_displacement)),
-        detail=out.detail,
-        wall_s=time.perf_counter() - t0,
-    )
+    rec.update(out.to_dict(), wall_s=time.perf_counter() - t0)
     return rec
 
 
