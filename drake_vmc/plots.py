@@ -21,13 +21,14 @@ FINGER_COLOURS = {
 }
 
 
-def _axes(ax, n: int = 1, figsize=(7, 3)):
+def _axes(ax):
+    """The given axes and their figure, or a new 7 x 3 in figure's."""
     import matplotlib.pyplot as plt
 
     if ax is not None:
         return ax.figure, ax
-    fig, axes = plt.subplots(n, 1, figsize=figsize, sharex=True, squeeze=False)
-    return fig, axes[:, 0] if n > 1 else axes[0, 0]
+    fig, ax = plt.subplots(figsize=(7, 3))
+    return fig, ax
 
 
 def plot_closure(plan: GraspPlan, ax=None, *, title: str | None = None):

@@ -161,8 +161,6 @@ def meshes_table(records: list[dict]) -> dict:
     """E5: success overall, by fitted primitive and by failure reason; the
     procedurally generated abstract shapes (``*random*``) apart from the
     everyday objects."""
-    from pathlib import Path
-
     rows = []
     for r in sorted(records, key=lambda r: r["id"]):
         name = Path(r["mesh"]).stem
