@@ -112,6 +112,16 @@ class GraspParams(YamlLoadable):
     # the lateral pinch uses 0.01 so that its equilibrium is unique (the
     # settled plan then does not depend on the integration step).
     anchor_spring: float = 0.0
+    # During the settling every terminal is also held where the closure left
+    # it by a spring of this stiffness (N/m), >= 0. The power sphere needs
+    # one: its terminals slide freely on the ball and its wrist is free, so
+    # its potential energy has flat directions (the thumb rolls on the
+    # ball: THJ1 differed by 0.17 rad between 1 s and 0.25 s settling
+    # steps, and its energy minimum by up to 0.5 rad from either); the hold
+    # makes the settled grasp unique and keeps it the one the closure
+    # chose. (An anchor to the terminals' start, as the pinch's, also makes
+    # it unique but pulls the fingers back: 8 of 22 sphere trials failed.)
+    settle_hold_spring: float = 0.0
     # Box: terminals are kept this far inside the face edges (m), >= 0.
     edge_margin: float = 0.015
     # Box: stiffness of the dead-zone springs at the edge margins (N/m), >= 0.
@@ -241,6 +251,7 @@ class GraspParams(YamlLoadable):
                 wrist_stiffness=0.0,
                 spread_stiffness=1e-3,
                 terminal_damping=0.0,
+                settle_hold_spring=1e-3,
                 squeeze_depth=0.015,
             )
         # Lateral pinch. Preshape THJ2 = -0.2, the rest 0: the reference's

@@ -140,6 +140,8 @@ class HandDynamics(LeafSystem):
         assert self._nq == plant.num_velocities() == len(HAND_JOINT_NAMES)
         self._h = time_step
         self._prm = params
+        self.grasp_type = grasp_type
+        self.q0 = np.array(q0, dtype=float)
         self._kin = HandPointKinematics(plant)
         self.q_lower = plant.GetPositionLowerLimits()
         self.q_upper = plant.GetPositionUpperLimits()
@@ -271,9 +273,33 @@ class HandDynamics(LeafSystem):
 
     def CalcPotentialEnergy(self, context: Context) -> float:
         """Joint-limit dead-zone springs and grasp joint springs (J)."""
-        q = context.get_discrete_state(0).get_value()[: self._nq]
+        return self.PotentialEnergyAt(
+            context.get_discrete_state(0).get_value()[: self._nq]
+        )
+
+    def PotentialEnergyAt(self, q: np.ndarray) -> float:
+        """``CalcPotentialEnergy`` at joint positions q."""
         over = q - np.clip(q, self.q_lower, self.q_upper)
         return 0.5 * float(
             self._prm.joint_limit_stiffness * over @ over
             + self._k_joint @ (q - self._q_rest) ** 2
         )
+
+    def CalcJointSpringForce(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """At rest at q: the torques of the grasp's joint springs and their
+        (diagonal) stiffness; the limit springs are apart
+        (``joint_limit_stiffness``), piecewise linear."""
+        return -self._k_joint * (q - self._q_rest), self._k_joint
+
+    @property
+    def joint_limit_stiffness(self) -> float:
+        return self._prm.joint_limit_stiffness
+
+    def CalcMassMatrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q) of the replica."""
+        self._set_plant_state(np.concatenate([q, np.zeros(self._nq)]))
+        return self._plant.CalcMassMatrix(self._ctx)
+
+    @property
+    def joint_damping(self) -> float:
+        return self._prm.joint_damping

@@ -58,9 +58,12 @@ class GraspPlan:
     terminal_positions: np.ndarray
     terminal_points: tuple[str, ...]
     converged: bool
-    # "converged" or "time_cap".
+    # "converged", or the cap the settling hit: "iteration_cap" (the
+    # energy minimisation) or "time_cap" (the integrated settling).
     end_reason: str
-    # Virtual time of the closure phase and of the settling phase (s).
+    # Virtual time of the closure phase and of the settling phase (s; 0
+    # when the settling is solved as an energy minimum, see
+    # ``PlannerConfig.settle_method``).
     closure_duration: float
     settle_duration: float
     wall_time: float
@@ -74,6 +77,8 @@ class GraspPlan:
     penetrations: dict[str, float]
     # Replica's largest excursion beyond a joint limit (rad), >= 0.
     max_limit_violation: float
+    # Newton steps of the energy minimisation (0 when integrated).
+    settle_iterations: int = 0
 
     @property
     def squeeze_depth(self) -> float:
@@ -101,6 +106,7 @@ class GraspPlan:
             plan_virtual_s=self.virtual_duration,
             plan_closure_virtual_s=self.closure_duration,
             plan_settle_virtual_s=self.settle_duration,
+            plan_settle_iterations=self.settle_iterations,
             plan_wall_s=self.wall_time,
             q_final=self.q_final_by_name(),
             squeeze_depth_m=self.squeeze_depth,
@@ -133,6 +139,7 @@ class GraspPlan:
             max_penetration=self.max_penetration,
             penetrations=self.penetrations,
             max_limit_violation=self.max_limit_violation,
+            settle_iterations=self.settle_iterations,
         )
         with path.open("wb") as f:
             np.savez(
@@ -191,4 +198,5 @@ class GraspPlan:
             max_penetration=float(meta["max_penetration"]),
             penetrations=dict(meta["penetrations"]),
             max_limit_violation=float(meta["max_limit_violation"]),
+            settle_iterations=int(meta.get("settle_iterations", 0)),
         )

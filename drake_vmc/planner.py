@@ -42,6 +42,7 @@ from drake_vmc.plan import GraspPlan
 from drake_vmc.plan_diagnostics import hand_geometry_penetrations
 from drake_vmc.primitives import Primitive, as_rigid_transform
 from drake_vmc.robots import HAND_JOINT_NAMES
+from drake_vmc.settling import settle_to_equilibrium
 from drake_vmc.virtual_interface import VirtualInterface, active_attractors
 from drake_vmc.virtual_object import VirtualObject, core_vector, rest_lengths
 from drake_vmc.visualization import TerminalVisualizer, look_at_grasp
@@ -61,14 +62,20 @@ class PlannerConfig(YamlLoadable):
     It ends once every joint is slower than ``closure_joint_speed``. What
     follows is the *settling*: with Table I's parameters the last
     millimetres of each phalanx creep in over hundreds of virtual seconds, a
-    quasi-static motion through which inertia no longer matters. It is
-    integrated with the same linearly implicit step at ``settle_time_step``
-    until every joint is slower than ``max_joint_speed`` and every terminal
-    slower than ``max_terminal_speed``. At the default 1 s the settling is
-    passive and agrees with 0.25 s steps within 0.02 rad (on a sphere, where
-    a thumb tip can roll on the ball, in its contacts within 1 mm:
-    tests/test_planner.py); at 2-5 s steps a box grasp fell into a period-2
-    cycle, hence the 5 s cap and the default.
+    quasi-static motion into the minimum of the mechanism's potential
+    energy. By default (``settle_method="energy"``) that minimum is solved
+    for directly from the end of the closure (``drake_vmc.settling``: a
+    damped Newton method whose first step is the settling integrator's step
+    at ``settle_time_step``), in 13-81 Newton steps on the planning sizes
+    instead of 220-760 integrator steps; it equals the integrated settling,
+    run to a 100x tighter bound, within 0.007 rad and 0.04 mm
+    (tests/test_settling.py). ``settle_method="integrate"`` integrates the
+    settling with the closure's linearly implicit step at
+    ``settle_time_step`` until every joint is slower than
+    ``max_joint_speed`` and every terminal slower than
+    ``max_terminal_speed``; at the default bounds that stops the creep
+    early (0.2-0.6 rad short on the spheres' flat directions). At 2-5 s
+    steps a box grasp fell into a period-2 cycle, hence the 5 s cap.
     """
 
     # Closure-phase integration step (s), in (0, 0.05]. 20 ms (a choice):
@@ -78,8 +85,17 @@ class PlannerConfig(YamlLoadable):
     # as fast; at the 15 mm squeeze the sphere's 10 s closure differs from 5
     # ms steps by 0.026 rad (tests/test_planner.py).
     time_step: float = 0.02
-    # Settling-phase integration step (s), in [time_step, 5].
+    # How the settling is reached: "energy" (the minimum of the potential
+    # energy, solved from the end of the closure: drake_vmc.settling) or
+    # "integrate" (the dynamics continued at settle_time_step; the
+    # reference the energy solve is tested against).
+    settle_method: str = "energy"
+    # Settling-phase integration step (s), in [time_step, 5]; the energy
+    # solve's first step is this integrator step, and its stopping rule
+    # max_joint_speed / max_terminal_speed times this step.
     settle_time_step: float = 1.0
+    # Newton steps of the energy solve at most, > 0.
+    max_settle_iterations: int = 200
     # The closure lasts at least this long (s), >= 0 ...
     min_closure_time: float = 1.0
     # ... and at most this long (s), > 0.
@@ -104,7 +120,14 @@ class PlannerConfig(YamlLoadable):
     settle_display_time: float = 0.5
 
     def __post_init__(self):
-        check_numeric_fields(self, zero_ok=("min_closure_time",))
+        check_numeric_fields(
+            self, zero_ok=("min_closure_time",), skip=("settle_method",)
+        )
+        if self.settle_method not in ("energy", "integrate"):
+            raise ValueError(
+                "PlannerConfig.settle_method must be 'energy' or 'integrate', "
+                f"got {self.settle_method!r}"
+            )
         if not 0 < self.time_step <= 0.05:
             raise ValueError(
                 f"PlannerConfig.time_step must be in (0, 0.05] s, got {self.time_step}"
@@ -141,6 +164,7 @@ def MakeGraspPlanner(
     settle: bool = False,
     draw_springs: bool = False,
     start_time: float = 0.0,
+    hold_positions: np.ndarray | None = None,
 ) -> Diagram:
     """Builds the grasp planner diagram.
 
@@ -156,7 +180,8 @@ def MakeGraspPlanner(
     integrates at ``config.settle_time_step`` instead of ``config.time_step``.
     The virtual hand holds its preshape until ``start_time`` (s), when it
     takes its first step (a station streaming it starts it when the
-    approach ends).
+    approach ends). ``hold_positions`` (n, 3, in P) are where the settling
+    holds the terminals (``GraspParams.settle_hold_spring``).
     """
     g, params, X_PH = _validate_inputs(primitive, grasp_type, params, X_PH)
     config = config or PlannerConfig()
@@ -174,7 +199,15 @@ def MakeGraspPlanner(
     p0 = hand.CalcPointKinematics(q0).p[list(active_attractors(g))]
     vi = builder.AddNamedSystem(
         "virtual_interface",
-        VirtualInterface(primitive, g, params, p0, time_step=h, start_time=start_time),
+        VirtualInterface(
+            primitive,
+            g,
+            params,
+            p0,
+            time_step=h,
+            start_time=start_time,
+            hold_positions=hold_positions,
+        ),
     )
     builder.Connect(
         hand.get_point_kinematics_output_port(), vo.get_point_kinematics_input_port()
@@ -337,6 +370,121 @@ def _advance(simulator: Simulator, t: float) -> SimulatorStatus:
         ) from None
 
 
+@dataclasses.dataclass
+class _Settled:
+    x: np.ndarray
+    q_final: np.ndarray
+    p_T: np.ndarray
+    reason: str
+    kin: object
+    penetrations: dict
+    time: float
+    iterations: int = 0
+
+
+def _settle_by_energy(
+    diagram: Diagram, root_context: Context, x: np.ndarray, config: PlannerConfig
+) -> _Settled:
+    """Settles the closure's end state ``x`` as an energy minimum
+    (``settling.settle_to_equilibrium``), in the closure diagram's context
+    (left holding the settled state, at rest)."""
+    hand = diagram.GetSubsystemByName("hand_dynamics")
+    vo = diagram.GetSubsystemByName("virtual_object")
+    vi = diagram.GetSubsystemByName("virtual_interface")
+    n = len(HAND_JOINT_NAMES)
+    h = config.settle_time_step
+    # The interface as it settles: the closure's, with its terminals held
+    # where the closure left them.
+    p_T = vi.get_terminal_positions_output_port().Eval(
+        vi.GetMyContextFromRoot(root_context)
+    )
+    vi_settle = VirtualInterface(
+        vo.primitive,
+        hand.grasp_type,
+        vo.params,
+        hand.CalcPointKinematics(hand.q0).p[vi.point_idx],
+        time_step=h,
+        hold_positions=p_T.reshape(-1, 3),
+    )
+    res = settle_to_equilibrium(
+        hand,
+        vo,
+        vi_settle,
+        x[:n],
+        h=h,
+        max_joint_step=config.max_joint_speed * h,
+        max_terminal_step=config.max_terminal_speed * h,
+        max_iterations=config.max_settle_iterations,
+    )
+    x_eq = np.concatenate([res.q, np.zeros(n)])
+    hand_ctx = hand.GetMyMutableContextFromRoot(root_context)
+    hand_ctx.SetDiscreteState(0, x_eq)
+    vi.GetMyMutableContextFromRoot(root_context).SetDiscreteState(
+        0, np.concatenate([res.p_T.ravel(), np.zeros(res.p_T.size)])
+    )
+    return _Settled(
+        x=x_eq,
+        q_final=hand.get_hand_position_reference_output_port().Eval(hand_ctx).copy(),
+        p_T=res.p_T,
+        reason="converged" if res.converged else "iteration_cap",
+        kin=hand.CalcPointKinematics(res.q),
+        penetrations=hand_geometry_penetrations(diagram, root_context),
+        time=root_context.get_time(),
+        iterations=res.iterations,
+    )
+
+
+def _settle_by_integration(primitive, g, params, X_PH, x, x_T, t_closure, config):
+    """Settles by integrating the same mechanism at ``settle_time_step``
+    from the closure's end state (the reference the energy solve is tested
+    against)."""
+    settle = MakeGraspPlanner(
+        primitive,
+        g,
+        params,
+        X_PH=X_PH,
+        config=config,
+        settle=True,
+        hold_positions=x_T[: x_T.size // 2].reshape(-1, 3),
+    )
+    s_sim = Simulator(settle)
+    s_ctx = s_sim.get_mutable_context()
+    hand2 = settle.GetSubsystemByName("hand_dynamics")
+    vi2 = settle.GetSubsystemByName("virtual_interface")
+    hand2.GetMyMutableContextFromRoot(s_ctx).SetDiscreteState(0, x)
+    vi2.GetMyMutableContextFromRoot(s_ctx).SetDiscreteState(0, x_T)
+    s_ctx.SetTime(t_closure)
+    h2 = config.settle_time_step
+    s_sim.set_monitor(
+        MakePlannerMonitor(
+            settle,
+            settle,
+            s_ctx,
+            converged=lambda x, x_T: _settled(x, x_T, config),
+            first_check=t_closure + 10 * h2,
+            check_interval=10 * h2,
+        )
+    )
+    s_sim.Initialize()
+    status = _advance(s_sim, t_closure + config.max_settle_time)
+    reason = (
+        "converged"
+        if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
+        else "time_cap"
+    )
+    hand_ctx = hand2.GetMyContextFromRoot(s_ctx)
+    vi_ctx = vi2.GetMyContextFromRoot(s_ctx)
+    return _Settled(
+        x=hand_ctx.get_discrete_state(0).get_value().copy(),
+        q_final=hand2.get_hand_position_reference_output_port().Eval(hand_ctx).copy(),
+        p_T=vi2.get_terminal_positions_output_port().Eval(vi_ctx).reshape(-1, 3).copy(),
+        reason=reason,
+        kin=hand2.get_point_kinematics_output_port().Eval(hand_ctx),
+        penetrations=hand_geometry_penetrations(settle, s_ctx),
+        time=s_ctx.get_time(),
+    )
+
+
 def plan_grasp(
     primitive: Primitive,
     grasp_type: GraspType | str | None = None,
@@ -414,40 +562,18 @@ def plan_grasp(
     )
     log = logger.FindLog(context)
     times, samples = log.sample_times().copy(), log.data().copy()
-    # Settling: the same mechanism, state carried over, a longer step.
-    settle = MakeGraspPlanner(
-        primitive, g, params, X_PH=X_PH, config=config, settle=True
-    )
-    s_sim = Simulator(settle)
-    s_ctx = s_sim.get_mutable_context()
-    hand2 = settle.GetSubsystemByName("hand_dynamics")
-    vi2 = settle.GetSubsystemByName("virtual_interface")
-    hand2.GetMyMutableContextFromRoot(s_ctx).SetDiscreteState(0, x)
-    vi2.GetMyMutableContextFromRoot(s_ctx).SetDiscreteState(0, x_T)
-    s_ctx.SetTime(t_closure)
-    h2 = config.settle_time_step
-    s_sim.set_monitor(
-        MakePlannerMonitor(
-            settle,
-            settle,
-            s_ctx,
-            converged=lambda x, x_T: _settled(x, x_T, config),
-            first_check=t_closure + 10 * h2,
-            check_interval=10 * h2,
+    if config.settle_method == "energy":
+        settled = _settle_by_energy(diagram, context, x, config)
+        t = t_closure
+    else:
+        settled = _settle_by_integration(
+            primitive, g, params, X_PH, x, x_T, t_closure, config
         )
-    )
-    s_sim.Initialize()
-    status = _advance(s_sim, t_closure + config.max_settle_time)
-    reason = (
-        "converged"
-        if status.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition
-        else "time_cap"
-    )
-    t = s_ctx.get_time()
-    hand_ctx = hand2.GetMyContextFromRoot(s_ctx)
-    vi_ctx = vi2.GetMyContextFromRoot(s_ctx)
-    x = hand_ctx.get_discrete_state(0).get_value()
-    q_final = hand2.get_hand_position_reference_output_port().Eval(hand_ctx).copy()
+        t = settled.time
+    x, q_final, p_T, kin = settled.x, settled.q_final, settled.p_T, settled.kin
+    reason = settled.reason
+    hand2 = diagram.GetSubsystemByName("hand_dynamics")
+    vi2 = diagram.GetSubsystemByName("virtual_interface")
     # The trajectory: the closure in virtual time, then the settling phase
     # compressed into settle_display_time, ending at q_final.
     if times.size == 0 or times[-1] < t_closure - 1e-9:
@@ -464,12 +590,10 @@ def plan_grasp(
             np.maximum(hand2.q_lower - q_raw, 0) + np.maximum(q_raw - hand2.q_upper, 0)
         )
     )
-    kin = hand2.get_point_kinematics_output_port().Eval(hand_ctx)
     z_rest = rest_lengths(primitive, HAND_POINTS, params.squeeze_depth)
     r = np.linalg.norm(core_vector(primitive, kin.p), axis=1)
     depth_err = {HAND_POINTS[k].name: float(r[k] - z_rest[k]) for k in vi2.point_idx}
-    depths = hand_geometry_penetrations(settle, s_ctx)
-    p_T = vi2.get_terminal_positions_output_port().Eval(vi_ctx).reshape(-1, 3)
+    depths = settled.penetrations
     return GraspPlan(
         grasp_type=g,
         primitive=primitive,
@@ -484,6 +608,7 @@ def plan_grasp(
         end_reason=reason,
         closure_duration=float(t_closure),
         settle_duration=float(t - t_closure),
+        settle_iterations=settled.iterations,
         wall_time=time.perf_counter() - wall0,
         closure_wall_time=closure_wall,
         attractor_depth_error=depth_err,

@@ -167,6 +167,7 @@ class VirtualInterface(LeafSystem):
         time_step: float,
         nv: int = 24,
         start_time: float = 0.0,
+        hold_positions: np.ndarray | None = None,
     ):
         super().__init__()
         self._prim = primitive
@@ -198,6 +199,13 @@ class VirtualInterface(LeafSystem):
         self._corner_c = np.zeros(n)
         if isinstance(primitive, FlatBox) and params.corner_stiffness > 0:
             self._setup_corners(pts)
+        # Settling holds (GraspParams.settle_hold_spring) to where the
+        # closure left the terminals.
+        self._hold_k = np.zeros(n)
+        self._hold_p = np.zeros((n, 3))
+        if hold_positions is not None:
+            self._hold_p = self.surfaces.project(np.asarray(hold_positions, float))
+            self._hold_k[:] = params.settle_hold_spring
         x0 = np.concatenate([self.p_T0.ravel(), np.zeros(3 * n)])
         self._state = self.DeclareDiscreteState(BasicVector(x0))
         # The first step at start_time: until then the terminals rest.
@@ -274,12 +282,20 @@ class VirtualInterface(LeafSystem):
     def _calc_terms(self, context: Context, value) -> None:
         kin = self._kin_port.Eval(context)
         p_T, v_T = self._split(context.get_discrete_state(0).get_value())
+        c, F_Q = self.CalcSpringTerms(kin, p_T, v_T)
+        value.set_value((kin, p_T, v_T, c, F_Q))
+
+    def CalcSpringTerms(
+        self, kin: PointKinematics, p_T: np.ndarray, v_T: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (5) damping c of each spring and the Eq. (4)-(5) force F_Q on
+        each attractor (n, 3), at terminal positions and velocities (n, 3)."""
         idx = self.point_idx
         z = p_T - kin.p[idx]
         c = interface_damping(row_norms(z), self._prm.c0, self._prm.c1, self._prm.d)
         # Eq. (4) spring and Eq. (5) damper: the force on each hand point.
         F_Q = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
-        value.set_value((kin, p_T, v_T, c, F_Q))
+        return c, F_Q
 
     def _terminal_forces(self, p_T, v_T, c, F_Q):
         """Forces on the terminals and their scalar (c, k) for the implicit step."""
@@ -290,6 +306,9 @@ class VirtualInterface(LeafSystem):
         if self._corner_k.any():
             F_T -= self._corner_k[:, None] * (p_T - self._corner_targets)
             F_T -= self._corner_c[:, None] * v_T
+        if self._hold_k.any():
+            F_T -= self._hold_k[:, None] * (p_T - self._hold_p)
+            k_tot = k_tot + self._hold_k
         if isinstance(prim, Cylinder):
             F_T[:, 2] -= prm.axial_spring * (p_T[:, 2] - self.p_T0[:, 2])
             F_T[:, 2] -= prm.terminal_damping * v_T[:, 2]
@@ -325,8 +344,15 @@ class VirtualInterface(LeafSystem):
 
     def _calc_force(self, context: Context, output):
         kin, _, _, c, F = self._terms.Eval(context)
+        output.set_value(self.CalcHandForce(kin, c, F))
+
+    def CalcHandForce(
+        self, kin: PointKinematics, c: np.ndarray, F_Q: np.ndarray
+    ) -> GeneralizedForce:
+        """Eq. (1) ``u = Σ Jᵀ F_Q`` with its damping and stiffness matrices
+        (what ``generalized_force`` carries), from ``CalcSpringTerms``."""
         Jf = kin.J[self.point_idx].reshape(-1, self._nv)
-        f = Jf.T @ F.ravel()
+        f = Jf.T @ F_Q.ravel()
         D = (Jf.T * np.repeat(c, 3)) @ Jf
         K = (Jf.T * self._k3) @ Jf
         c_th = self._prm.thumb_middle_damping
@@ -334,7 +360,7 @@ class VirtualInterface(LeafSystem):
             Jt = kin.J[self._thumb_middle]
             f -= c_th * Jt.T @ kin.v[self._thumb_middle]
             D += c_th * Jt.T @ Jt
-        output.set_value(GeneralizedForce(f, D, K))
+        return GeneralizedForce(f, D, K)
 
     def _calc_positions(self, context: Context, output):
         n = self.num_terminals
@@ -344,11 +370,19 @@ class VirtualInterface(LeafSystem):
         """Springs of the interface, axial, edge and corner springs (J)."""
         kin = self._kin_port.Eval(context)
         p_T, _ = self._split(context.get_discrete_state(0).get_value())
+        return self.PotentialEnergyAt(kin.p[self.point_idx], p_T)
+
+    def PotentialEnergyAt(self, p_Q: np.ndarray, p_T: np.ndarray) -> float:
+        """``CalcPotentialEnergy`` with the attractors at ``p_Q`` and the
+        terminals at ``p_T`` (n, 3 each, in P)."""
         prm = self._prm
-        z = p_T - kin.p[self.point_idx]
+        z = p_T - p_Q
         V = 0.5 * float(np.sum(self.k * np.sum(z * z, axis=1)))
         V += 0.5 * float(
             np.sum(self._corner_k * np.sum((p_T - self._corner_targets) ** 2, axis=1))
+        )
+        V += 0.5 * float(
+            np.sum(self._hold_k * np.sum((p_T - self._hold_p) ** 2, axis=1))
         )
         if isinstance(self._prim, Cylinder):
             V += (
@@ -363,6 +397,83 @@ class VirtualInterface(LeafSystem):
             excess = np.maximum(np.abs(p_T[:, s.in_plane]) - s.edge, 0.0)
             V += 0.5 * prm.edge_spring * float(np.sum(excess**2))
         return V
+
+    def RestingTerminals(self, p_Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Where the terminals come to rest with the attractors held at
+        ``p_Q`` (n, 3), and the stiffness the attractors then feel.
+
+        The terminal positions minimise ``PotentialEnergyAt(p_Q, ·)`` on
+        their surfaces, in closed form: on the sphere the direction of
+        k·p_Q + k_a·p_T0 (k_a the anchor spring); on the cylinder the
+        attractor's azimuth, and along the axis the balance of the spring
+        and the axial spring; on a box face, per in-plane axis, the balance
+        of the spring, the anchor and the corner tie, and past the edge
+        margin of the edge spring too; the settling holds (if any) pull
+        like the anchors, to where the closure left the terminals. The
+        stiffness (n, 3, 3) is the
+        Hessian of that minimum in p_Q, ``k·(I − ∂p_T/∂p_Q)`` (envelope
+        theorem): a terminal that slides with its attractor resists only
+        through its anchor. Negative curvatures (an attractor inside the
+        cylinder or sphere, where the nearest surface point is a maximum in
+        the tangential directions) are clipped to 0.
+        """
+        prm, prim, s = self._prm, self._prim, self.surfaces
+        k, kh, ph = self.k, self._hold_k, self._hold_p
+        n = self.num_terminals
+        eye = np.eye(3)
+        if isinstance(prim, Cylinder):
+            w = k[:, None] * p_Q[:, :2] + kh[:, None] * ph[:, :2]
+            wn = np.maximum(row_norms(w), 1e-12)
+            u = np.zeros((n, 3))
+            u[:, :2] = w / wn[:, None]
+            t = np.stack([-u[:, 1], u[:, 0], np.zeros(n)], axis=1)
+            kz = k + prm.axial_spring + kh
+            p_T = s.R[:, None] * u
+            p_T[:, 2] = (
+                k * p_Q[:, 2] + prm.axial_spring * self.p_T0[:, 2] + kh * ph[:, 2]
+            ) / kz
+            f_t = np.maximum(1.0 - s.R * k / wn, 0.0)
+            f_z = 1.0 - k / kz
+            K = (
+                np.einsum("ni,nj->nij", u, u)
+                + f_t[:, None, None] * np.einsum("ni,nj->nij", t, t)
+                + f_z[:, None, None] * eye[2][None, :, None] * eye[2][None, None, :]
+            )
+            return p_T, k[:, None, None] * K
+        if isinstance(prim, Sphere):
+            w = k[:, None] * p_Q + prm.anchor_spring * self.p_T0 + kh[:, None] * ph
+            wn = np.maximum(row_norms(w), 1e-12)
+            u = w / wn[:, None]
+            p_T = s.R[:, None] * u
+            uu = np.einsum("ni,nj->nij", u, u)
+            f_t = np.maximum(1.0 - s.R * k / wn, 0.0)
+            K = uu + f_t[:, None, None] * (eye - uu)
+            return p_T, k[:, None, None] * K
+        # Flat box: the normal coordinate is the face's; in-plane axes apart.
+        A = k + prm.anchor_spring + self._corner_k + kh
+        p_T = np.zeros((n, 3))
+        p_T[:, s.axis] = s.side * s.R
+        K = np.zeros((n, 3, 3))
+        K[:, s.axis, s.axis] = k
+        for col, ax in enumerate(s.in_plane):
+            m = (
+                k * p_Q[:, ax]
+                + prm.anchor_spring * self.p_T0[:, ax]
+                + self._corner_k * self._corner_targets[:, ax]
+                + kh * ph[:, ax]
+            ) / A
+            e = s.edge[col]
+            out = np.abs(m) > e
+            u = np.where(
+                out,
+                np.sign(m)
+                * (A * np.abs(m) + prm.edge_spring * e)
+                / (A + prm.edge_spring),
+                m,
+            )
+            p_T[:, ax] = u
+            K[:, ax, ax] = k * (1.0 - k / np.where(out, A + prm.edge_spring, A))
+        return p_T, K
 
     def CalcKineticEnergy(self, context: Context) -> float:
         _, v_T = self._split(context.get_discrete_state(0).get_value())

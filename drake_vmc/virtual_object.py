@@ -142,6 +142,14 @@ class VirtualObject(LeafSystem):
     def get_point_kinematics_input_port(self):
         return self._kin_port
 
+    @property
+    def primitive(self) -> Primitive:
+        return self._primitive
+
+    @property
+    def params(self) -> GraspParams:
+        return self._params
+
     def get_generalized_force_output_port(self):
         return self._force_port
 
@@ -152,7 +160,11 @@ class VirtualObject(LeafSystem):
         return (np.abs(p) - prim.half_extents()).max(axis=1) + prim.half_thickness
 
     def _calc_force(self, context: Context, output):
-        kin = self._kin_port.Eval(context)
+        output.set_value(self.CalcForce(self._kin_port.Eval(context)))
+
+    def CalcForce(self, kin: PointKinematics) -> GeneralizedForce:
+        """The Eq. (1)-(3) generalized force of the springs and dampers at
+        the point kinematics ``kin`` (what ``generalized_force`` carries)."""
         prm, nv = self._params, self._nv
         # Only points inside the inflated primitive (γ z_rest) carry force.
         # For the box, screen with a cheap lower bound of |z| first (its
@@ -169,8 +181,7 @@ class VirtualObject(LeafSystem):
         )
         act = inside if cand is None else cand[inside]
         if act.size == 0:
-            output.set_value(GeneralizedForce.Zero(nv))
-            return
+            return GeneralizedForce.Zero(nv)
         z, r, z_rest = z[inside], r[inside], self.z_rest[act]
         # Eq. (2) spring and Eq. (3) damper on the active points.
         F_s = relu_spring_force(z, z_rest, prm.k_s)
@@ -184,12 +195,15 @@ class VirtualObject(LeafSystem):
         # rows n·J of the compressed springs, scaled by sqrt(k_s) / |z|.
         w = np.where(r < z_rest, np.sqrt(prm.k_s) / np.maximum(r, _EPS), 0.0)
         Jn = np.einsum("pi,pij->pj", z * w[:, None], J)
-        output.set_value(GeneralizedForce(f, Jf.T @ cJ, Jn.T @ Jn))
+        return GeneralizedForce(f, Jf.T @ cJ, Jn.T @ Jn)
 
     def CalcPotentialEnergy(self, context: Context) -> float:
         """Σ ½ k_s max(z_rest − |z|, 0)² (J)."""
-        kin = self._kin_port.Eval(context)
-        r = row_norms(core_vector(self._primitive, kin.p))
+        return self.PotentialEnergyAt(self._kin_port.Eval(context).p)
+
+    def PotentialEnergyAt(self, p_PQ: np.ndarray) -> float:
+        """``CalcPotentialEnergy`` at the hand point positions ``p_PQ`` (N, 3)."""
+        r = row_norms(core_vector(self._primitive, p_PQ))
         return (
             0.5
             * self._params.k_s

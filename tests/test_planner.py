@@ -199,24 +199,15 @@ def test_deterministic():
     assert np.array_equal(a.terminal_positions, b.terminal_positions)
 
 
-# Integration accuracy: the default steps against 4x finer ones, over the
-# same virtual settling time (300 s) after each closure's natural end, so
-# that the comparison measures integration error, not where a stopping rule
-# catches a slow drift.
-_FIXED = PlannerConfig(
-    max_settle_time=300.0, max_joint_speed=1e-12, max_terminal_speed=1e-12
-)
-
-
+# Integration accuracy of the closure: the default step against a 4x finer
+# one, each settled into its energy minimum.
 @pytest.mark.parametrize("name", ["cylinder_1.5", "cylinder_2.5", "box_1.25"])
 def test_step_accuracy_against_four_times_finer(name):
-    fine = dataclass_replace(
-        _FIXED,
-        time_step=_FIXED.time_step / 4,
-        settle_time_step=_FIXED.settle_time_step / 4,
+    cfg = PlannerConfig()
+    a = plan_grasp(PLANNING[name], config=cfg)
+    b = plan_grasp(
+        PLANNING[name], config=dataclass_replace(cfg, time_step=cfg.time_step / 4)
     )
-    a = plan_grasp(PLANNING[name], config=_FIXED)
-    b = plan_grasp(PLANNING[name], config=fine)
     diff = np.abs(a.q_final - b.q_final)
     print(
         f"\n{name}: max |Δq| vs 4x finer steps = {diff.max():.4f} rad "
@@ -226,23 +217,22 @@ def test_step_accuracy_against_four_times_finer(name):
 
 
 def test_step_accuracy_power_sphere():
-    """The sphere's closure dynamics are as accurate; its settling is not
-    step-independent joint by joint (the thumb tip can roll on the ball, a
-    nearly flat direction: THJ1 differs by up to ~0.17 rad between 1 s and
-    0.25 s settling steps), but the contacts it settles into are the same."""
+    """The sphere's closure dynamics are as accurate; its settled plan
+    starts from where the closure ends (the settling holds the terminals
+    there), and the contacts it settles into are the same."""
     prim = PLANNING["sphere_3.75"]
-    closure_only = dataclass_replace(
-        _FIXED,
+    closure_only = PlannerConfig(
+        settle_method="integrate",
         min_closure_time=10.0,
         max_closure_time=10.0,
-        max_settle_time=_FIXED.settle_time_step,
+        max_settle_time=PlannerConfig().settle_time_step,
     )
-    fine = dict(time_step=_FIXED.time_step / 4)
+    fine = dict(time_step=closure_only.time_step / 4)
     a = plan_grasp(prim, config=closure_only)
     b = plan_grasp(prim, config=dataclass_replace(closure_only, **fine))
     assert np.abs(a.q_final - b.q_final).max() < 0.03
     a = plan_grasp(prim)
-    b = plan_grasp(prim, config=PlannerConfig(time_step=0.0025, settle_time_step=0.25))
+    b = plan_grasp(prim, config=PlannerConfig(time_step=0.0025))
     for k, e in a.attractor_depth_error.items():
         assert abs(e - b.attractor_depth_error[k]) < 1e-3, k
 

@@ -3,9 +3,11 @@
     .venv/bin/python tools/bench_planner.py [--repeats 5]
 
 Prints, per grasp type at its middle planning size (median of --repeats
-runs, one core): the closure phase (dynamic, PlannerConfig.time_step) as virtual s per
-wall s, the settling phase (quasi-static, 1 s steps), the whole plan's wall
-time, and the per-step cost of each system of the diagram.
+runs, one core): the closure phase (dynamic, PlannerConfig.time_step) as
+virtual s per wall s, the settling phase solved as an energy minimum (the
+default; Newton steps) and integrated at 1 s steps (``settle_method=
+"integrate"``, the way it was done before), the whole plan's wall time each
+way (target: <= 0.1 s), and the per-step cost of each system of the diagram.
 """
 
 import argparse
@@ -76,37 +78,47 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args(argv)
     rows = []
+    integrate = PlannerConfig(settle_method="integrate")
     for g, prim in CASES.items():
         plans = [plan_grasp(prim) for _ in range(args.repeats)]
-        rt = statistics.median(p.closure_duration / p.closure_wall_time for p in plans)
-        settle_wall = statistics.median(
-            p.wall_time - p.closure_wall_time for p in plans
-        )
+        ref = [plan_grasp(prim, config=integrate) for _ in range(args.repeats)]
         rows.append(
             dict(
                 grasp=g,
                 closure_s=plans[0].closure_duration,
                 closure_wall=statistics.median(p.closure_wall_time for p in plans),
-                rt=rt,
-                settle_s=plans[0].settle_duration,
-                settle_wall=settle_wall,
+                rt=statistics.median(
+                    p.closure_duration / p.closure_wall_time for p in plans
+                ),
+                newton=plans[0].settle_iterations,
+                settle_wall=statistics.median(
+                    p.wall_time - p.closure_wall_time for p in plans
+                ),
                 total_wall=statistics.median(p.wall_time for p in plans),
+                ref_settle_s=ref[0].settle_duration,
+                ref_total_wall=statistics.median(p.wall_time for p in ref),
                 converged=all(p.converged for p in plans),
                 identical=all(
                     np.array_equal(p.q_final, plans[0].q_final) for p in plans
                 ),
             )
         )
-    print(f"\nVMC planner, median of {args.repeats} (target: closure >= 50x real time)")
     print(
-        f"{'grasp':<14} {'closure':>8} {'wall':>7} {'x real':>7} {'settle':>8} "
-        f"{'wall':>6} {'plan wall':>9}  converged  bit-identical"
+        f"\nVMC planner, median of {args.repeats} (targets: closure >= 50x real "
+        "time, plan <= 0.1 s)"
+    )
+    print(
+        f"{'grasp':<14} {'closure':>8} {'wall':>7} {'x real':>7} | {'Newton':>6} "
+        f"{'wall':>6} {'plan wall':>9} | {'integrated':>10} {'plan wall':>9} "
+        "| converged  bit-identical"
     )
     for r in rows:
         print(
             f"{r['grasp']:<14} {r['closure_s']:7.2f}s {r['closure_wall']:6.3f}s "
-            f"{r['rt']:6.1f}x {r['settle_s']:7.0f}s {r['settle_wall']:5.2f}s "
-            f"{r['total_wall']:8.2f}s  {str(r['converged']):<9}  {r['identical']}"
+            f"{r['rt']:6.1f}x | {r['newton']:6d} {r['settle_wall']:5.3f}s "
+            f"{r['total_wall']:8.3f}s | {r['ref_settle_s']:9.0f}s "
+            f"{r['ref_total_wall']:8.3f}s | {str(r['converged']):<9}  "
+            f"{r['identical']}"
         )
     print(
         f"\nper-step cost (µs, {PlannerConfig().time_step * 1e3:g} ms step), "
