@@ -329,12 +329,17 @@ def _box(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
     lo, hi = np.percentile(u, [1, 99], axis=0)
     # Each face at the median of its own points (those whose normal is
     # within 10 degrees of the axis): unbiased by noise, unlike the spans.
+    # A face counts as seen when it holds a tenth of the points aligned with
+    # its axis: on a thin box seen from one side, a few strip points whose
+    # estimated normals blend into the large face's are not its hidden twin
+    # (taken for one, they halved a 1 cm box in a camera's single view).
     aligned = np.abs(n @ R) > np.cos(np.radians(10.0))
     for k in range(3):
         mid = 0.5 * (lo[k] + hi[k])
+        need = max(5, 0.1 * aligned[:, k].sum())
         for side, bound in ((-1, lo), (1, hi)):
             sel = aligned[:, k] & (np.sign(u[:, k] - mid) == side)
-            if sel.sum() >= 5:
+            if sel.sum() >= need:
                 bound[k] = np.median(u[sel, k])
     size = np.maximum(hi - lo, 2e-3)
     centre = R @ (0.5 * (lo + hi))

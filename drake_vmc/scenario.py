@@ -329,6 +329,13 @@ class ValidationScenario:
     object: ObjectSpec = dataclasses.field(default_factory=ObjectSpec)
     # Its support.
     support: SupportSpec = dataclasses.field(default_factory=SupportSpec)
+    # The planned primitive's pose in W, when it is known from sensing (a
+    # fitted primitive: perception.grasp_unknown_object); None: the grasp's
+    # canonical placement (the hand's orientation for the grasp, the
+    # support's primitive_position and height). The object is at
+    # primitive_pose · object.X_PO either way, and the hand's grasp pose
+    # follows the primitive.
+    primitive_pose: Transform | None = None
     # Where the hand references come from: "plan" (planned when the station
     # is built, replayed over close_time), "plan_file" (a GraspPlan .npz),
     # "online" (the planner diagram streams them) or "input_port" (the
@@ -363,6 +370,10 @@ class ValidationScenario:
 
     def make_primitive(self) -> Primitive:
         return self.primitive.make()
+
+    def get_primitive_pose(self) -> RigidTransform | None:
+        p = self.primitive_pose
+        return None if p is None else p.GetDeterministicValue()
 
     def make_grasp_type(self) -> GraspType:
         """``grasp_type``, or the primitive's pairing when empty."""

@@ -316,6 +316,61 @@ def _hand_trajectory(plan: GraspPlan, t0: float, close_time: float):
     return PiecewisePolynomial.FirstOrderHold(times, samples)
 
 
+@dataclasses.dataclass
+class ObjectPlacement:
+    """Where a scenario puts the planned primitive, the object and its
+    support."""
+
+    X_WP: RigidTransform
+    X_WO: RigidTransform
+    # Height of the top of the support (m), and its pieces [(shape, X_WS)].
+    support_top: float
+    support_kind: str
+    support_pieces: list
+
+
+def place_object(
+    scenario: ValidationScenario,
+    primitive: Primitive,
+    grasp_type: GraspType,
+    X_PH: RigidTransform,
+    shape,
+) -> ObjectPlacement:
+    """The planned primitive's pose (``scenario.primitive_pose``, or the
+    grasp's: the hand orientation fixes the primitive's, and the primitive
+    rests on the support at its planned position), the real object (Drake
+    ``shape``) at X_WP · X_PO, and its support under it."""
+    X_WP = scenario.get_primitive_pose()
+    if X_WP is None:
+        R_WP = hand_orientation(grasp_type) @ X_PH.rotation().inverse()
+        xy = scenario.support.primitive_position
+        z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
+        X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
+    X_WO = X_WP @ scenario.object.get_X_PO()
+    # The real object is where X_PO puts it, resting on a support that
+    # meets its lowest point (so a vertical offset raises or lowers the
+    # support), 20 µm into it: a face lying exactly on compliant geometry
+    # at t = 0 aborts Drake, and 0.5 mm into it (the first choice) pushed a
+    # 1 cm thin box up with ~90 N at t = 0 and toppled it off its pedestal.
+    p = X_WO.translation().copy()
+    support_top = p[2] - lowest_point(shape, X_WO.rotation())
+    X_rest = X_WO  # resting exactly on the support
+    p[2] -= 2e-5
+    X_WO = RigidTransform(X_WO.rotation(), p)
+    kind = scenario.support.kind
+    if kind == "auto":
+        kind = SUPPORT_FOR_GRASP[grasp_type]
+    if kind == "pedestal" and isinstance(shape, Box):
+        pieces = box_pedestal(shape, X_rest)
+    elif kind == "table" and isinstance(shape, CylinderShape) and _tilted(X_rest):
+        pieces = cylinder_post(shape, X_rest)
+    else:
+        pieces = support_pieces(
+            half_extents_W(shape, X_WO.rotation()), p, support_top, kind
+        )
+    return ObjectPlacement(X_WP, X_WO, support_top, kind, pieces)
+
+
 def build_station(
     scenario: ValidationScenario,
     meshcat: Meshcat | None = None,
@@ -355,26 +410,11 @@ def build_station(
     )
     shape = model.shape
 
-    # Planned poses: the hand orientation fixes the primitive's; the
-    # primitive rests on the support at its planned position.
-    R_WH = hand_orientation(g)
-    R_WP = R_WH @ X_PH.rotation().inverse()
-    xy = scenario.support.primitive_position
-    z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
-    X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
-    X_WH = X_WP @ X_PH
-    X_WO = X_WP @ scenario.object.get_X_PO()
-    # The real object is where X_PO puts it, resting on a support that
-    # meets its lowest point (so a vertical offset raises or lowers the
-    # support), 20 µm into it: a face lying exactly on compliant geometry
-    # at t = 0 aborts Drake, and 0.5 mm into it (the first choice) pushed a
-    # 1 cm thin box up with ~90 N at t = 0 and toppled it off its pedestal.
-    p = X_WO.translation().copy()
-    support_top = p[2] - lowest_point(shape, X_WO.rotation())
-    p[2] -= 2e-5
-    X_WO = RigidTransform(X_WO.rotation(), p)
+    placed = place_object(scenario, primitive, g, X_PH, shape)
+    X_WP, X_WO, support_top = placed.X_WP, placed.X_WO, placed.support_top
+    R_WH = (X_WP @ X_PH).rotation()
     X_WH = _raise_wrap_above_support(
-        X_WH, X_WP, primitive, g, params, support_top, config
+        X_WP @ X_PH, X_WP, primitive, g, params, support_top, config
     )
 
     builder = DiagramBuilder()
@@ -403,17 +443,7 @@ def build_station(
     plant.RegisterVisualGeometry(
         body, RigidTransform(), shape, "object_visual", np.array([0.9, 0.55, 0.1, 1.0])
     )
-    kind = scenario.support.kind
-    if kind == "auto":
-        kind = SUPPORT_FOR_GRASP[g]
-    if kind == "pedestal" and isinstance(shape, Box):
-        pieces = box_pedestal(shape, X_WO)
-    elif kind == "table" and isinstance(shape, CylinderShape) and _tilted(X_WO):
-        pieces = cylinder_post(shape, X_WO)
-    else:
-        pieces = support_pieces(
-            half_extents_W(shape, X_WO.rotation()), p, support_top, kind
-        )
+    pieces = placed.support_pieces
     support_ids = _add_support(plant, pieces, config)
     # The arm and the hand carry their own links' weight (their controllers
     # compensate gravity); the object does not.
