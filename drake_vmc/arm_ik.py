@@ -108,6 +108,19 @@ def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
     return Solve(prog), q
 
 
+def _nearest_turn(plant, arm, q_new: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+    """q_new with each joint shifted by whole turns towards q_ref where the
+    limits allow (the UR10e's joints turn ±2π: the same posture, and a
+    path through it should not unwind a turn between two waypoints)."""
+    idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
+    lo = plant.GetPositionLowerLimits()[idx]
+    hi = plant.GetPositionUpperLimits()[idx]
+    turns = np.round((q_ref - q_new) / (2 * np.pi))
+    shifted = q_new + 2 * np.pi * turns
+    ok = (shifted >= lo) & (shifted <= hi)
+    return np.where(ok, shifted, q_new)
+
+
 def solve_cartesian_path(
     plant: MultibodyPlant,
     arm: ModelInstanceIndex,
@@ -134,6 +147,10 @@ def solve_cartesian_path(
             raise UnreachableError(
                 f"{what} is unreachable {100 * s:.0f} % of the way: {e}"
             ) from None
+        # Whole turns towards the previous posture (the first one towards
+        # zero, away from the ±2π limits, so that the path has room to
+        # turn either way).
+        q_next = _nearest_turn(plant, arm, q_next, np.zeros(6) if q is None else q)
         if q is not None and np.abs(q_next - q).max() > MAX_JOINT_STEP:
             # The seed did not converge and a fallback seed found another
             # branch: the joint interpolation between them would swing the

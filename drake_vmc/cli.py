@@ -64,9 +64,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("models", help="list the hand and arm joints as a table")
     p.add_argument("--json", action="store_true", help="print JSON instead")
     p.set_defaults(func=_cmd_models)
-    from drake_vmc import cli_grasp, cli_sweep
+    from drake_vmc import cli_auto, cli_grasp, cli_sweep
 
     cli_grasp.add_subcommands(sub)
+    cli_auto.add_subcommands(sub)
     cli_sweep.add_subcommands(sub)
     return ap
 

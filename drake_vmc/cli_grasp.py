@@ -107,8 +107,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     else:
         print(
             f"{d['grasp_type']}: {'converged' if plan.converged else 'NOT converged'} "
-            f"after {plan.closure_duration:.1f} s closure + "
-            f"{plan.settle_duration:.0f} s settling (virtual), "
+            f"after {plan.closure_duration:.1f} s closure (virtual) and "
+            f"{plan.settle_iterations} Newton steps of settling, "
             f"{plan.wall_time:.2f} s wall; squeeze {plan.squeeze_depth * 1e3:.1f} mm, "
             f"deepest entry {plan.max_penetration * 1e3:.1f} mm"
         )

@@ -25,8 +25,11 @@ fitted primitive.
 
 import ctypes
 import dataclasses
+import functools
 import math
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from pydrake.common.schema import Transform
@@ -34,10 +37,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     Box,
     ClippingRange,
+    Convex,
     DepthRange,
     DepthRenderCamera,
     GeometryInstance,
     MakeRenderEngineVtk,
+    Mesh,
     PerceptionProperties,
     RenderCameraCore,
     RenderEngineVtkParams,
@@ -259,6 +264,9 @@ class SensedCloud:
 # The support plane: at least this wide (m) across its inliers (a box's top
 # face or a can's lid is a horizontal plane too, but not this wide).
 PLANE_MIN_SPAN = 0.2
+# A horizontal plane this wide (m) is a surface (a table, the floor) even
+# with nothing on it.
+SURFACE_SPAN = 0.5
 # Points the plane RANSAC samples from.
 RANSAC_SAMPLE = 3000
 
@@ -267,10 +275,10 @@ def support_plane_mask(
     points: np.ndarray, sigma: float, seed: int = 0
 ) -> tuple[np.ndarray, float]:
     """Which points lie above the support: the largest horizontal planes
-    (normal within 10 degrees of vertical, spanning PLANE_MIN_SPAN) are
-    found by RANSAC, and every point less than 3 sigma + 3 mm above the
-    highest is dropped. Returns the mask and that plane's height (nan when
-    there is none)."""
+    (normal within 10 degrees of vertical, spanning PLANE_MIN_SPAN, with
+    points above them) are found by RANSAC, and every point less than 3
+    sigma + 3 mm above the highest is dropped. Returns the mask and that
+    plane's height (nan when there is none)."""
     rng = np.random.default_rng(seed)
     tol = 3 * sigma + 1e-3
     z_top = math.nan
@@ -296,11 +304,17 @@ def support_plane_mask(
                 best, best_n = inl, int(inl.sum())
         if best is None or best_n < 0.05 * len(rest):
             break
-        if np.ptp(rest[best][:, :2], axis=0).max() < PLANE_MIN_SPAN:
+        span = np.ptp(rest[best][:, :2], axis=0).max()
+        if span < PLANE_MIN_SPAN:
             break
         z = float(np.median(rest[best][:, 2]))
+        above = points[:, 2] > z + 3 * sigma + 3e-3
+        # Something rests on a support, nothing on an object's top face;
+        # a plane wider than SURFACE_SPAN is a surface either way.
+        if (keep & above).sum() < 30 and span < SURFACE_SPAN:
+            break
         z_top = z if math.isnan(z_top) else max(z_top, z)
-        keep &= points[:, 2] > z + 3 * sigma + 3e-3
+        keep &= above
     return keep, z_top
 
 
@@ -320,17 +334,41 @@ def largest_cluster_mask(points: np.ndarray, radius: float) -> np.ndarray:
     return labels == np.bincount(labels).argmax()
 
 
-# The renderer, made once per process: creating its EGL context costs ~0.3 s.
-_RENDERER = {}
+@functools.lru_cache(maxsize=64)
+def _renderable_obj(path: str) -> str:
+    """An OBJ copy of the mesh at ``path`` with vertex normals, which the
+    VTK renderer needs (many OBJ files have none), in a per-process
+    temporary folder."""
+    import trimesh
+
+    mesh = trimesh.load(path, force="mesh")
+    out = Path(tempfile.mkdtemp(prefix="drake_vmc_render_")) / (
+        Path(path).stem + ".obj"
+    )
+    out.write_text(trimesh.exchange.obj.export_obj(mesh, include_normals=True))
+    return str(out)
+
+
+def _render_shape(shape):
+    if isinstance(shape, (Mesh, Convex)):
+        return Mesh(_renderable_obj(str(shape.source().path())), shape.scale3())
+    return shape
 
 
 def sense_object(
-    shape, X_WO: RigidTransform, support_pieces, support_kind: str, camera: CameraConfig
+    shape,
+    X_WO: RigidTransform,
+    support_pieces,
+    support_kind: str,
+    camera: CameraConfig,
+    *,
+    look_at: np.ndarray | None = None,
 ) -> SensedCloud:
     """Renders the object (Drake ``shape`` at ``X_WO``) on its support
     (``[(shape, X_WS)]``; a "table" is scene, a post or pedestal a masked
-    fixture), with the floor, from ``camera``, and returns the object's
-    points in W. Raises PerceptionError when the cameras see nothing of it.
+    fixture), with the floor, from ``camera`` aimed at ``look_at`` (the
+    prior of where the object is; default its centre), and returns the
+    object's points in W. Raises PerceptionError when the cameras see nothing of it.
     """
     check_rendering()
     wall0 = time.perf_counter()
@@ -350,7 +388,7 @@ def sense_object(
         props.AddProperty("phong", "diffuse", Rgba(*rgba))
         scene_graph.AssignRole(source, gid, props)
 
-    add(shape, X_WO, "object", OBJECT_LABEL, (0.9, 0.55, 0.1, 1.0))
+    add(_render_shape(shape), X_WO, "object", OBJECT_LABEL, (0.9, 0.55, 0.1, 1.0))
     fixture = support_kind != "table"
     for k, (s, X_WS) in enumerate(support_pieces):
         label = FIXTURE_LABEL if fixture else SCENE_LABEL
@@ -365,7 +403,7 @@ def sense_object(
     info = CameraInfo(camera.width, camera.height, camera.fov_y)
     core = RenderCameraCore("vtk", info, ClippingRange(0.05, 3.0), RigidTransform())
     depth_camera = DepthRenderCamera(core, DepthRange(0.1, 2.5))
-    center = X_WO.translation()
+    center = X_WO.translation() if look_at is None else np.asarray(look_at, float)
     poses = camera_poses(center, camera)
     world_id = scene_graph.world_frame_id()
     clouds = []
@@ -561,9 +599,10 @@ def true_placement(scenario: ValidationScenario) -> TruePlacement:
     """The real object of ``scenario`` on its support, as the station puts
     it. A primitive object (``object.kind`` "primitive": the scenario's
     primitive, or a primitive kind with its sizes) stands where a grasp of
-    its kind places it, at ``object.X_PO``; a mesh stands upright in its
-    file's frame at ``support.primitive_position`` on a table (unless the
-    support kind is given), its lowest point on the support."""
+    its kind places it, at ``object.X_PO``; a mesh stands in its file's
+    frame turned by ``object.X_PO``'s rotation at ``support.primitive_position``
+    (shifted by its translation) on a table (unless the support kind is
+    given), its lowest point on the support."""
     from drake_vmc.objects import half_extents_W
     from drake_vmc.station import place_object, support_pieces
 
@@ -573,9 +612,10 @@ def true_placement(scenario: ValidationScenario) -> TruePlacement:
         obj = MeshObject(path=spec.mesh, mass=spec.mass, collision=spec.mesh_collision)
         model = make_object_model(obj, density=config.object_density)
         kind = scenario.support.kind if scenario.support.kind != "auto" else "table"
-        xy = scenario.support.primitive_position
-        R = RotationMatrix()
-        top = scenario.support.height
+        X = spec.get_X_PO()
+        xy = np.asarray(scenario.support.primitive_position) + X.translation()[:2]
+        R = X.rotation()
+        top = scenario.support.height + X.translation()[2]
         p = np.array([xy[0], xy[1], top + lowest_point(model.shape, R) - 2e-5])
         X_WO = RigidTransform(R, p)
         pieces = support_pieces(half_extents_W(model.shape, R), p, top, kind)

@@ -1,0 +1,170 @@
+"""``drake-vmc auto``: grasp an object the system has never seen, from a
+simulated depth camera (``perception.grasp_unknown_object``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from drake_vmc.cli_grasp import number
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be an integer, got {text!r}"
+            ) from None
+        if v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
+        return v
+
+    return parse
+
+
+def _scenario_from_args(args: argparse.Namespace):
+    import numpy as np
+    from pydrake.common.schema import Transform
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_vmc.primitives import Cylinder, FlatBox, Sphere
+    from drake_vmc.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+
+    X = Transform(
+        RigidTransform(
+            RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
+        )
+    )
+    if args.object_mesh:
+        if args.object is not None:
+            raise ValueError("give either --object-mesh or --object, not both")
+        return ValidationScenario(
+            object=ObjectSpec(kind="mesh", mesh=args.object_mesh, mass=args.object_mass)
+        )
+    if args.object is None:
+        raise ValueError(
+            "give the object: --object-mesh FILE, or --object cylinder|sphere|box "
+            "with its sizes"
+        )
+    if args.object == "cylinder":
+        if args.radius is None or args.length is None:
+            raise ValueError("--object cylinder needs --radius and --length (m)")
+        prim = Cylinder(radius=args.radius, length=args.length)
+    elif args.object == "sphere":
+        if args.radius is None:
+            raise ValueError("--object sphere needs --radius (m)")
+        prim = Sphere(radius=args.radius)
+    else:
+        if args.size is None:
+            raise ValueError("--object box needs --size X Y Z (full edges, m)")
+        prim = FlatBox(size=tuple(args.size))
+    return ValidationScenario(
+        primitive=PrimitiveSpec.of(prim),
+        object=ObjectSpec(kind="primitive", mass=args.object_mass, X_PO=X),
+    )
+
+
+def _cmd_auto(args: argparse.Namespace) -> int:
+    from drake_vmc.perception import CameraConfig, grasp_unknown_object
+    from drake_vmc.visualization import get_meshcat, write_static_html
+
+    scenario = _scenario_from_args(args)
+    camera = CameraConfig(
+        views=args.views, noise=args.noise, dropout=args.dropout, seed=args.seed
+    )
+    meshcat = get_meshcat() if args.html else None
+    got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
+    if args.html:
+        write_static_html(meshcat, args.html)
+    d = got.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    o = got.outcome
+    f = d["fitted_primitive"]
+    e = got.error
+    verdict = "HELD" if o.success else f"FAILED ({o.reason})"
+    sizes = {
+        k: round(v, 4) if isinstance(v, float) else v
+        for k, v in f.items()
+        if k not in ("kind", "X_WP")
+    }
+    print(
+        f"saw {got.cloud.num_points} points in {len(got.cloud.X_WC)} view(s) "
+        f"({got.sense_wall_time:.2f} s); fitted a {f['kind']} "
+        f"{sizes} "
+        f"({got.fit_wall_time:.2f} s): {got.fit.reason}"
+    )
+    print(
+        f"against the truth ({e['truth_kind']}): size "
+        f"{e['size_m'] * 1e3:.1f} mm, centre {e['centre_m'] * 1e3:.1f} mm off"
+    )
+    if o.reason in ("diverged", "unreachable"):
+        print(f"{got.grasp_type.value}: {verdict} {o.detail}")
+    else:
+        print(
+            f"{got.grasp_type.value}: {verdict}; slip {o.slip * 1e3:.1f} mm, rise "
+            f"{o.lift * 100:.1f} cm, grip {o.grip_force:.1f} N"
+        )
+    if args.html:
+        print(f"wrote Meshcat replay {args.html}")
+    return 0
+
+
+def add_subcommands(sub) -> None:
+    p = sub.add_parser(
+        "auto",
+        help="sense an unknown object with a depth camera, fit its primitive, "
+        "plan and validate a grasp",
+    )
+    p.add_argument("--object-mesh", help="the object as an .obj/.stl mesh (m)")
+    p.add_argument(
+        "--object", choices=["cylinder", "sphere", "box"], help="a primitive object"
+    )
+    p.add_argument("--radius", type=number("--radius"), help="m")
+    p.add_argument("--length", type=number("--length"), help="m (cylinder)")
+    p.add_argument(
+        "--size",
+        type=number("--size"),
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="full edge lengths of a box (m)",
+    )
+    p.add_argument("--object-mass", type=number("--object-mass"), help="kg")
+    p.add_argument(
+        "--offset",
+        type=number("--offset", positive=False),
+        nargs=3,
+        default=[0, 0, 0],
+        metavar=("DX", "DY", "DZ"),
+        help="a primitive object's displacement from where its grasp places it (m)",
+    )
+    p.add_argument(
+        "--rotate",
+        type=number("--rotate", positive=False),
+        nargs=3,
+        default=[0, 0, 0],
+        metavar=("RX", "RY", "RZ"),
+        help="and its rotation, roll pitch yaw (deg)",
+    )
+    p.add_argument(
+        "--noise",
+        type=number("--noise", positive=False),
+        default=0.002,
+        help="depth noise std (m, default 0.002)",
+    )
+    p.add_argument(
+        "--dropout",
+        type=number("--dropout", positive=False),
+        default=0.02,
+        help="fraction of depth pixels lost (default 0.02)",
+    )
+    p.add_argument(
+        "--views", type=_positive_int("--views"), default=1, help="cameras (default 1)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="noise seed")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_auto)

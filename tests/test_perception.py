@@ -1,0 +1,267 @@
+"""The camera pipeline: rendered depth clouds, fits from partial views, the
+fitted pose approached, an unknown object grasped, and bad input."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from conftest import SHARED_MESHES, run_cli
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+import drake_vmc.perception as perception
+from drake_vmc.fitting import fit_primitive
+from drake_vmc.grasps import GraspParams, GraspType
+from drake_vmc.perception import (
+    CameraConfig,
+    PerceptionError,
+    fit_error,
+    grasp_unknown_object,
+    present_for_grasp,
+    rest_on_support,
+    sense_object,
+    true_placement,
+)
+from drake_vmc.placement import default_X_PH
+from drake_vmc.primitives import Cylinder, FlatBox, planning_primitives
+from drake_vmc.scenario import (
+    ObjectSpec,
+    PrimitiveSpec,
+    SupportSpec,
+    ValidationScenario,
+)
+from drake_vmc.station import hand_orientation
+
+PLANNING = planning_primitives()
+MIDDLE = ["cylinder_2.5", "sphere_3.75", "box_1.25"]
+
+
+def _scenario(prim, **kw) -> ValidationScenario:
+    return ValidationScenario(primitive=PrimitiveSpec.of(prim), **kw)
+
+
+def _sensed_fit(prim, camera=None):
+    truth = true_placement(_scenario(prim))
+    cloud = sense_object(
+        truth.shape,
+        truth.X_WO,
+        truth.support_pieces,
+        truth.support_kind,
+        camera or CameraConfig(),
+    )
+    fit = fit_primitive(cloud.points, normals=cloud.normals)
+    return truth, cloud, fit
+
+
+@pytest.mark.parametrize("name", list(PLANNING))
+def test_fit_from_one_rendered_view_with_2mm_noise(name):
+    """Three sizes of each kind, one camera, 2 mm depth noise: the kind is
+    right, size and centre within 5 mm, axis within 10 degrees."""
+    truth, cloud, fit = _sensed_fit(PLANNING[name], CameraConfig(noise=0.002))
+    prim = rest_on_support(fit.primitive, cloud.support_plane_z)
+    err = fit_error(prim, truth)
+    print(
+        f"\n{name}: {cloud.num_points} points -> {fit.kind}; size "
+        f"{err['size_m'] * 1e3:.2f} mm, centre {err['centre_m'] * 1e3:.2f} mm, "
+        f"axis {np.degrees(err['axis_rad']):.2f} deg"
+    )
+    assert err["kind_right"], fit.reason
+    assert err["size_m"] < 0.005 and err["centre_m"] < 0.005
+    if PLANNING[name].kind != "sphere":
+        assert np.degrees(err["axis_rad"]) < 10.0
+
+
+def test_a_partial_view_sees_one_side_only():
+    """The cloud is a single view's: the far side of the ball is hidden."""
+    truth, cloud, fit = _sensed_fit(PLANNING["sphere_3.75"])
+    c = truth.X_WO.translation()
+    toward_camera = cloud.X_WC[0].translation() - c
+    side = (cloud.points - c) @ (toward_camera / np.linalg.norm(toward_camera))
+    assert np.all(side > -0.01)
+    assert fit.kind == "sphere"
+
+
+def test_more_views_see_more():
+    prim = PLANNING["cylinder_2.5"]
+    _, one, _ = _sensed_fit(prim, CameraConfig(views=1))
+    _, three, fit = _sensed_fit(prim, CameraConfig(views=3))
+    assert three.num_points > 2 * one.num_points
+    assert fit.kind == "cylinder"
+
+
+def test_noise_is_seeded():
+    prim = PLANNING["box_1.25"]
+    _, a, _ = _sensed_fit(prim, CameraConfig(seed=4))
+    _, b, _ = _sensed_fit(prim, CameraConfig(seed=4))
+    _, c, _ = _sensed_fit(prim, CameraConfig(seed=5))
+    assert np.array_equal(a.points, b.points)
+    assert not np.array_equal(a.points, c.points)
+
+
+def _hand_angle(prim, g) -> float:
+    at = dataclasses.replace(prim, X_WP=RigidTransform())
+    R = (prim.X_WP @ default_X_PH(at, g, GraspParams.default(g))).rotation()
+    return float(
+        np.degrees(R.inverse().multiply(hand_orientation(g)).ToAngleAxis().angle())
+    )
+
+
+def test_present_for_grasp_picks_the_canonical_frame_of_a_fit():
+    """A fit's frame is arbitrary up to the shape's symmetries: a cylinder
+    fitted with its axis flipped and turned about it, and a box with its
+    axes permuted, are re-expressed so that the hand's grasp orientation
+    is the grasp's canonical one."""
+    g = GraspType.MEDIUM_WRAP
+    R_WP = (
+        hand_orientation(g)
+        @ default_X_PH(Cylinder(radius=0.025, length=0.12), g, GraspParams.default(g))
+        .rotation()
+        .inverse()
+    )
+    flipped = R_WP @ RotationMatrix(RollPitchYaw(np.pi, 0, 0.7))
+    cyl = Cylinder(
+        radius=0.025, length=0.12, X_WP=RigidTransform(flipped, [0.7, 0, 0.3])
+    )
+    out = present_for_grasp(cyl, g, GraspParams.default(g))
+    assert _hand_angle(out, g) < 1.0
+    g = GraspType.LATERAL_PINCH
+    box = FlatBox(size=(0.075, 0.025, 0.06))  # thin axis y, not x
+    X = RigidTransform(RotationMatrix(RollPitchYaw(0.3, 1.2, -0.4)), [0.7, 0, 0.3])
+    box = dataclasses.replace(box, X_WP=X)
+    out = present_for_grasp(box, g, GraspParams.default(g))
+    assert sorted(out.size) == sorted(box.size)
+    assert out.half_thickness == pytest.approx(box.half_thickness)
+    # The same box in world: its corners coincide.
+    corners = lambda p: sorted(  # noqa: E731
+        tuple(np.round(p.X_WP.multiply(np.array(s) * p.half_extents()), 6))
+        for s in np.ndindex(2, 2, 2)
+        for s in [np.array(s) * 2 - 1]
+    )
+    assert corners(out) == corners(box)
+
+
+@pytest.mark.parametrize("name", MIDDLE)
+def test_pipeline_lifts_and_holds_each_middle_object(name):
+    got = grasp_unknown_object(_scenario(PLANNING[name]))
+    o = got.outcome
+    print(
+        f"\n{name}: fitted {got.fit.kind}, error {got.error}; {o.reason}, slip "
+        f"{o.slip * 1e3:.1f} mm, clearance {o.approach_clearance * 1e3:.1f} mm; "
+        f"sense {got.sense_wall_time:.3f} s, fit {got.fit_wall_time:.3f} s"
+    )
+    assert o.success, (o.reason, o.detail)
+    # The approach to the fitted pose never touches the support.
+    assert o.approach_clearance > 0
+    d = got.to_dict()
+    assert d["success"] and d["fitted_primitive"]["kind"] == PLANNING[name].kind
+
+
+def test_pipeline_approaches_the_fitted_pose_of_a_displaced_object():
+    """The object 3 cm and 2 cm off where a grasp would place it and turned
+    25 degrees about its axis: the hand goes where the camera saw it."""
+    prim = PLANNING["cylinder_2.5"]
+    X = RigidTransform(RollPitchYaw(0, 0, np.radians(25)), [0.03, -0.02, 0.0])
+    scenario = _scenario(prim, object=ObjectSpec(X_PO=Transform(X)))
+    got = grasp_unknown_object(scenario)
+    assert got.outcome.success, (got.outcome.reason, got.outcome.detail)
+    assert got.error["centre_m"] < 0.005
+    p_fit = got.primitive.X_WP.translation()
+    assert np.linalg.norm(p_fit - got.truth.X_WO.translation()) < 0.005
+
+
+# Everyday meshes of each kind (the shared object set), each on the support
+# of its grasp, the jenga block stood on its long edge.
+EVERYDAY = [
+    ("rs_bottle", "table", (0, 0, 0), "cylinder"),
+    ("pb_ball_6cm", "post", (0, 0, 0), "sphere"),
+    ("pb_jenga", "pedestal", (90, 0, 0), "box"),
+]
+
+
+@pytest.mark.skipif(not SHARED_MESHES.is_dir(), reason="shared meshes absent")
+@pytest.mark.parametrize("name, support, rpy, kind", EVERYDAY)
+def test_pipeline_holds_an_everyday_mesh_of_each_kind(name, support, rpy, kind):
+    X = RigidTransform(RollPitchYaw(np.radians(rpy)), [0, 0, 0])
+    scenario = ValidationScenario(
+        object=ObjectSpec(
+            kind="mesh", mesh=str(SHARED_MESHES / f"{name}.obj"), X_PO=Transform(X)
+        ),
+        support=SupportSpec(kind=support),
+    )
+    got = grasp_unknown_object(scenario)
+    print(f"\n{name}: {got.fit.reason}; {got.outcome.reason}, error {got.error}")
+    assert got.fit.kind == kind
+    assert got.outcome.success, (got.outcome.reason, got.outcome.detail)
+    assert got.outcome.approach_clearance > 0
+
+
+def test_a_camera_that_sees_nothing_is_a_perception_error():
+    truth = true_placement(_scenario(PLANNING["sphere_3.75"]))
+    with pytest.raises(PerceptionError, match="saw nothing"):
+        sense_object(
+            truth.shape,
+            truth.X_WO,
+            truth.support_pieces,
+            truth.support_kind,
+            CameraConfig(dropout=1.0),
+        )
+
+
+def test_an_object_out_of_view_is_a_perception_error():
+    """The cameras look 1 m from the object (a wrong prior): they see the
+    floor, which is removed, and nothing is left."""
+    truth = true_placement(_scenario(PLANNING["sphere_3.75"]))
+    with pytest.raises(PerceptionError, match="0 above the support"):
+        sense_object(
+            truth.shape,
+            truth.X_WO,
+            truth.support_pieces,
+            truth.support_kind,
+            CameraConfig(),
+            look_at=truth.X_WO.translation() + [0.0, 1.0, -0.2],
+        )
+
+
+def test_a_cloud_that_fits_nothing_graspable_is_a_perception_error():
+    """A 12 cm thick box: every fit is too large for the hand."""
+    big = FlatBox(size=(0.12, 0.2, 0.2))
+    with pytest.raises(PerceptionError, match="no graspable primitive"):
+        grasp_unknown_object(_scenario(big))
+
+
+def test_missing_render_libraries_are_named(monkeypatch):
+    monkeypatch.setattr(
+        perception, "RENDER_LIBRARIES", {"libdoes_not_exist.so.9": "libfake0"}
+    )
+    with pytest.raises(PerceptionError, match="apt-get install libfake0"):
+        perception.check_rendering()
+
+
+def test_camera_config_rejects_bad_values():
+    with pytest.raises(ValueError, match="CameraConfig.views"):
+        CameraConfig(views=0)
+    with pytest.raises(ValueError, match="CameraConfig.dropout"):
+        CameraConfig(dropout=1.5)
+    with pytest.raises(ValueError, match="CameraConfig.noise"):
+        CameraConfig(noise=float("nan"))
+
+
+def test_cli_auto_json_and_bad_input():
+    r = run_cli(
+        "auto", "--object", "sphere", "--radius", "0.0375", "--noise", "0.002", "--json"
+    )
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["success"] and d["fitted_primitive"]["kind"] == "sphere"
+    assert abs(d["fitted_primitive"]["radius"] - 0.0375) < 0.005
+    assert d["error_against_truth"]["centre_m"] < 0.005
+    for args, msg in [
+        (("auto",), "give the object"),
+        (("auto", "--object", "cylinder", "--radius", "0.02"), "--length"),
+        (("auto", "--object", "sphere", "--radius", "0.04", "--dropout", "1"), "saw"),
+        (("auto", "--object", "sphere", "--radius", "0.04", "--views", "0"), "--views"),
+    ]:
+        r = run_cli(*args)
+        assert r.returncode == 2, (args, r.stdout, r.stderr)
+        assert msg in r.stderr, (args, r.stderr)
