@@ -11,7 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
-from pydrake.solvers import Solve
+from pydrake.solvers import SolutionResult, Solve
 
 from drake_vmc.robots import UR10E_JOINT_NAMES, joint_position_indices
 
@@ -41,6 +41,13 @@ def arm_seeds(p_WH: np.ndarray) -> list[np.ndarray]:
     return seeds
 
 
+_NUDGES = [
+    np.array([0.0, 0.0, 0.0, 0.0, 0.1, 0.0]),
+    np.array([0.0, 0.0, 0.0, 0.0, -0.1, 0.0]),
+    np.array([0.02, -0.03, 0.03, -0.05, 0.05, 0.05]),
+]
+
+
 def solve_arm_ik(
     plant: MultibodyPlant,
     arm: ModelInstanceIndex,
@@ -60,9 +67,14 @@ def solve_arm_ik(
     stops on the bounds, and looser ones left the hand up to 1.6 mm off.
     """
     idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
-    seeds = ([np.asarray(q_seed)] if q_seed is not None else []) + arm_seeds(
-        X_WH.translation()
-    )
+    # The seed, then the seed nudged (near the wrist singularity, wrist_2
+    # at 0 or π, the solver can stall on the seed itself), then postures
+    # turned towards the target.
+    near = []
+    if q_seed is not None:
+        q_seed = np.asarray(q_seed, dtype=float)
+        near = [q_seed] + [q_seed + d for d in _NUDGES]
+    seeds = near + arm_seeds(X_WH.translation())
     last = None
     for seed in seeds:
         result, q = _solve_ik_once(
@@ -70,6 +82,18 @@ def solve_arm_ik(
         )
         if result.is_success():
             return result.GetSolution(q)[idx]
+        # Near the wrist singularity (wrist_2 at 0 or π, where the wrap's
+        # side grasp puts it) the solver can run out of iterations a hair
+        # from a solution (0.1 mm, 1e-3 rad off, measured): accept it when
+        # the hand is within 2x the position and 10x the angle tolerance
+        # (0.1 degrees) and every bound holds.
+        if result.get_solution_result() == SolutionResult.kIterationLimit:
+            q_all = result.GetSolution(q)
+            lift = q_all[idx][UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
+            if -np.pi <= lift <= 0.0 and _pose_error_ok(
+                plant, q_all, X_WH, 2 * position_tolerance, 10 * angle_tolerance
+            ):
+                return q_all[idx]
         last = result
     p = X_WH.translation()
     raise UnreachableError(
@@ -78,6 +102,20 @@ def solve_arm_ik(
         f"orientation and the upper arm above the floor ({len(seeds)} seeds; "
         f"{last.get_solver_id().name()}: {last.get_solution_result()})"
     )
+
+
+def _pose_error_ok(plant, q_all, X_WH, position_tolerance, angle_tolerance) -> bool:
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    if np.any(q_all < lo - 1e-9) or np.any(q_all > hi + 1e-9):
+        return False
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q_all)
+    X = plant.CalcRelativeTransform(
+        ctx, plant.world_frame(), plant.GetFrameByName("rh_forearm")
+    )
+    dp = np.abs(X.translation() - X_WH.translation()).max()
+    dR = X.rotation().inverse().multiply(X_WH.rotation()).ToAngleAxis().angle()
+    return dp <= position_tolerance and dR <= angle_tolerance
 
 
 def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
@@ -147,10 +185,17 @@ def solve_cartesian_path(
             raise UnreachableError(
                 f"{what} is unreachable {100 * s:.0f} % of the way: {e}"
             ) from None
-        # Whole turns towards the previous posture (the first one towards
-        # zero, away from the ±2π limits, so that the path has room to
-        # turn either way).
-        q_next = _nearest_turn(plant, arm, q_next, np.zeros(6) if q is None else q)
+        # Whole turns towards the previous posture; the first posture's
+        # joints that IK left within a radian of a ±2π limit (the solver
+        # may return pan = 2π − ε for −ε) a turn back from it, so that the
+        # path has room to turn on.
+        if q is not None:
+            q_next = _nearest_turn(plant, arm, q_next, q)
+        else:
+            near_limit = np.abs(q_next) > 2 * np.pi - 1.0
+            q_next = np.where(
+                near_limit, _nearest_turn(plant, arm, q_next, np.zeros(6)), q_next
+            )
         if q is not None and np.abs(q_next - q).max() > MAX_JOINT_STEP:
             # The seed did not converge and a fallback seed found another
             # branch: the joint interpolation between them would swing the

@@ -56,6 +56,7 @@ FLAT = 1.5
 SIMPLER_FIRST = ("sphere", "cylinder", "box")
 TIE = 1.25
 MIN_POINTS = 30
+FIT_SAMPLE = 1500
 
 
 class FitError(ValueError):
@@ -152,18 +153,23 @@ def _frame_with_z(z: np.ndarray) -> RotationMatrix:
     return RotationMatrix.MakeFromOneVector(z / np.linalg.norm(z), 2)
 
 
-def estimate_normals(points: np.ndarray, k: int = 16) -> np.ndarray:
+def estimate_normals(
+    points: np.ndarray, k: int = 16, at: np.ndarray | None = None
+) -> np.ndarray:
     """Unit normals from the smallest principal axis of each point's k
-    nearest neighbours, turned away from the centroid."""
+    nearest neighbours, turned away from the centroid; of the points
+    ``points[at]`` only when ``at`` (indices) is given, their neighbours
+    still taken from all the points."""
     from scipy.spatial import cKDTree
 
     k = min(k, len(points))
-    _, idx = cKDTree(points).query(points, k=k)
+    query = points if at is None else points[at]
+    _, idx = cKDTree(points).query(query, k=k)
     nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
     cov = np.einsum("nki,nkj->nij", nb, nb)
     _, vecs = np.linalg.eigh(cov)
     n = vecs[:, :, 0]
-    out = points - points.mean(axis=0)
+    out = query - points.mean(axis=0)
     n *= np.where(np.einsum("ni,ni->n", n, out) < 0, -1.0, 1.0)[:, None]
     return n
 
@@ -395,7 +401,8 @@ def fit_primitive(
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise FitError(f"points must be an (N, 3) array, got shape {p.shape}")
-    p = p[np.all(np.isfinite(p), axis=1)]
+    finite = np.all(np.isfinite(p), axis=1)
+    p = p[finite]
     if len(p) < MIN_POINTS:
         raise FitError(
             f"points: {len(p)} finite points, a fit needs at least {MIN_POINTS}"
@@ -405,10 +412,27 @@ def fit_primitive(
     extent = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
     if extent < 5e-3:
         raise FitError(f"points span {extent * 1e3:.1f} mm: too small to fit")
-    n = np.asarray(normals, dtype=float) if normals is not None else estimate_normals(p)
+    rng = np.random.default_rng(seed)
+    # The fits run on at most FIT_SAMPLE of the points (a random subset):
+    # 1500 surface points fix a primitive's few parameters to a fraction of
+    # the noise, and the cost grows with every point.
+    sel = (
+        np.sort(rng.choice(len(p), FIT_SAMPLE, replace=False))
+        if len(p) > FIT_SAMPLE
+        else np.arange(len(p))
+    )
+    if normals is not None:
+        n = np.asarray(normals, dtype=float)
+        if n.shape != finite.shape + (3,):
+            raise FitError(
+                f"normals must be an (N, 3) array like the points, got shape {n.shape}"
+            )
+        n = n[finite][sel]
+    else:
+        n = estimate_normals(p, at=sel)
+    p = p[sel]
     n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     tau = max(2e-3, 0.02 * extent)
-    rng = np.random.default_rng(seed)
     spread = float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
     fits = {}
     for k, fn in (

@@ -595,20 +595,25 @@ class TruePlacement:
     primitive: Primitive | None
 
 
-def true_placement(scenario: ValidationScenario) -> TruePlacement:
+def true_placement(
+    scenario: ValidationScenario, *, mesh_as_planned: bool = False
+) -> TruePlacement:
     """The real object of ``scenario`` on its support, as the station puts
     it. A primitive object (``object.kind`` "primitive": the scenario's
     primitive, or a primitive kind with its sizes) stands where a grasp of
     its kind places it, at ``object.X_PO``; a mesh stands in its file's
     frame turned by ``object.X_PO``'s rotation at ``support.primitive_position``
     (shifted by its translation) on a table (unless the support kind is
-    given), its lowest point on the support."""
+    given), its lowest point on the support; with ``mesh_as_planned`` it
+    stands where the station puts it for the scenario's primitive (at
+    primitive · X_PO, on that grasp's support: how experiment E5 presents a
+    mesh with its fitted primitive)."""
     from drake_vmc.objects import half_extents_W
     from drake_vmc.station import place_object, support_pieces
 
     config = scenario.validation
     spec = scenario.object
-    if spec.kind == "mesh":
+    if spec.kind == "mesh" and not mesh_as_planned:
         obj = MeshObject(path=spec.mesh, mass=spec.mass, collision=spec.mesh_collision)
         model = make_object_model(obj, density=config.object_density)
         kind = scenario.support.kind if scenario.support.kind != "auto" else "table"
@@ -622,6 +627,21 @@ def true_placement(scenario: ValidationScenario) -> TruePlacement:
         return TruePlacement(model.shape, X_WO, kind, pieces, spec, None)
     primitive = scenario.make_primitive()
     obj = spec.make(primitive)
+    if isinstance(obj, MeshObject):
+        g = scenario.make_grasp_type()
+        model = make_object_model(obj, density=config.object_density)
+        at = dataclasses.replace(primitive, X_WP=RigidTransform())
+        placed = place_object(
+            scenario, at, g, default_X_PH(at, g, GraspParams.default(g)), model.shape
+        )
+        return TruePlacement(
+            model.shape,
+            placed.X_WO,
+            placed.support_kind,
+            placed.support_pieces,
+            dataclasses.replace(spec, X_PO=Transform()),
+            None,
+        )
     g = resolve_grasp_type(obj, None)
     params = GraspParams.default(g)
     model = make_object_model(obj, density=config.object_density, mass=spec.mass)
@@ -717,7 +737,7 @@ def fit_error(prim: Primitive, truth: TruePlacement) -> dict:
     if t is None:
         from drake_vmc.mesh_grasp import fit_mesh
 
-        full = fit_mesh(truth.object.mesh, kind=prim.kind).primitive
+        full = fit_mesh(truth.object.mesh).primitive
         t = dataclasses.replace(full, X_WP=truth.X_WO @ full.X_WP)
     out = dict(kind_right=t.kind == prim.kind, truth_kind=t.kind)
     size = lambda p: p.half_thickness if isinstance(p, FlatBox) else p.radius  # noqa: E731
@@ -748,6 +768,7 @@ def grasp_unknown_object(
     camera: CameraConfig | None = None,
     *,
     meshcat=None,
+    mesh_as_planned: bool = False,
 ) -> UnknownObjectGrasp:
     """Sense → fit → choose the grasp → plan (VMC) → approach → close →
     lift → hold, for the real object of ``scenario`` (``true_placement``);
@@ -761,11 +782,12 @@ def grasp_unknown_object(
     X_PO = X_WP⁻¹·X_WO); an arm that cannot reach the fitted pose is an
     ``unreachable`` outcome. Raises PerceptionError when the cameras see
     nothing of it or nothing graspable fits what they saw.
+    ``mesh_as_planned``: see ``true_placement``.
     """
     from drake_vmc.trial import run_trial
 
     camera = camera or CameraConfig()
-    truth = true_placement(scenario)
+    truth = true_placement(scenario, mesh_as_planned=mesh_as_planned)
     t0 = time.perf_counter()
     cloud = sense_object(
         truth.shape, truth.X_WO, truth.support_pieces, truth.support_kind, camera

@@ -1,0 +1,212 @@
+"""Benchmark of the camera pipeline against the ground-truth primitive.
+
+    .venv/bin/python tools/bench_perception.py [--workers 2] [--mesh-dir DIR]
+        [--out results/perception.jsonl]
+
+On the 27-object set of the published experiments (9 sizes per kind, each
+where its grasp places it) and, when ``--mesh-dir`` holds meshes (default:
+../shared/objects/meshes beside the repository, skipped when absent), on
+E5's everyday objects presented as E5 presents them (with the primitive
+fitted to the whole mesh, on that grasp's support):
+
+- ground truth: the grasp planned on the true primitive (for a mesh: the
+  primitive fitted to its whole surface) and validated;
+- camera: ``perception.grasp_unknown_object`` (one view, 2 mm noise):
+  the same object sensed, fitted, planned on the fit and validated.
+
+Prints the success rates side by side (target: within 5 percentage
+points), the fit errors, and the render + fit wall time per object
+(target < 150 ms; the renderer's one-time EGL start-up excluded).
+"""
+
+import argparse
+import dataclasses
+import json
+import multiprocessing as mp
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+DEFAULT_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
+
+
+def _cases(mesh_dir: Path | None) -> list[tuple]:
+    from drake_vmc.experiments import OBJECT_SET
+
+    cases = [
+        ("set", kind, size) for kind, sizes in OBJECT_SET.items() for size in sizes
+    ]
+    if mesh_dir is not None and mesh_dir.is_dir():
+        cases += [("e5", str(f), 0.0) for f in sorted(mesh_dir.glob("*.obj"))]
+    return cases
+
+
+def _run(case) -> dict:
+    from drake_vmc.experiments import make_object
+    from drake_vmc.fitting import FitError
+    from drake_vmc.mesh_grasp import fit_mesh
+    from drake_vmc.objects import ObjectError
+    from drake_vmc.perception import PerceptionError, grasp_unknown_object
+    from drake_vmc.planner import PlanningError, plan_grasp
+    from drake_vmc.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+    from drake_vmc.trial import run_trial
+
+    where, kind, size = case
+    row = dict(set=where, object=Path(kind).stem if where == "e5" else kind, size=size)
+    try:
+        if where == "set":
+            obj = make_object(kind, size)
+            scenario = ValidationScenario(primitive=PrimitiveSpec.of(obj))
+            mesh_as_planned = False
+        else:
+            full = fit_mesh(kind)
+            at = dataclasses.replace(full.primitive, X_WP=full.primitive.X_WP)
+            from pydrake.common.schema import Transform
+            from pydrake.math import RigidTransform
+
+            scenario = ValidationScenario(
+                primitive=PrimitiveSpec.of(
+                    dataclasses.replace(at, X_WP=RigidTransform())
+                ),
+                object=ObjectSpec(
+                    kind="mesh", mesh=kind, X_PO=Transform(at.X_WP.inverse())
+                ),
+            )
+            mesh_as_planned = True
+    except (FitError, ObjectError, ValueError) as e:
+        row.update(truth="no_plan", camera="no_plan", detail=str(e)[:200])
+        return row
+    t = time.perf_counter()
+    try:
+        plan = plan_grasp(scenario.make_primitive())
+        truth = run_trial(scenario, plan=plan)
+        row["truth"] = truth.reason.value
+        row["truth_success"] = truth.success
+    except (PlanningError, ValueError) as e:
+        row.update(truth="no_plan", truth_success=False, detail=str(e)[:200])
+    row["truth_wall_s"] = time.perf_counter() - t
+    t = time.perf_counter()
+    try:
+        got = grasp_unknown_object(scenario, mesh_as_planned=mesh_as_planned)
+        row.update(
+            camera=got.outcome.reason.value,
+            camera_success=got.outcome.success,
+            fitted=got.fit.kind,
+            kind_right=bool(got.error["kind_right"]),
+            size_error_m=got.error["size_m"],
+            centre_error_m=got.error["centre_m"],
+            sense_s=got.sense_wall_time,
+            fit_s=got.fit_wall_time,
+        )
+    except (PerceptionError, PlanningError, ValueError) as e:
+        row.update(camera="no_fit", camera_success=False, detail=str(e)[:200])
+    row["camera_wall_s"] = time.perf_counter() - t
+    return row
+
+
+def _warm(_):
+    # Start the renderer's EGL context once per worker, off the clock.
+    from drake_vmc.experiments import make_object
+    from drake_vmc.perception import CameraConfig, sense_object, true_placement
+    from drake_vmc.scenario import PrimitiveSpec, ValidationScenario
+
+    t = true_placement(
+        ValidationScenario(primitive=PrimitiveSpec.of(make_object("sphere", 0.03)))
+    )
+    sense_object(t.shape, t.X_WO, t.support_pieces, t.support_kind, CameraConfig())
+
+
+def _alone_timing() -> str:
+    from drake_vmc.experiments import OBJECT_SET, make_object
+    from drake_vmc.fitting import FitError, fit_primitive
+    from drake_vmc.perception import CameraConfig, sense_object, true_placement
+    from drake_vmc.scenario import PrimitiveSpec, ValidationScenario
+
+    _warm(None)
+    walls = []
+    for kind, sizes in OBJECT_SET.items():
+        for size in sizes:
+            t = true_placement(
+                ValidationScenario(primitive=PrimitiveSpec.of(make_object(kind, size)))
+            )
+            w = time.perf_counter()
+            c = sense_object(
+                t.shape, t.X_WO, t.support_pieces, t.support_kind, CameraConfig()
+            )
+            try:
+                fit_primitive(c.points, normals=c.normals)
+            except FitError:
+                pass
+            walls.append(time.perf_counter() - w)
+    return (
+        f"median {1e3 * statistics.median(walls):.0f} ms, max {1e3 * max(walls):.0f} ms"
+    )
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--mesh-dir", type=Path, default=DEFAULT_MESHES)
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args(argv)
+    cases = _cases(args.mesh_dir)
+    t0 = time.perf_counter()
+    ctx = mp.get_context("spawn")
+    with ctx.Pool(args.workers, initializer=_warm, initargs=(None,)) as pool:
+        rows = pool.map(_run, cases, chunksize=1)
+    wall = time.perf_counter() - t0
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    print(f"\ncamera pipeline against the ground-truth primitive ({wall:.0f} s wall)")
+    print(
+        f"{'set':<6} {'objects':>7} {'truth held':>11} {'camera held':>12} "
+        f"{'kind right':>11} {'size err':>9} {'centre err':>11}"
+    )
+    for where in ("set", "e5"):
+        rs = [r for r in rows if r["set"] == where]
+        if not rs:
+            continue
+        n = len(rs)
+        th = sum(bool(r.get("truth_success")) for r in rs)
+        ch = sum(bool(r.get("camera_success")) for r in rs)
+        fitted = [r for r in rs if "kind_right" in r]
+        kr = sum(r["kind_right"] for r in fitted)
+        se = [
+            r["size_error_m"] for r in fitted if r["size_error_m"] == r["size_error_m"]
+        ]
+        ce = [r["centre_error_m"] for r in fitted]
+        print(
+            f"{where:<6} {n:7d} {th:5d} ({100 * th / n:3.0f}%) "
+            f"{ch:5d} ({100 * ch / n:3.0f}%) "
+            f"{kr:5d}/{len(fitted):<5d} "
+            f"{1e3 * statistics.median(se) if se else float('nan'):6.1f} mm "
+            f"{1e3 * statistics.median(ce) if ce else float('nan'):8.1f} mm"
+        )
+    times = [r["sense_s"] + r["fit_s"] for r in rows if "sense_s" in r]
+    if times:
+        print(
+            "\nrender + fit per object, in the sweep (2 processes sharing 2 cores): "
+            f"median {1e3 * statistics.median(times):.0f} ms, "
+            f"max {1e3 * max(times):.0f} ms ({len(times)} objects)"
+        )
+    print(
+        "render + fit per object, alone (27-object set, one process): "
+        + _alone_timing()
+        + " (target < 150 ms)"
+    )
+    print("\ndisagreements (truth / camera):")
+    for r in rows:
+        if bool(r.get("truth_success")) != bool(r.get("camera_success")):
+            print(
+                f"  {r['set']:<4} {r['object']:<22} {r['size']:<7} "
+                f"{r.get('truth')} / {r.get('camera')} {r.get('detail', '')[:80]}"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
