@@ -485,11 +485,28 @@ def sense_object(
     )
 
 
+# Degrees: a fitted axis this close to the support's normal is taken as
+# standing on it.
+SNAP_TILT = 5.0
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector a onto unit vector b."""
+    v = np.cross(a, b)
+    s, c = np.linalg.norm(v), float(a @ b)
+    if s < 1e-12:
+        return np.eye(3)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]]) / s
+    return np.eye(3) + s * K + (1 - c) * K @ K
+
+
 def rest_on_support(prim: Primitive, z_support: float, max_gap: float = 0.02):
-    """``prim`` (in W) extended down to the support plane at ``z_support``
-    along its most vertical axis (within 10 degrees of vertical), when its
-    lowest face ends less than ``max_gap`` above it: the points nearest the
-    support were removed with it, and an object rests on its support."""
+    """``prim`` (in W) standing on the support plane at ``z_support``: a
+    cylinder's axis, when within SNAP_TILT of vertical, turned vertical,
+    and the primitive extended down to the plane along it (within 10 degrees of
+    vertical) when its lowest face ends less than ``max_gap`` above it: the
+    points nearest the support were removed with it, and an object rests
+    on its support."""
     if math.isnan(z_support) or isinstance(prim, Sphere):
         return prim
     R = prim.X_WP.rotation().matrix()
@@ -502,12 +519,22 @@ def rest_on_support(prim: Primitive, z_support: float, max_gap: float = 0.02):
     a = R[:, k]
     if abs(a[2]) < math.cos(math.radians(10.0)):
         return prim
+    # A cylinder standing on a flat support stands square to it: its axis
+    # within SNAP_TILT of the plane's normal is turned onto it (a 0.4 degree
+    # tilt of a noisy axis tilts the wrap's hand with it and dips its little
+    # finger a millimetre towards the table; a box's faces are fitted from
+    # the normals of its visible faces, and left as fitted).
+    if isinstance(prim, Cylinder) and abs(a[2]) > math.cos(math.radians(SNAP_TILT)):
+        up = np.array([0.0, 0.0, math.copysign(1.0, a[2])])
+        R = _rotation_between(a, up) @ R
+        a = R[:, k]
     down = -np.sign(a[2]) * a
     gap = (c + half * down)[2] - z_support
+    R_WP = RotationMatrix(R)
     if not 0 < gap < max_gap:
-        return prim
+        return dataclasses.replace(prim, X_WP=RigidTransform(R_WP, c))
     extra = gap / abs(down[2])
-    X = RigidTransform(prim.X_WP.rotation(), c + 0.5 * extra * down)
+    X = RigidTransform(R_WP, c + 0.5 * extra * down)
     if isinstance(prim, Cylinder):
         return dataclasses.replace(prim, length=prim.length + extra, X_WP=X)
     size = list(prim.size)

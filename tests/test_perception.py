@@ -265,3 +265,20 @@ def test_cli_auto_json_and_bad_input():
         r = run_cli(*args)
         assert r.returncode == 2, (args, r.stdout, r.stderr)
         assert msg in r.stderr, (args, r.stderr)
+
+
+def test_rest_on_support_stands_a_cylinder_square_and_on_the_plane():
+    """A fitted cylinder tilted 2 degrees, its bottom 6 mm above the plane
+    (the points there went with the support), stands square on it; one
+    tilted 15 degrees is a tilted object and keeps its axis."""
+    R = RotationMatrix(RollPitchYaw(np.radians(2.0), 0, 0))
+    c = Cylinder(radius=0.025, length=0.108, X_WP=RigidTransform(R, [0.7, 0, 0.26]))
+    out = rest_on_support(c, 0.2)
+    axis = out.X_WP.rotation().matrix()[:, 2]
+    assert abs(axis[2]) == pytest.approx(1.0, abs=1e-12)
+    bottom = out.X_WP.translation()[2] - 0.5 * out.length
+    assert bottom == pytest.approx(0.2, abs=1e-9)
+    R = RotationMatrix(RollPitchYaw(np.radians(15.0), 0, 0))
+    tilted = Cylinder(radius=0.025, length=0.12, X_WP=RigidTransform(R, [0.7, 0, 0.3]))
+    out = rest_on_support(tilted, 0.2)
+    assert np.allclose(out.X_WP.rotation().matrix(), R.matrix())
