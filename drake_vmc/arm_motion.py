@@ -102,6 +102,7 @@ class GuardedArmTrajectory(LeafSystem):
         )
         self._dpath = self._path.derivative()
         self._phases = phases
+        self._still = {}
         self._stop_force = float(stop_force)
         self._contact = self.DeclareVectorInputPort("object_contact", 3)
         # The path fraction the approach is frozen at (1: not stopped).
@@ -146,6 +147,19 @@ class GuardedArmTrajectory(LeafSystem):
 
     def _state_at(self, t: float, s_stop: float) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) desired at time t when the approach stops at s_stop."""
+        p = self._phases
+        # While the fingers close and during the hold the arm stands still:
+        # those states are made once (the hold is half a trial's steps).
+        if p.close <= t < p.lift or t >= p.hold:
+            key = (t >= p.hold, s_stop)
+            if key not in self._still:
+                t_ref = p.hold if key[0] else p.close
+                q, _ = self._moving_state_at(t_ref, s_stop)
+                self._still[key] = (q, np.zeros_like(q))
+            return self._still[key]
+        return self._moving_state_at(t, s_stop)
+
+    def _moving_state_at(self, t: float, s_stop: float):
         p = self._phases
         if t < p.lift:
             s, ds = self._fraction(t)
