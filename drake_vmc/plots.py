@@ -112,3 +112,66 @@ def plot_grip(outcome: GraspOutcome, ax=None):
     ax.legend(fontsize=7, ncol=6)
     ax.grid(alpha=0.3)
     return fig
+
+
+def _primitive_edges(prim) -> list[np.ndarray]:
+    """Polylines (k, 3) in W outlining a primitive: a cylinder's end circles
+    and four sides, a sphere's three great circles, a box's twelve edges."""
+    from drake_vmc.primitives import Cylinder, Sphere
+
+    X = prim.X_WP
+    th = np.linspace(0, 2 * np.pi, 49)
+    lines = []
+    if isinstance(prim, Cylinder):
+        r, h = prim.radius, 0.5 * prim.length
+        for z in (-h, h):
+            lines.append(
+                np.column_stack([r * np.cos(th), r * np.sin(th), np.full_like(th, z)])
+            )
+        for a in np.arange(4) * np.pi / 2:
+            lines.append(
+                np.array(
+                    [
+                        [r * np.cos(a), r * np.sin(a), -h],
+                        [r * np.cos(a), r * np.sin(a), h],
+                    ]
+                )
+            )
+    elif isinstance(prim, Sphere):
+        r, c, s, z = prim.radius, np.cos(th), np.sin(th), np.zeros_like(th)
+        lines += [r * np.column_stack(v) for v in ((c, s, z), (c, z, s), (z, c, s))]
+    else:
+        h = prim.half_extents()
+        corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T * h
+        for i in range(8):
+            for j in range(i + 1, 8):
+                if np.sum(corners[i] != corners[j]) == 1:
+                    lines.append(corners[[i, j]])
+    return [X.multiply(line.T).T for line in lines]
+
+
+def plot_sensed(
+    points: np.ndarray, primitive=None, ax=None, *, title: str | None = None
+):
+    """A sensed cloud (N, 3; W) in 3D, with the outline of a primitive
+    fitted to it (its ``X_WP`` in W) when given."""
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        fig = plt.figure(figsize=(5, 5))
+        ax = fig.add_subplot(projection="3d")
+    fig = ax.figure
+    ax.scatter(*np.asarray(points).T, s=1, c="#1f77b4", alpha=0.6)
+    if primitive is not None:
+        for line in _primitive_edges(primitive):
+            ax.plot(*line.T, color="#d62728", lw=1)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    lo, hi = np.min(points, axis=0), np.max(points, axis=0)
+    c, r = 0.5 * (lo + hi), 0.6 * float(np.max(hi - lo))
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_title(title or "sensed points and the fitted primitive")
+    return fig

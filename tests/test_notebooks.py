@@ -16,6 +16,12 @@ EXPECTED = {
     "03_interactive.ipynb": ["plan r 2.75 cm", "converged=True"],
     "04_compose_your_diagram.ipynb": ["peak joint speed", "gripped with", "Graphviz"],
     "05_experiments.ipynb": ["ran 2 trials", "Sweep report"],
+    "06_unknown_object.ipynb": [
+        "on the object",
+        "fitted cylinder",
+        "held",
+        "noise 2 mm",
+    ],
 }
 STRICT = (
     "import warnings\n"

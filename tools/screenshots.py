@@ -124,7 +124,53 @@ def main(argv=None) -> int:
     if e1.exists():
         shutil.copy(e1, out / "05_experiments.png")
         print(f"copied {e1}")
+    # 06 unknown object: one depth view and the cylinder fitted to it.
+    shot_unknown_object(out / "06_unknown_object.png")
     return 0
+
+
+def shot_unknown_object(png: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import numpy as np
+    from pydrake.common.schema import Transform
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    from drake_vmc.fitting import fit_primitive
+    from drake_vmc.perception import (
+        CameraConfig,
+        rest_on_support,
+        sense_object,
+        true_placement,
+    )
+    from drake_vmc.plots import plot_sensed
+    from drake_vmc.primitives import Cylinder
+    from drake_vmc.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+
+    X_PO = RigidTransform(RollPitchYaw(0, 0, np.radians(25)), [0.03, -0.02, 0.0])
+    truth = true_placement(
+        ValidationScenario(
+            primitive=PrimitiveSpec.of(Cylinder(radius=0.02, length=0.12)),
+            object=ObjectSpec(X_PO=Transform(X_PO)),
+        )
+    )
+    c = sense_object(
+        truth.shape,
+        truth.X_WO,
+        truth.support_pieces,
+        truth.support_kind,
+        CameraConfig(),
+    )
+    fit = fit_primitive(c.points, normals=c.normals)
+    fig = plot_sensed(
+        c.points,
+        rest_on_support(fit.primitive, c.support_plane_z),
+        title="one depth view (2 mm noise) and the fitted cylinder",
+    )
+    fig.set_size_inches(6.4, 4.8)
+    fig.savefig(png, dpi=100)
+    print(f"wrote {png} ({png.stat().st_size // 1024} KB)")
 
 
 if __name__ == "__main__":
