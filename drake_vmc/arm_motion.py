@@ -64,13 +64,22 @@ class GuardedArmTrajectory(LeafSystem):
     guarded, as a real arm's move to
     contact is: once the hand presses on the object with more than
     ``stop_force`` (``object_contact[0]``, an ``ObjectContactSensor``'s hand
-    force), sampled every ``period``, the path fraction it had reached is
-    frozen and the hand stays there (the fingers close from there; an object
-    larger than the primitive is not shoved across its support by a stiff
-    arm). From ``phases.lift`` the arm lifts from wherever the approach
-    ended, straight up, and holds from ``phases.hold``.
+    force, sampled every ``period`` and low-pass filtered with time constant
+    ``filter_time``, as a wrist force sensor's reading is), the path
+    fraction it had reached is frozen and the hand stays there (the fingers
+    close from there; an object larger than the primitive is not shoved
+    across its support by a stiff arm). From ``phases.lift`` the arm lifts
+    from wherever the approach ended, straight up, and holds from
+    ``phases.hold``.
     ``arm_desired_state`` is the six joint positions then velocities. With
     ``stop_force`` = inf the approach is not guarded.
+
+    The filter (20 ms, a choice) is what makes the guard independent of the
+    simulation step: a hand pushing a light object along its support meets
+    it in a train of impacts; at 7.5 ms steps one of them read 2.55 N for a
+    single step and stopped the approach 2 cm short, at 2.5 ms steps the
+    same push peaked at 1.7 N and went on (the filtered force is 0.7 N in
+    both). A sustained press of twice ``stop_force`` trips it in 14 ms.
     """
 
     def __init__(
@@ -83,6 +92,7 @@ class GuardedArmTrajectory(LeafSystem):
         *,
         stop_force: float,
         period: float,
+        filter_time: float = 0.02,
     ):
         super().__init__()
         self._path = PiecewisePolynomial.CubicShapePreserving(
@@ -105,8 +115,11 @@ class GuardedArmTrajectory(LeafSystem):
         self._still = {}
         self._stop_force = float(stop_force)
         self._contact = self.DeclareVectorInputPort("object_contact", 3)
-        # The path fraction the approach is frozen at (1: not stopped).
+        # The path fraction the approach is frozen at (1: not stopped), and
+        # the filtered hand force (N).
         self._s_stop = self.DeclareDiscreteState([1.0])
+        self._force = self.DeclareDiscreteState([0.0])
+        self._alpha = period / (filter_time + period)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._guard)
         self.DeclareVectorOutputPort(
             "arm_desired_state",
@@ -140,8 +153,10 @@ class GuardedArmTrajectory(LeafSystem):
         if not (p.approach <= t < p.close) or self.stop_fraction(context) < 1.0:
             return
         if self._contact.HasValue(context):
-            force = self._contact.Eval(context)[0]
-            if force > self._stop_force:
+            f = context.get_discrete_state(self._force).GetAtIndex(0)
+            f += self._alpha * (self._contact.Eval(context)[0] - f)
+            state.get_mutable_vector(self._force).SetAtIndex(0, f)
+            if f > self._stop_force:
                 s, _ = self._fraction(t)
                 state.get_mutable_vector(self._s_stop).SetAtIndex(0, s)
 

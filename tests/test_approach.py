@@ -176,3 +176,34 @@ def test_a_larger_ball_stops_the_approach_short():
     s_stop = arm.stop_fraction(arm.GetMyContextFromRoot(sim.get_context()))
     assert 0.8 < s_stop < 1.0
     assert station.approach_overlap > 0.005
+
+
+def test_guard_ignores_a_one_step_spike():
+    """The guard reads the hand force low-pass filtered (20 ms): a 2.55 N
+    spike for one 7.5 ms step, as a pushed object's impact gives at that
+    step, does not stop the approach; the same force held does."""
+    from pydrake.systems.analysis import Simulator
+
+    phases = TrialPhases(approach=0.2, close=1.2, lift=2.0, hold=3.0, end=3.5)
+    s = smooth_fraction(np.linspace(0, 1, 5))
+    q_path = [np.full(6, v) for v in s]
+    q_lift = [np.full(6, v) + 1.0 for v in (0.0, 1.0)]
+
+    def stop_after(duration):
+        h = 0.0075
+        sys = GuardedArmTrajectory(
+            q_path, s, q_lift, np.array([0.0, 1.0]), phases, stop_force=2.0, period=h
+        )
+        sim = Simulator(sys)
+        ctx = sim.get_mutable_context()
+        port = sys.get_object_contact_input_port()
+        port.FixValue(ctx, [0.0, 0.0, 0.0])
+        sim.AdvanceTo(0.7)
+        port.FixValue(ctx, [2.55, 1.0, 0.0])
+        sim.AdvanceTo(0.7 + duration)
+        port.FixValue(ctx, [0.3, 1.0, 0.0])
+        sim.AdvanceTo(phases.close)
+        return sys.stop_fraction(ctx)
+
+    assert stop_after(0.0075) == 1.0
+    assert stop_after(0.2) < 1.0

@@ -62,8 +62,8 @@ SIZE_CASES = (
             "box",
             0.0175,
             marks=_known(
-                "dropped: 1 cm thicker than planned, the box turns out of the "
-                "pinch on lift"
+                "slipped 10.2 mm (bound 10 mm): 1 cm thicker than planned, "
+                "the box turns in the pinch on lift"
             ),
         ),
     ]
@@ -89,15 +89,10 @@ def _pose(dx=0.0, dy=0.0, dz=0.0, rx=0.0, ry=0.0, rz=0.0) -> RigidTransform:
 # axis (z) vertical, x and y horizontal; the sphere's and the box's have y
 # vertical, the box's x its thin axis and z its horizontal face axis.
 POSE_CASES = [
-    pytest.param(
-        "medium_wrap",
-        _pose(dx=0.02),
-        marks=_known(
-            "dropped: 2 cm towards the palm, the closing fingers push the "
-            "12 cm cylinder over (0.1 kg: 0.4 N at its middle tips it)"
-        ),
-        id="wrap_x+2cm",
-    ),
+    # 2 cm towards the palm: the palm meets the cylinder on the approach and
+    # pushes it along its table to where the plan expects it (the guard's
+    # filtered force stays under its 2 N), and the fingers close on it.
+    pytest.param("medium_wrap", _pose(dx=0.02), id="wrap_x+2cm"),
     pytest.param("medium_wrap", _pose(dx=-0.02), id="wrap_x-2cm"),
     pytest.param("medium_wrap", _pose(dy=0.02), id="wrap_y+2cm"),
     pytest.param("medium_wrap", _pose(dy=-0.02), id="wrap_y-2cm"),
