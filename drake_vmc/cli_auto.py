@@ -4,6 +4,7 @@ simulated depth camera (``perception.grasp_unknown_object``)."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 
 from drake_vmc.cli_grasp import number
@@ -71,9 +72,13 @@ def _cmd_auto(args: argparse.Namespace) -> int:
     from drake_vmc.visualization import get_meshcat, write_static_html
 
     scenario = _scenario_from_args(args)
-    camera = CameraConfig(
-        views=args.views, noise=args.noise, dropout=args.dropout, seed=args.seed
-    )
+    camera = CameraConfig.load(args.camera_config) if args.camera_config else None
+    given = {
+        k: getattr(args, k)
+        for k in ("views", "noise", "dropout", "seed")
+        if getattr(args, k) is not None
+    }
+    camera = dataclasses.replace(camera or CameraConfig(), **given)
     meshcat = get_meshcat() if args.html else None
     got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
     if args.html:
@@ -150,21 +155,21 @@ def add_subcommands(sub) -> None:
         help="and its rotation, roll pitch yaw (deg)",
     )
     p.add_argument(
+        "--camera-config",
+        help="YAML file of CameraConfig (the flags below override it)",
+    )
+    p.add_argument(
         "--noise",
         type=number("--noise", positive=False),
-        default=0.002,
         help="depth noise std (m, default 0.002)",
     )
     p.add_argument(
         "--dropout",
         type=number("--dropout", positive=False),
-        default=0.02,
         help="fraction of depth pixels lost (default 0.02)",
     )
-    p.add_argument(
-        "--views", type=_positive_int("--views"), default=1, help="cameras (default 1)"
-    )
-    p.add_argument("--seed", type=int, default=0, help="noise seed")
+    p.add_argument("--views", type=_positive_int("--views"), help="cameras (default 1)")
+    p.add_argument("--seed", type=int, help="noise seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--html", help="write a Meshcat HTML replay to this file")
     p.set_defaults(func=_cmd_auto)

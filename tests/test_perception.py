@@ -247,6 +247,9 @@ def test_camera_config_rejects_bad_values():
         CameraConfig(noise=float("nan"))
 
 
+BALL = ("auto", "--object", "sphere", "--radius", "0.04")
+
+
 def test_cli_auto_json_and_bad_input():
     r = run_cli(
         "auto", "--object", "sphere", "--radius", "0.0375", "--noise", "0.002", "--json"
@@ -261,6 +264,7 @@ def test_cli_auto_json_and_bad_input():
         (("auto", "--object", "cylinder", "--radius", "0.02"), "--length"),
         (("auto", "--object", "sphere", "--radius", "0.04", "--dropout", "1"), "saw"),
         (("auto", "--object", "sphere", "--radius", "0.04", "--views", "0"), "--views"),
+        (BALL + ("--camera-config", "x.y"), "does not exist"),
     ]:
         r = run_cli(*args)
         assert r.returncode == 2, (args, r.stdout, r.stderr)
@@ -282,3 +286,17 @@ def test_rest_on_support_stands_a_cylinder_square_and_on_the_plane():
     tilted = Cylinder(radius=0.025, length=0.12, X_WP=RigidTransform(R, [0.7, 0, 0.3]))
     out = rest_on_support(tilted, 0.2)
     assert np.allclose(out.X_WP.rotation().matrix(), R.matrix())
+
+
+def test_camera_config_loads_from_yaml(tmp_path):
+    path = tmp_path / "camera.yaml"
+    path.write_text("views: 3\nnoise: 0.004\nelevation: 50.0\n")
+    camera = CameraConfig.load(path)
+    assert (camera.views, camera.noise, camera.elevation) == (3, 0.004, 50.0)
+    assert camera.width == CameraConfig().width
+    path.write_text("dropout: 2.0\n")
+    with pytest.raises(ValueError, match="dropout"):
+        CameraConfig.load(path)
+    path.write_text("lens: wide\n")
+    with pytest.raises(ValueError, match="lens"):
+        CameraConfig.load(path)
