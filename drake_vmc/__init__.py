@@ -17,15 +17,20 @@ the pose of frame B in frame A, ``p_AQ`` the position of point Q in A):
   primitive, where it was believed to be).
 - **Q** an interconnection point of the virtual hand; **T** its terminal on
   the primitive surface.
+- **C** also names a depth camera's frame in ``perception`` (+z forward,
+  +x right, +y down, Drake's camera convention).
 
 Modules: ``primitives``, ``grasps`` (grasp types, Table I parameters, the
 primitive-grasp pairing), ``robots`` (models, joint order, the J1/J2
 coupling rule), ``hand_points``, ``forces``, ``virtual_object``,
 ``virtual_interface``, ``hand_dynamics``, ``placement``, ``planner``,
-``plan`` (the plan record), ``plan_diagnostics``, ``visualization``,
-``objects`` (real objects), ``station`` (``MakeValidationStation``),
-``scenario``, ``arm_ik``, ``verdict`` (``judge``), ``trial``
-(``validate_grasp``), ``cli``.
+``settling`` (the settling as an energy minimum), ``plan`` (the plan
+record), ``plan_diagnostics``, ``visualization``, ``plots``, ``objects``
+(real objects), ``station`` (``MakeValidationStation``), ``scenario``,
+``arm_ik``, ``arm_motion``, ``object_contact``, ``verdict`` (``judge``),
+``trial`` (``validate_grasp``), ``fitting`` (``fit_primitive``),
+``mesh_grasp``, ``perception`` (depth cameras, ``grasp_unknown_object``),
+``baseline``, ``experiments``, ``sweep``, ``report``, ``cli``.
 """
 
 __version__ = "0.1.0"
