@@ -17,8 +17,8 @@ the pose of frame B in frame A, ``p_AQ`` the position of point Q in A):
   primitive, where it was believed to be).
 - **Q** an interconnection point of the virtual hand; **T** its terminal on
   the primitive surface.
-- **C** also names a depth camera's frame in ``perception`` (+z forward,
-  +x right, +y down, Drake's camera convention).
+- **D** a depth camera (``perception``; +z forward, +x right, +y down, as
+  Drake's ``RgbdSensor`` names it).
 
 Modules: ``primitives``, ``grasps`` (grasp types, Table I parameters, the
 primitive-grasp pairing), ``robots`` (models, joint order, the J1/J2

@@ -97,7 +97,7 @@ def _cmd_auto(args: argparse.Namespace) -> int:
         if k not in ("kind", "X_WP")
     }
     print(
-        f"saw {got.cloud.num_points} points in {len(got.cloud.X_WC)} view(s) "
+        f"saw {got.cloud.num_points} points in {len(got.cloud.X_WD)} view(s) "
         f"({got.sense_wall_time:.2f} s); fitted a {f['kind']} "
         f"{sizes} "
         f"({got.fit_wall_time:.2f} s): {got.fit.reason}"

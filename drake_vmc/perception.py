@@ -16,8 +16,8 @@ the grasp, plans it on the fitted primitive and validates it with the hand
 approaching the *fitted* pose (``ValidationScenario.primitive_pose``) while
 the real object stays where it is.
 
-Frames (the package key): W world, C a camera, O the real object, P the
-fitted primitive.
+Frames (the package key): W world, D a depth camera, O the real object,
+P the fitted primitive.
 """
 
 # No `from __future__ import annotations`: CameraConfig is loaded from YAML
@@ -226,7 +226,7 @@ class DepthNoise(LeafSystem):
 
 
 def camera_poses(center: np.ndarray, camera: CameraConfig) -> list[RigidTransform]:
-    """X_WC of each view, looking at ``center`` (C: +z forward, +x right,
+    """X_WD of each view, looking at ``center`` (D: +z forward, +x right,
     +y down, Drake's camera convention)."""
     poses = []
     el = math.radians(camera.elevation)
@@ -252,7 +252,7 @@ class SensedCloud:
 
     points: np.ndarray
     normals: np.ndarray
-    X_WC: list
+    X_WD: list
     # Valid depth pixels, points after the support removal.
     num_pixels: int
     num_points: int
@@ -407,9 +407,9 @@ def sense_object(
     poses = camera_poses(center, camera)
     world_id = scene_graph.world_frame_id()
     clouds = []
-    for k, X_WC in enumerate(poses):
+    for k, X_WD in enumerate(poses):
         sensor = builder.AddNamedSystem(
-            f"camera_{k}", RgbdSensor(world_id, X_WC, depth_camera, False)
+            f"camera_{k}", RgbdSensor(world_id, X_WD, depth_camera, False)
         )
         builder.Connect(
             scene_graph.get_query_output_port(), sensor.query_object_input_port()
@@ -438,7 +438,7 @@ def sense_object(
         builder.Connect(
             noise.GetOutputPort("depth_image"), to_cloud.depth_image_input_port()
         )
-        pose = builder.AddSystem(ConstantValueSource(AbstractValue.Make(X_WC)))
+        pose = builder.AddSystem(ConstantValueSource(AbstractValue.Make(X_WD)))
         builder.Connect(pose.get_output_port(), to_cloud.camera_pose_input_port())
         clouds.append(to_cloud)
     diagram = builder.Build()
@@ -477,7 +477,7 @@ def sense_object(
     return SensedCloud(
         points=points,
         normals=normals,
-        X_WC=poses,
+        X_WD=poses,
         num_pixels=num_pixels,
         num_points=len(points),
         support_plane_z=z_plane,
@@ -722,7 +722,7 @@ class UnknownObjectGrasp:
             fit=self.fit.to_dict(),
             error_against_truth={k: _json(v) for k, v in self.error.items()},
             cloud_points=self.cloud.num_points,
-            views=len(self.cloud.X_WC),
+            views=len(self.cloud.X_WD),
             sense_wall_s=self.sense_wall_time,
             fit_wall_s=self.fit_wall_time,
             outcome=self.outcome.to_dict(),

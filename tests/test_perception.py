@@ -76,7 +76,7 @@ def test_a_partial_view_sees_one_side_only():
     """The cloud is a single view's: the far side of the ball is hidden."""
     truth, cloud, fit = _sensed_fit(PLANNING["sphere_3.75"])
     c = truth.X_WO.translation()
-    toward_camera = cloud.X_WC[0].translation() - c
+    toward_camera = cloud.X_WD[0].translation() - c
     side = (cloud.points - c) @ (toward_camera / np.linalg.norm(toward_camera))
     assert np.all(side > -0.01)
     assert fit.kind == "sphere"
