@@ -23,6 +23,8 @@ EXPECTED = {
         "noise 2 mm",
     ],
 }
+# Notebooks with a depth camera (EGL rendering).
+NEEDS_RENDERING = {"06_unknown_object.ipynb"}
 STRICT = (
     "import warnings\n"
     "from pydrake.common.deprecation import DrakeDeprecationWarning\n"
@@ -36,6 +38,13 @@ def test_every_notebook_has_expectations():
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_notebook_runs_and_is_committed_clean(name, monkeypatch):
+    if name in NEEDS_RENDERING:
+        from drake_vmc.perception import PerceptionError, check_rendering
+
+        try:
+            check_rendering()
+        except PerceptionError as e:
+            pytest.skip(str(e))
     path = NOTEBOOK_DIR / name
     nb = nbformat.read(path, as_version=4)
     for cell in nb.cells:

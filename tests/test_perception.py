@@ -1,39 +1,43 @@
 """The camera pipeline: rendered depth clouds, fits from partial views, the
 fitted pose approached, an unknown object grasped, and bad input."""
 
-import dataclasses
 import json
 
 import numpy as np
 import pytest
 from conftest import SHARED_MESHES, run_cli
 from pydrake.common.schema import Transform
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.math import RigidTransform, RollPitchYaw
 
 import drake_vmc.perception as perception
 from drake_vmc.fitting import fit_primitive
-from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.perception import (
     CameraConfig,
     PerceptionError,
     fit_error,
     grasp_unknown_object,
-    present_for_grasp,
     rest_on_support,
     sense_object,
     true_placement,
 )
-from drake_vmc.placement import default_X_PH
-from drake_vmc.primitives import Cylinder, FlatBox, planning_primitives
+from drake_vmc.primitives import FlatBox, planning_primitives
 from drake_vmc.scenario import (
     ObjectSpec,
     PrimitiveSpec,
     SupportSpec,
     ValidationScenario,
 )
-from drake_vmc.station import hand_orientation
 
 PLANNING = planning_primitives()
+
+# Rendering needs EGL: these tests skip, naming the packages, where it is
+# missing (tests/test_perception_config.py checks that message).
+try:
+    perception.check_rendering()
+    RENDER_MISSING = ""
+except PerceptionError as e:
+    RENDER_MISSING = str(e)
+pytestmark = pytest.mark.skipif(bool(RENDER_MISSING), reason=RENDER_MISSING)
 MIDDLE = ["cylinder_2.5", "sphere_3.75", "box_1.25"]
 
 
@@ -97,48 +101,6 @@ def test_noise_is_seeded():
     _, c, _ = _sensed_fit(prim, CameraConfig(seed=5))
     assert np.array_equal(a.points, b.points)
     assert not np.array_equal(a.points, c.points)
-
-
-def _hand_angle(prim, g) -> float:
-    at = dataclasses.replace(prim, X_WP=RigidTransform())
-    R = (prim.X_WP @ default_X_PH(at, g, GraspParams.default(g))).rotation()
-    return float(
-        np.degrees(R.inverse().multiply(hand_orientation(g)).ToAngleAxis().angle())
-    )
-
-
-def test_present_for_grasp_picks_the_canonical_frame_of_a_fit():
-    """A fit's frame is arbitrary up to the shape's symmetries: a cylinder
-    fitted with its axis flipped and turned about it, and a box with its
-    axes permuted, are re-expressed so that the hand's grasp orientation
-    is the grasp's canonical one."""
-    g = GraspType.MEDIUM_WRAP
-    R_WP = (
-        hand_orientation(g)
-        @ default_X_PH(Cylinder(radius=0.025, length=0.12), g, GraspParams.default(g))
-        .rotation()
-        .inverse()
-    )
-    flipped = R_WP @ RotationMatrix(RollPitchYaw(np.pi, 0, 0.7))
-    cyl = Cylinder(
-        radius=0.025, length=0.12, X_WP=RigidTransform(flipped, [0.7, 0, 0.3])
-    )
-    out = present_for_grasp(cyl, g, GraspParams.default(g))
-    assert _hand_angle(out, g) < 1.0
-    g = GraspType.LATERAL_PINCH
-    box = FlatBox(size=(0.075, 0.025, 0.06))  # thin axis y, not x
-    X = RigidTransform(RotationMatrix(RollPitchYaw(0.3, 1.2, -0.4)), [0.7, 0, 0.3])
-    box = dataclasses.replace(box, X_WP=X)
-    out = present_for_grasp(box, g, GraspParams.default(g))
-    assert sorted(out.size) == sorted(box.size)
-    assert out.half_thickness == pytest.approx(box.half_thickness)
-    # The same box in world: its corners coincide.
-    corners = lambda p: sorted(  # noqa: E731
-        tuple(np.round(p.X_WP.multiply(np.array(s) * p.half_extents()), 6))
-        for s in np.ndindex(2, 2, 2)
-        for s in [np.array(s) * 2 - 1]
-    )
-    assert corners(out) == corners(box)
 
 
 @pytest.mark.parametrize("name", MIDDLE)
@@ -230,23 +192,6 @@ def test_a_cloud_that_fits_nothing_graspable_is_a_perception_error():
         grasp_unknown_object(_scenario(big))
 
 
-def test_missing_render_libraries_are_named(monkeypatch):
-    monkeypatch.setattr(
-        perception, "RENDER_LIBRARIES", {"libdoes_not_exist.so.9": "libfake0"}
-    )
-    with pytest.raises(PerceptionError, match="apt-get install libfake0"):
-        perception.check_rendering()
-
-
-def test_camera_config_rejects_bad_values():
-    with pytest.raises(ValueError, match="CameraConfig.views"):
-        CameraConfig(views=0)
-    with pytest.raises(ValueError, match="CameraConfig.dropout"):
-        CameraConfig(dropout=1.5)
-    with pytest.raises(ValueError, match="CameraConfig.noise"):
-        CameraConfig(noise=float("nan"))
-
-
 BALL = ("auto", "--object", "sphere", "--radius", "0.04")
 
 
@@ -269,34 +214,3 @@ def test_cli_auto_json_and_bad_input():
         r = run_cli(*args)
         assert r.returncode == 2, (args, r.stdout, r.stderr)
         assert msg in r.stderr, (args, r.stderr)
-
-
-def test_rest_on_support_stands_a_cylinder_square_and_on_the_plane():
-    """A fitted cylinder tilted 2 degrees, its bottom 6 mm above the plane
-    (the points there went with the support), stands square on it; one
-    tilted 15 degrees is a tilted object and keeps its axis."""
-    R = RotationMatrix(RollPitchYaw(np.radians(2.0), 0, 0))
-    c = Cylinder(radius=0.025, length=0.108, X_WP=RigidTransform(R, [0.7, 0, 0.26]))
-    out = rest_on_support(c, 0.2)
-    axis = out.X_WP.rotation().matrix()[:, 2]
-    assert abs(axis[2]) == pytest.approx(1.0, abs=1e-12)
-    bottom = out.X_WP.translation()[2] - 0.5 * out.length
-    assert bottom == pytest.approx(0.2, abs=1e-9)
-    R = RotationMatrix(RollPitchYaw(np.radians(15.0), 0, 0))
-    tilted = Cylinder(radius=0.025, length=0.12, X_WP=RigidTransform(R, [0.7, 0, 0.3]))
-    out = rest_on_support(tilted, 0.2)
-    assert np.allclose(out.X_WP.rotation().matrix(), R.matrix())
-
-
-def test_camera_config_loads_from_yaml(tmp_path):
-    path = tmp_path / "camera.yaml"
-    path.write_text("views: 3\nnoise: 0.004\nelevation: 50.0\n")
-    camera = CameraConfig.load(path)
-    assert (camera.views, camera.noise, camera.elevation) == (3, 0.004, 50.0)
-    assert camera.width == CameraConfig().width
-    path.write_text("dropout: 2.0\n")
-    with pytest.raises(ValueError, match="dropout"):
-        CameraConfig.load(path)
-    path.write_text("lens: wide\n")
-    with pytest.raises(ValueError, match="lens"):
-        CameraConfig.load(path)
