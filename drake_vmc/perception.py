@@ -355,6 +355,75 @@ def _render_shape(shape):
     return shape
 
 
+RENDERER = "vtk"
+
+
+def AddDepthCameras(
+    builder: DiagramBuilder,
+    scene_graph: SceneGraph,
+    X_WD: list[RigidTransform],
+    camera: CameraConfig,
+    *,
+    masked_labels=(),
+) -> list:
+    """Adds a depth camera at each pose ``X_WD`` to ``builder``: an
+    ``RgbdSensor`` on ``scene_graph`` (a headless VTK renderer named
+    RENDERER is added to it when it has none), a ``DepthNoise`` (``camera``'s
+    noise, dropout and seed + k; pixels labelled ``masked_labels`` blanked)
+    and a ``DepthImageToPointCloud`` fed the camera's pose, named
+    ``camera_k``, ``depth_noise_k``, ``to_point_cloud_k``. Returns the
+    point-cloud systems (their ``point_cloud_output_port()`` is in W). Works
+    in any diagram, the validation station's included (its ``extend`` hook):
+    a MultibodyPlant's visual geometry has the perception role."""
+    check_rendering()
+    if not scene_graph.HasRenderer(RENDERER):
+        params = RenderEngineVtkParams()
+        params.backend = "EGL"
+        scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(params))
+    info = CameraInfo(camera.width, camera.height, camera.fov_y)
+    core = RenderCameraCore(RENDERER, info, ClippingRange(0.05, 3.0), RigidTransform())
+    depth_camera = DepthRenderCamera(core, DepthRange(0.1, 2.5))
+    world_id = scene_graph.world_frame_id()
+    clouds = []
+    for k, X in enumerate(X_WD):
+        sensor = builder.AddNamedSystem(
+            f"camera_{k}", RgbdSensor(world_id, X, depth_camera, False)
+        )
+        builder.Connect(
+            scene_graph.get_query_output_port(), sensor.query_object_input_port()
+        )
+        noise = builder.AddNamedSystem(
+            f"depth_noise_{k}",
+            DepthNoise(
+                camera.width,
+                camera.height,
+                sigma=camera.noise,
+                dropout=camera.dropout,
+                seed=camera.seed + k,
+                masked=masked_labels,
+            ),
+        )
+        builder.Connect(
+            sensor.depth_image_32F_output_port(), noise.get_depth_image_input_port()
+        )
+        builder.Connect(
+            sensor.label_image_output_port(), noise.get_label_image_input_port()
+        )
+        to_cloud = builder.AddNamedSystem(
+            f"to_point_cloud_{k}",
+            DepthImageToPointCloud(info, PixelType.kDepth32F, 1.0, BaseField.kXYZs),
+        )
+        builder.Connect(
+            noise.GetOutputPort("depth_image"), to_cloud.depth_image_input_port()
+        )
+        pose = builder.AddNamedSystem(
+            f"camera_pose_{k}", ConstantValueSource(AbstractValue.Make(X))
+        )
+        builder.Connect(pose.get_output_port(), to_cloud.camera_pose_input_port())
+        clouds.append(to_cloud)
+    return clouds
+
+
 def sense_object(
     shape,
     X_WO: RigidTransform,
@@ -374,9 +443,6 @@ def sense_object(
     wall0 = time.perf_counter()
     builder = DiagramBuilder()
     scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    params = RenderEngineVtkParams()
-    params.backend = "EGL"
-    scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(params))
     source = scene_graph.RegisterSource("sensed_scene")
 
     def add(shape_, X, name, label, rgba):
@@ -400,47 +466,11 @@ def sense_object(
         SCENE_LABEL,
         (0.8, 0.8, 0.8, 1.0),
     )
-    info = CameraInfo(camera.width, camera.height, camera.fov_y)
-    core = RenderCameraCore("vtk", info, ClippingRange(0.05, 3.0), RigidTransform())
-    depth_camera = DepthRenderCamera(core, DepthRange(0.1, 2.5))
     center = X_WO.translation() if look_at is None else np.asarray(look_at, float)
     poses = camera_poses(center, camera)
-    world_id = scene_graph.world_frame_id()
-    clouds = []
-    for k, X_WD in enumerate(poses):
-        sensor = builder.AddNamedSystem(
-            f"camera_{k}", RgbdSensor(world_id, X_WD, depth_camera, False)
-        )
-        builder.Connect(
-            scene_graph.get_query_output_port(), sensor.query_object_input_port()
-        )
-        noise = builder.AddNamedSystem(
-            f"depth_noise_{k}",
-            DepthNoise(
-                camera.width,
-                camera.height,
-                sigma=camera.noise,
-                dropout=camera.dropout,
-                seed=camera.seed + k,
-                masked=(FIXTURE_LABEL,),
-            ),
-        )
-        builder.Connect(
-            sensor.depth_image_32F_output_port(), noise.get_depth_image_input_port()
-        )
-        builder.Connect(
-            sensor.label_image_output_port(), noise.get_label_image_input_port()
-        )
-        to_cloud = builder.AddNamedSystem(
-            f"to_point_cloud_{k}",
-            DepthImageToPointCloud(info, PixelType.kDepth32F, 1.0, BaseField.kXYZs),
-        )
-        builder.Connect(
-            noise.GetOutputPort("depth_image"), to_cloud.depth_image_input_port()
-        )
-        pose = builder.AddSystem(ConstantValueSource(AbstractValue.Make(X_WD)))
-        builder.Connect(pose.get_output_port(), to_cloud.camera_pose_input_port())
-        clouds.append(to_cloud)
+    clouds = AddDepthCameras(
+        builder, scene_graph, poses, camera, masked_labels=(FIXTURE_LABEL,)
+    )
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     pts, cams = [], []

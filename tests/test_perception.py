@@ -214,3 +214,35 @@ def test_cli_auto_json_and_bad_input():
         r = run_cli(*args)
         assert r.returncode == 2, (args, r.stdout, r.stderr)
         assert msg in r.stderr, (args, r.stderr)
+
+
+def test_depth_cameras_in_the_validation_station():
+    """AddDepthCameras through the station's ``extend`` hook: the station's
+    own plant is rendered (its visual geometry has the perception role), and
+    the camera sees the object on its support before the trial starts."""
+    from drake_vmc.station import build_station
+
+    prim = PLANNING["sphere_3.75"]
+    truth = true_placement(_scenario(prim))
+    poses = perception.camera_poses(truth.X_WO.translation(), CameraConfig())
+    added = {}
+
+    def extend(builder, plant, scene_graph):
+        added["clouds"] = perception.AddDepthCameras(
+            builder, scene_graph, poses, CameraConfig(noise=0.0, dropout=0.0)
+        )
+
+    station = build_station(_scenario(prim), extend=extend)
+    ctx = station.diagram.CreateDefaultContext()
+    cloud_sys = station.diagram.GetSubsystemByName("to_point_cloud_0")
+    xyz = (
+        cloud_sys.point_cloud_output_port()
+        .Eval(cloud_sys.GetMyContextFromRoot(ctx))
+        .xyzs()
+        .T
+    )
+    xyz = xyz[np.all(np.isfinite(xyz), axis=1)]
+    r = np.linalg.norm(xyz - station.X_WO0.translation(), axis=1)
+    on_ball = np.abs(r - prim.radius) < 1e-3
+    print(f"\n{len(xyz)} points, {on_ball.sum()} on the ball")
+    assert on_ball.sum() > 500
