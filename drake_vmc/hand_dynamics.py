@@ -85,6 +85,46 @@ def joint_springs(
 MAX_JOINT_SPEED = 1e3
 
 
+def solve_with_limit_springs(
+    A: np.ndarray,
+    rhs: np.ndarray,
+    q0: np.ndarray,
+    scale: float,
+    k_lim: float,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    *,
+    max_iterations: int = 4,
+) -> np.ndarray:
+    """y solving A·y = rhs plus the joint-limit dead-zone springs (stiffness
+    ``k_lim``) at the joints q = q0 + scale·y ends beyond [lo, hi].
+
+    The springs are piecewise linear: the solve is exact once it is known
+    which joints end beyond a limit. That set is predicted (from q0),
+    solved for and corrected while it changes (a fixed set lets a long step
+    jump across a limit and back, a period-2 cycle). HandDynamics' implicit
+    step (y = Δv, scale = h) and the settling's Newton step (y = Δq,
+    scale = 1) both use it.
+    """
+    n = len(q0)
+    q_pred = q0
+    active = (q0 < lo) | (q0 > hi)
+    for _ in range(max_iterations):
+        if active.any():
+            Aa = A.copy()
+            Aa.flat[:: n + 1] += (scale * scale * k_lim) * active
+            limit = np.clip(q_pred, lo, hi)
+            y = np.linalg.solve(Aa, rhs - (scale * k_lim) * active * (q0 - limit))
+        else:
+            y = np.linalg.solve(A, rhs)
+        q_new = q0 + scale * y
+        beyond = (q_new < lo) | (q_new > hi)
+        if np.array_equal(active, beyond):
+            break
+        q_pred, active = q_new, beyond
+    return y
+
+
 class HandDynamics(LeafSystem):
     r"""The virtual hand: a 24-joint Shadow Hand replica, no gravity, no contact.
 
@@ -212,29 +252,19 @@ class HandDynamics(LeafSystem):
         A0.flat[:: len(q) + 1] += self._diag_h
         u = fo.f + fi.f - self._k_joint * (q - self._q_rest) - prm.joint_damping * v
         rhs0 = h * (u - h * (K @ v + self._k_joint * v))
-        # Joint limits are ReLU dead-zone springs, piecewise linear: their
-        # implicit step is exact once we know which joints end beyond a
-        # limit. Predict that set, solve, and repeat while it changes (a
-        # fixed active set lets a long step jump across a limit and back, a
-        # period-2 cycle).
-        k_lim = prm.joint_limit_stiffness
-        lo, hi = self.q_lower, self.q_upper
-        q_pred = q + h * v
-        active = (q_pred < lo) | (q_pred > hi)
-        for _ in range(4):
-            if active.any():
-                A = A0.copy()
-                A.flat[:: n + 1] += (h * h * k_lim) * active
-                limit = np.clip(q_pred, lo, hi)
-                rhs = rhs0 - (h * k_lim) * active * (q + h * v - limit)
-            else:
-                A, rhs = A0, rhs0
-            v_new = v + np.linalg.solve(A, rhs)
-            q_new = q + h * v_new
-            beyond = (q_new < lo) | (q_new > hi)
-            if np.array_equal(active, beyond):
-                break
-            q_pred, active = q_new, beyond
+        # Joint limits: their dead-zone springs enter the solve for the
+        # joints that end the step beyond a limit.
+        dv = solve_with_limit_springs(
+            A0,
+            rhs0,
+            q + h * v,
+            h,
+            prm.joint_limit_stiffness,
+            self.q_lower,
+            self.q_upper,
+        )
+        v_new = v + dv
+        q_new = q + h * v_new
         state.get_mutable_vector(0).SetFromVector(np.concatenate([q_new, v_new]))
 
     def DescribeDivergence(self, context: Context) -> str | None:

@@ -36,7 +36,7 @@ import dataclasses
 
 import numpy as np
 
-from drake_vmc.hand_dynamics import HandDynamics
+from drake_vmc.hand_dynamics import HandDynamics, solve_with_limit_springs
 from drake_vmc.virtual_interface import VirtualInterface
 from drake_vmc.virtual_object import VirtualObject
 
@@ -45,29 +45,6 @@ from drake_vmc.virtual_object import VirtualObject
 MAX_STEP = 0.2
 # Steps damped by at most this μ are Newton steps for the stopping rule.
 NEWTON_MU = 1e-3
-_TRACE = False
-
-
-def _limited_step(A, u, q, lo, hi, k_lim):
-    """Solves A·dq = u plus the joint-limit dead-zone springs, which are
-    piecewise linear: exact once it is known which joints end beyond a
-    limit. That set is predicted, solved for, and corrected while it
-    changes (as in ``HandDynamics``' step: a fixed set makes the step jump
-    across a limit and back)."""
-    n = len(q)
-    q_pred = q
-    active = (q < lo) | (q > hi)
-    for _ in range(6):
-        L = np.clip(q_pred, lo, hi)
-        Aa = A.copy()
-        Aa.flat[:: n + 1] += k_lim * active
-        dq = np.linalg.solve(Aa, u - k_lim * active * (q - L))
-        q_new = q + dq
-        beyond = (q_new < lo) | (q_new > hi)
-        if np.array_equal(active, beyond):
-            break
-        q_pred, active = q_new, beyond
-    return dq
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -135,6 +112,9 @@ def settle_to_equilibrium(
         fi = vi.CalcHandForce(kin, c, F_Q)
         f_joint, k_joint = hand.CalcJointSpringForce(q)
         u = fo.f + fi.f + f_joint
+        # −∇V also has the limit springs' force (their stiffness enters
+        # each solve for the joints it ends beyond a limit).
+        g = u - k_lim * (q - np.clip(q, lo, hi))
         J = kin.J[idx].reshape(-1, nq)
         KJ = np.einsum("tab,tbj->taj", K_T, kin.J[idx]).reshape(-1, nq)
         H = fo.K + J.T @ KJ
@@ -142,13 +122,14 @@ def settle_to_equilibrium(
         metric = (fo.D + fi.D) / h + hand.CalcMassMatrix(q) / (h * h)
         metric.flat[:: nq + 1] += hand.joint_damping / h
         while True:
-            dq = _limited_step(H + mu * metric, u, q, lo, hi, k_lim)
+            dq = solve_with_limit_springs(
+                H + mu * metric, u, q, 1.0, k_lim, lo, hi, max_iterations=6
+            )
             big = np.abs(dq).max()
             if big > MAX_STEP:
                 dq *= MAX_STEP / big
             V1, kin1, p_T1, K_T1 = evaluate(q + dq)
-            f_lim = -k_lim * (q - np.clip(q, lo, hi))
-            fall = float((u + f_lim) @ dq)  # first-order fall of V
+            fall = float(g @ dq)  # first-order fall of V
             # The minimum along dq of the parabola through V, its slope
             # and V1: where the ReLU springs switch within the step (a
             # kink in the Hessian), Newton's full step overshoots and
@@ -171,15 +152,11 @@ def settle_to_equilibrium(
                 break
             mu *= 4.0
             if mu > 1e12:
-                # No damped direction descends: a minimum to round-off.
-                return SettledMechanism(
-                    q=q,
-                    p_T=p_T,
-                    energy_start=V_start,
-                    energy=V,
-                    iterations=it,
-                    converged=True,
-                )
+                break
+        if mu > 1e12:
+            # No damped direction descends: a minimum to round-off.
+            converged = True
+            break
         # A short step counts only when it is (nearly) Newton's, not one
         # that a large μ shortened.
         converged = (
@@ -187,9 +164,6 @@ def settle_to_equilibrium(
             and np.abs(dq).max() < max_joint_step
             and np.sqrt(((p_T1 - p_T) ** 2).sum(axis=1)).max() < max_terminal_step
         )
-
-        if _TRACE:
-            print(it, f"V {V1:.6e} mu {mu:.1e} dq {np.abs(dq).max():.2e}")
         mu = max(mu / 4.0, 1e-9)
         q, V, kin, p_T, K_T = q + dq, V1, kin1, p_T1, K_T1
     return SettledMechanism(
