@@ -7,7 +7,13 @@ import argparse
 import dataclasses
 import json
 
-from drake_vmc.cli_grasp import number
+from drake_vmc.cli_grasp import (
+    add_pose_error_args,
+    add_size_args,
+    number,
+    pose_error,
+    primitive_from_args,
+)
 
 
 def _positive_int(name: str):
@@ -26,44 +32,26 @@ def _positive_int(name: str):
 
 
 def _scenario_from_args(args: argparse.Namespace):
-    import numpy as np
     from pydrake.common.schema import Transform
-    from pydrake.math import RigidTransform, RollPitchYaw
 
-    from drake_vmc.primitives import Cylinder, FlatBox, Sphere
     from drake_vmc.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
 
-    X = Transform(
-        RigidTransform(
-            RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
-        )
-    )
     if args.object_mesh:
-        if args.object is not None:
+        if args.shape is not None:
             raise ValueError("give either --object-mesh or --object, not both")
         return ValidationScenario(
             object=ObjectSpec(kind="mesh", mesh=args.object_mesh, mass=args.object_mass)
         )
-    if args.object is None:
+    if args.shape is None:
         raise ValueError(
             "give the object: --object-mesh FILE, or --object cylinder|sphere|box "
             "with its sizes"
         )
-    if args.object == "cylinder":
-        if args.radius is None or args.length is None:
-            raise ValueError("--object cylinder needs --radius and --length (m)")
-        prim = Cylinder(radius=args.radius, length=args.length)
-    elif args.object == "sphere":
-        if args.radius is None:
-            raise ValueError("--object sphere needs --radius (m)")
-        prim = Sphere(radius=args.radius)
-    else:
-        if args.size is None:
-            raise ValueError("--object box needs --size X Y Z (full edges, m)")
-        prim = FlatBox(size=tuple(args.size))
     return ValidationScenario(
-        primitive=PrimitiveSpec.of(prim),
-        object=ObjectSpec(kind="primitive", mass=args.object_mass, X_PO=X),
+        primitive=PrimitiveSpec.of(primitive_from_args(args)),
+        object=ObjectSpec(
+            kind="primitive", mass=args.object_mass, X_PO=Transform(pose_error(args))
+        ),
     )
 
 
@@ -126,33 +114,17 @@ def add_subcommands(sub) -> None:
     )
     p.add_argument("--object-mesh", help="the object as an .obj/.stl mesh (m)")
     p.add_argument(
-        "--object", choices=["cylinder", "sphere", "box"], help="a primitive object"
+        "--object",
+        dest="shape",
+        choices=["cylinder", "sphere", "box"],
+        help="a primitive object, with its sizes:",
     )
-    p.add_argument("--radius", type=number("--radius"), help="m")
-    p.add_argument("--length", type=number("--length"), help="m (cylinder)")
-    p.add_argument(
-        "--size",
-        type=number("--size"),
-        nargs=3,
-        metavar=("X", "Y", "Z"),
-        help="full edge lengths of a box (m)",
-    )
+    add_size_args(p)
     p.add_argument("--object-mass", type=number("--object-mass"), help="kg")
-    p.add_argument(
-        "--offset",
-        type=number("--offset", positive=False),
-        nargs=3,
-        default=[0, 0, 0],
-        metavar=("DX", "DY", "DZ"),
-        help="a primitive object's displacement from where its grasp places it (m)",
-    )
-    p.add_argument(
-        "--rotate",
-        type=number("--rotate", positive=False),
-        nargs=3,
-        default=[0, 0, 0],
-        metavar=("RX", "RY", "RZ"),
-        help="and its rotation, roll pitch yaw (deg)",
+    add_pose_error_args(
+        p,
+        "a primitive object's displacement from where its grasp places it (m)",
+        "and its rotation, roll pitch yaw (deg)",
     )
     p.add_argument(
         "--camera-config",

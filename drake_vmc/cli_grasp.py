@@ -30,7 +30,7 @@ def number(name: str, *, positive: bool = True) -> Callable[[str], float]:
     return parse
 
 
-def _primitive_from_args(args: argparse.Namespace, prefix: str = ""):
+def primitive_from_args(args: argparse.Namespace, prefix: str = ""):
     """The primitive named by ``args.shape`` with sizes from the CLI flags."""
     from drake_vmc.primitives import Cylinder, FlatBox, Sphere
 
@@ -49,13 +49,8 @@ def _primitive_from_args(args: argparse.Namespace, prefix: str = ""):
     return FlatBox(size=tuple(get("size")))
 
 
-def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
-    p.add_argument(
-        "shape",
-        choices=["cylinder", "sphere", "box"],
-        nargs="?" if optional else None,
-        help="the primitive to plan on",
-    )
+def add_size_args(p: argparse.ArgumentParser) -> None:
+    """--radius, --length, --size: a primitive's sizes (``primitive_from_args``)."""
     p.add_argument("--radius", type=number("--radius"), help="m")
     p.add_argument("--length", type=number("--length"), help="m (cylinder)")
     p.add_argument(
@@ -65,6 +60,45 @@ def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
         metavar=("X", "Y", "Z"),
         help="full edge lengths of a box (m)",
     )
+
+
+def add_pose_error_args(
+    p: argparse.ArgumentParser, offset_help: str, rotate_help: str
+) -> None:
+    """--offset DX DY DZ (m) and --rotate RX RY RZ (deg): an object's pose
+    error (``pose_error``)."""
+    for flag, metavar, text in (
+        ("--offset", ("DX", "DY", "DZ"), offset_help),
+        ("--rotate", ("RX", "RY", "RZ"), rotate_help),
+    ):
+        p.add_argument(
+            flag,
+            type=number(flag, positive=False),
+            nargs=3,
+            default=[0, 0, 0],
+            metavar=metavar,
+            help=text,
+        )
+
+
+def pose_error(args: argparse.Namespace):
+    """X_PO from --offset and --rotate (roll pitch yaw, degrees)."""
+    import numpy as np
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    return RigidTransform(
+        RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
+    )
+
+
+def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
+    p.add_argument(
+        "shape",
+        choices=["cylinder", "sphere", "box"],
+        nargs="?" if optional else None,
+        help="the primitive to plan on",
+    )
+    add_size_args(p)
     p.add_argument(
         "--grasp-type",
         help="medium_wrap, power_sphere or lateral_pinch "
@@ -90,7 +124,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from drake_vmc.planner import PlannerConfig, plan_grasp
     from drake_vmc.visualization import get_meshcat, write_static_html
 
-    primitive = _primitive_from_args(args)
+    primitive = primitive_from_args(args)
     params = _grasp_params(args, primitive)
     config = PlannerConfig.load(args.planner_config) if args.planner_config else None
     meshcat = get_meshcat() if (args.meshcat or args.html) else None
@@ -147,8 +181,6 @@ def _object_from_args(args: argparse.Namespace, primitive):
 def _trial_from_args(args: argparse.Namespace, meshcat):
     """(outcome, plan or None, grasp type, shape) of the trial the flags or
     the --scenario file describe."""
-    import numpy as np
-    from pydrake.math import RigidTransform, RollPitchYaw
 
     from drake_vmc.planner import plan_grasp
     from drake_vmc.scenario import ValidationConfig, load_scenario
@@ -177,11 +209,9 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
         raise ValueError(
             "give a primitive (cylinder, sphere or box), --object-mesh or --scenario"
         )
-    primitive = _primitive_from_args(args)
+    primitive = primitive_from_args(args)
     obj = _object_from_args(args, primitive)
-    X_PO = RigidTransform(
-        RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
-    )
+    X_PO = pose_error(args)
     config = (
         ValidationConfig.load(args.validation_config)
         if args.validation_config
@@ -306,23 +336,16 @@ def add_subcommands(sub) -> None:
         metavar=("X", "Y", "Z"),
         help="m",
     )
-    g.add_argument("--object-mesh", help="an .obj/.stl mesh (convex hull collision)")
-    g.add_argument("--object-mass", type=number("--object-mass"), help="kg")
-    p.add_argument(
-        "--offset",
-        type=number("--offset", positive=False),
-        nargs=3,
-        default=[0, 0, 0],
-        metavar=("DX", "DY", "DZ"),
-        help="object position error in the primitive frame (m)",
+    g.add_argument(
+        "--object-mesh",
+        help="an .obj/.stl mesh (collision: the mesh itself, non-convex); without "
+        "a primitive, one is fitted to it",
     )
-    p.add_argument(
-        "--rotate",
-        type=number("--rotate", positive=False),
-        nargs=3,
-        default=[0, 0, 0],
-        metavar=("RX", "RY", "RZ"),
-        help="object rotation error, roll pitch yaw (deg)",
+    g.add_argument("--object-mass", type=number("--object-mass"), help="kg")
+    add_pose_error_args(
+        p,
+        "object position error in the primitive frame (m)",
+        "object rotation error, roll pitch yaw (deg)",
     )
     p.add_argument(
         "--online",
