@@ -651,6 +651,19 @@ class TruePlacement:
     # The object itself when it is a primitive (None for a mesh).
     primitive: Primitive | None
 
+    def sense(
+        self, camera: CameraConfig, *, look_at: np.ndarray | None = None
+    ) -> SensedCloud:
+        """``sense_object`` of this object on its support."""
+        return sense_object(
+            self.shape,
+            self.X_WO,
+            self.support_pieces,
+            self.support_kind,
+            camera,
+            look_at=look_at,
+        )
+
 
 def true_placement(
     scenario: ValidationScenario, *, mesh_as_planned: bool = False
@@ -846,9 +859,7 @@ def grasp_unknown_object(
     camera = camera or CameraConfig()
     truth = true_placement(scenario, mesh_as_planned=mesh_as_planned)
     t0 = time.perf_counter()
-    cloud = sense_object(
-        truth.shape, truth.X_WO, truth.support_pieces, truth.support_kind, camera
-    )
+    cloud = truth.sense(camera)
     t1 = time.perf_counter()
     try:
         fit = fit_primitive(cloud.points, normals=cloud.normals, seed=camera.seed)

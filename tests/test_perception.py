@@ -17,7 +17,6 @@ from drake_vmc.perception import (
     fit_error,
     grasp_unknown_object,
     rest_on_support,
-    sense_object,
     true_placement,
 )
 from drake_vmc.primitives import FlatBox, planning_primitives
@@ -47,11 +46,7 @@ def _scenario(prim, **kw) -> ValidationScenario:
 
 def _sensed_fit(prim, camera=None):
     truth = true_placement(_scenario(prim))
-    cloud = sense_object(
-        truth.shape,
-        truth.X_WO,
-        truth.support_pieces,
-        truth.support_kind,
+    cloud = truth.sense(
         camera or CameraConfig(),
     )
     fit = fit_primitive(cloud.points, normals=cloud.normals)
@@ -161,11 +156,7 @@ def test_pipeline_holds_an_everyday_mesh_of_each_kind(name, support, rpy, kind):
 def test_a_camera_that_sees_nothing_is_a_perception_error():
     truth = true_placement(_scenario(PLANNING["sphere_3.75"]))
     with pytest.raises(PerceptionError, match="saw nothing"):
-        sense_object(
-            truth.shape,
-            truth.X_WO,
-            truth.support_pieces,
-            truth.support_kind,
+        truth.sense(
             CameraConfig(dropout=1.0),
         )
 
@@ -175,11 +166,7 @@ def test_an_object_out_of_view_is_a_perception_error():
     floor, which is removed, and nothing is left."""
     truth = true_placement(_scenario(PLANNING["sphere_3.75"]))
     with pytest.raises(PerceptionError, match="0 above the support"):
-        sense_object(
-            truth.shape,
-            truth.X_WO,
-            truth.support_pieces,
-            truth.support_kind,
+        truth.sense(
             CameraConfig(),
             look_at=truth.X_WO.translation() + [0.0, 1.0, -0.2],
         )

@@ -45,6 +45,9 @@ def _cases(mesh_dir: Path | None) -> list[tuple]:
 
 
 def _run(case) -> dict:
+    from pydrake.common.schema import Transform
+    from pydrake.math import RigidTransform
+
     from drake_vmc.experiments import make_object
     from drake_vmc.fitting import FitError
     from drake_vmc.mesh_grasp import fit_mesh
@@ -63,16 +66,15 @@ def _run(case) -> dict:
             mesh_as_planned = False
         else:
             full = fit_mesh(kind)
-            at = dataclasses.replace(full.primitive, X_WP=full.primitive.X_WP)
-            from pydrake.common.schema import Transform
-            from pydrake.math import RigidTransform
-
+            # As E5 presents a mesh: its whole-surface fit where the
+            # grasp places a primitive (mesh_grasp.grasp_mesh).
+            fitted = full.primitive
             scenario = ValidationScenario(
                 primitive=PrimitiveSpec.of(
-                    dataclasses.replace(at, X_WP=RigidTransform())
+                    dataclasses.replace(fitted, X_WP=RigidTransform())
                 ),
                 object=ObjectSpec(
-                    kind="mesh", mesh=kind, X_PO=Transform(at.X_WP.inverse())
+                    kind="mesh", mesh=kind, X_PO=Transform(fitted.X_WP.inverse())
                 ),
             )
             mesh_as_planned = True
@@ -110,19 +112,19 @@ def _run(case) -> dict:
 def _warm(_):
     # Start the renderer's EGL context once per worker, off the clock.
     from drake_vmc.experiments import make_object
-    from drake_vmc.perception import CameraConfig, sense_object, true_placement
+    from drake_vmc.perception import CameraConfig, true_placement
     from drake_vmc.scenario import PrimitiveSpec, ValidationScenario
 
     t = true_placement(
         ValidationScenario(primitive=PrimitiveSpec.of(make_object("sphere", 0.03)))
     )
-    sense_object(t.shape, t.X_WO, t.support_pieces, t.support_kind, CameraConfig())
+    t.sense(CameraConfig())
 
 
 def _alone_timing() -> str:
     from drake_vmc.experiments import OBJECT_SET, make_object
     from drake_vmc.fitting import FitError, fit_primitive
-    from drake_vmc.perception import CameraConfig, sense_object, true_placement
+    from drake_vmc.perception import CameraConfig, true_placement
     from drake_vmc.scenario import PrimitiveSpec, ValidationScenario
 
     _warm(None)
@@ -133,9 +135,7 @@ def _alone_timing() -> str:
                 ValidationScenario(primitive=PrimitiveSpec.of(make_object(kind, size)))
             )
             w = time.perf_counter()
-            c = sense_object(
-                t.shape, t.X_WO, t.support_pieces, t.support_kind, CameraConfig()
-            )
+            c = t.sense(CameraConfig())
             try:
                 fit_primitive(c.points, normals=c.normals)
             except FitError:

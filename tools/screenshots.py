@@ -141,7 +141,6 @@ def shot_unknown_object(png: Path) -> None:
     from drake_vmc.perception import (
         CameraConfig,
         rest_on_support,
-        sense_object,
         true_placement,
     )
     from drake_vmc.plots import plot_sensed
@@ -155,11 +154,7 @@ def shot_unknown_object(png: Path) -> None:
             object=ObjectSpec(X_PO=Transform(X_PO)),
         )
     )
-    c = sense_object(
-        truth.shape,
-        truth.X_WO,
-        truth.support_pieces,
-        truth.support_kind,
+    c = truth.sense(
         CameraConfig(),
     )
     fit = fit_primitive(c.points, normals=c.normals)
