@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from pathlib import Path
 
@@ -83,6 +84,23 @@ class GraspPlan:
     @property
     def squeeze_depth(self) -> float:
         return self.params.squeeze_depth
+
+    @functools.cached_property
+    def digit_arrival_times(self) -> dict[str, float]:
+        """Per digit ("ff", "mf", "rf", "lf", "th"), the closure time (s,
+        from its start) at which its first pad reaches the primitive surface
+        (``plan_diagnostics.attractor_arrival_times``); digits that never do
+        are left out. Computed once per plan (~35 ms of forward kinematics)."""
+        # Imported here: plan_diagnostics builds on this module.
+        from drake_vmc.plan_diagnostics import attractor_arrival_times
+
+        t0 = self.q_trajectory.start_time()
+        out: dict[str, float] = {}
+        for name, t in attractor_arrival_times(self).items():
+            if np.isfinite(t):
+                d = name[:2]
+                out[d] = min(out.get(d, np.inf), t - t0)
+        return out
 
     @property
     def virtual_duration(self) -> float:

@@ -254,6 +254,10 @@ class ValidationConfig(YamlLoadable):
     # starts after this long (s), > 0, when no plan tells how long the
     # closure lasts (the middle sizes' closures take 3.9-7.8 s).
     online_close_time: float = 10.0
+    # A plan's closure is replayed with its digits re-timed to reach the
+    # object together (closure_replay.closure_samples; the online planner
+    # streams its references as computed).
+    synchronous_closure: bool = True
     lift_time: float = 1.0
     hold_time: float = 5.0
     # The pre-grasp pose is this far (m), > 0, back from the grasp pose
@@ -287,8 +291,13 @@ class ValidationConfig(YamlLoadable):
         check_numeric_fields(
             self,
             zero_ok=("object_dissipation", "settle_time", "support_clearance"),
-            skip=("approach_direction",),
+            skip=("approach_direction", "synchronous_closure"),
         )
+        if not isinstance(self.synchronous_closure, bool):
+            raise ValueError(
+                "ValidationConfig.synchronous_closure must be true or false, "
+                f"got {self.synchronous_closure!r}"
+            )
         if self.rise_fraction > 1:
             raise ValueError(
                 f"ValidationConfig.rise_fraction must be in (0, 1], got "

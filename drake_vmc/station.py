@@ -57,10 +57,10 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
 
 from drake_vmc.arm_ik import UnreachableError, solve_cartesian_path
 from drake_vmc.arm_motion import GuardedArmTrajectory, TrialPhases, smooth_fraction
+from drake_vmc.closure_replay import replay_trajectory
 from drake_vmc.grasps import GraspType
 from drake_vmc.object_contact import ObjectContactSensor, digit_of
 from drake_vmc.objects import (
@@ -305,17 +305,6 @@ class Station:
         return self.q_arm_path[-1]
 
 
-def _hand_trajectory(plan: GraspPlan, t0: float, close_time: float):
-    """The plan's references held until t0, then replayed over close_time
-    (its own breakpoints, time-scaled), then held."""
-    traj = plan.q_trajectory
-    breaks = np.array(traj.get_segment_times())
-    T = breaks[-1] - breaks[0]
-    times = np.concatenate([[0.0], t0 + (breaks - breaks[0]) * (close_time / T)])
-    samples = np.column_stack([traj.value(breaks[0])] + [traj.value(b) for b in breaks])
-    return PiecewisePolynomial.FirstOrderHold(times, samples)
-
-
 @dataclasses.dataclass
 class ObjectPlacement:
     """Where a scenario puts the planned primitive, the object and its
@@ -544,7 +533,11 @@ def build_station(
     else:
         src = builder.AddNamedSystem(
             "hand_trajectory",
-            TrajectorySource(_hand_trajectory(plan, phases.close, close_time)),
+            TrajectorySource(
+                replay_trajectory(
+                    plan, phases.close, close_time, config.synchronous_closure
+                )
+            ),
         )
         builder.Connect(src.get_output_port(), hand_gain.get_input_port())
         q_hand0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()

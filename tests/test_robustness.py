@@ -98,14 +98,10 @@ POSE_CASES = [
     pytest.param("medium_wrap", _pose(dy=-0.02), id="wrap_y-2cm"),
     pytest.param("medium_wrap", _pose(rz=20.0), id="wrap_turned_20deg"),
     pytest.param("power_sphere", _pose(dx=0.02), id="sphere_x+2cm"),
-    pytest.param(
-        "power_sphere",
-        _pose(dx=-0.02),
-        marks=_known(
-            "dropped: 2 cm towards the little finger the thumb does not oppose the ball"
-        ),
-        id="sphere_x-2cm",
-    ),
+    # 2 cm towards the little finger: held because the digits reach the
+    # ball together (closure_replay); replayed as recorded, the little
+    # finger rolls it off its cradle before the thumb arrives.
+    pytest.param("power_sphere", _pose(dx=-0.02), id="sphere_x-2cm"),
     pytest.param("power_sphere", _pose(dz=0.02), id="sphere_z+2cm"),
     pytest.param("power_sphere", _pose(dz=-0.02), id="sphere_z-2cm"),
     pytest.param("lateral_pinch", _pose(dz=0.01), id="box_face+1cm"),
