@@ -258,6 +258,16 @@ class ValidationConfig(YamlLoadable):
     # object together (closure_replay.closure_samples; the online planner
     # streams its references as computed).
     synchronous_closure: bool = True
+    # The references reach the settled grasp at the end of close_time; the
+    # arm lifts this long (s), >= 0, later, when the fingers have closed:
+    # position controlled through contact (kp 2, kd 0.1) they lag their
+    # references and are still closing when these stop. Measured on the 43
+    # robustness trials (tests/test_robustness.py): 42 as expected lifting
+    # at once, 43 at 0.25 s and at 0.5 s; the box 1 cm thicker than its
+    # plan slipped 10.2 mm from the end of the references (the index still
+    # moving on by 0.19 rad as the lift began), 8.3 mm at 0.25 s, 8.0 mm at
+    # 0.5 s. The slip is measured from the lift on.
+    grip_settle_time: float = 0.25
     lift_time: float = 1.0
     hold_time: float = 5.0
     # The pre-grasp pose is this far (m), > 0, back from the grasp pose
@@ -290,7 +300,12 @@ class ValidationConfig(YamlLoadable):
     def __post_init__(self):
         check_numeric_fields(
             self,
-            zero_ok=("object_dissipation", "settle_time", "support_clearance"),
+            zero_ok=(
+                "object_dissipation",
+                "settle_time",
+                "support_clearance",
+                "grip_settle_time",
+            ),
             skip=("approach_direction", "synchronous_closure"),
         )
         if not isinstance(self.synchronous_closure, bool):

@@ -457,9 +457,13 @@ def build_station(
     phases = TrialPhases(
         approach=t_app,
         close=t_close,
-        lift=t_close + close_time,
-        hold=t_close + close_time + config.lift_time,
-        end=t_close + close_time + config.lift_time + config.hold_time,
+        lift=t_close + close_time + config.grip_settle_time,
+        hold=t_close + close_time + config.grip_settle_time + config.lift_time,
+        end=t_close
+        + close_time
+        + config.grip_settle_time
+        + config.lift_time
+        + config.hold_time,
     )
     # Waypoints at the cubic time scaling sampled uniformly in time (denser
     # where the hand moves slowly).

@@ -3,10 +3,6 @@ of the lift, slips <= 1 cm relative to the palm from the end of the closure,
 off its support at the end): every planning size at exact match, each
 middle-size plan on the published object sizes within 1 cm (box 0.5 cm) of
 its primitive, and on its primitive displaced and turned.
-
-Cases this package does not yet hold are marked ``xfail(strict=True)`` with
-what was measured: the test fails the day they start to hold, so that the
-mark is removed.
 """
 
 import dataclasses
@@ -20,10 +16,6 @@ from drake_vmc.scenario import SupportSpec, ValidationConfig
 from drake_vmc.trial import validate_grasp
 
 PLANNING = list(planning_primitives())
-
-
-def _known(reason: str):
-    return pytest.mark.xfail(strict=True, reason=reason)
 
 
 @pytest.mark.parametrize("name", PLANNING)
@@ -51,22 +43,11 @@ def _object(kind: str, size: float):
 # each middle planning size, the middle size itself aside.
 SIZE_CASES = (
     [("medium_wrap", "cylinder", r) for r in (0.015, 0.02, 0.0225, 0.0275, 0.03, 0.035)]
-    + [("power_sphere", "sphere", r) for r in (0.03, 0.0325, 0.035, 0.04, 0.0425)]
     + [
-        ("power_sphere", "sphere", 0.045),
-        ("lateral_pinch", "box", 0.0075),
-        ("lateral_pinch", "box", 0.01),
-        ("lateral_pinch", "box", 0.015),
-        pytest.param(
-            "lateral_pinch",
-            "box",
-            0.0175,
-            marks=_known(
-                "slipped 10.2 mm (bound 10 mm): 1 cm thicker than planned, "
-                "the box turns in the pinch on lift"
-            ),
-        ),
+        ("power_sphere", "sphere", r)
+        for r in (0.03, 0.0325, 0.035, 0.04, 0.0425, 0.045)
     ]
+    + [("lateral_pinch", "box", h) for h in (0.0075, 0.01, 0.015, 0.0175)]
 )
 
 
