@@ -29,10 +29,11 @@ or a spout does not.
 Choice (our rule; the published work chose by hand from the dimensions):
 the residual of each fit is its RMS geometric distance, its *score* that
 RMS over the point spread; a fit is *graspable* when its size suits its
-grasp (``GRASPABLE``); the graspable fit with the lowest score wins, ties
-within 25 % going to the simpler shape (sphere, then cylinder, then box), so
-that a slightly noisy ball is a ball. A flat object is a flat box (pinched
-by an edge); an elongated one a cylinder (wrapped across its narrow part).
+grasp (``GRASPABLE``; a cylinder at least ``WRAP_MIN_LENGTH`` long); the
+graspable fit with the lowest score wins, ties within 25 % going to the
+simpler shape (sphere, then cylinder, then box), so that a slightly noisy
+ball is a ball. A flat object is a flat box (pinched by an edge); an
+elongated one a cylinder (wrapped across its narrow part).
 """
 
 from __future__ import annotations
@@ -53,6 +54,14 @@ GRASPABLE = {
     "box": (0.001, 0.025),
 }
 FLAT = 1.5
+# A cylinder shorter than this (m) is not wrapped: standing on a table, the
+# wrap's four fingers (8.5 cm across) reach below its bottom while the hand
+# stays 2 cm below its top, and the little finger meets the table (our E5
+# run: a 6.5 cm cup by 4 mm, a 5 cm cube fitted as a cylinder by 19 mm). An
+# object that short is about as tall as it is wide; it goes to the sphere
+# grasp, from the top, as the published mapping sends near-isotropic
+# objects (4 of the 7 such E5 objects then held, against none).
+WRAP_MIN_LENGTH = 0.07
 SIMPLER_FIRST = ("sphere", "cylinder", "box")
 TIE = 1.25
 MIN_POINTS = 30
@@ -383,7 +392,8 @@ def _graspable(kind: str, prim) -> bool:
         others = np.delete(h, prim.thin_axis)
         return lo <= t <= hi and bool(np.all(others >= FLAT * t))
     if kind == "cylinder":
-        return lo <= prim.radius <= hi and prim.length >= prim.radius
+        long_enough = prim.length >= max(prim.radius, WRAP_MIN_LENGTH)
+        return lo <= prim.radius <= hi and long_enough
     return lo <= prim.radius <= hi
 
 

@@ -92,7 +92,8 @@ EVERYDAY = {
     "gr_adroit_ball": "sphere",
     "rs_can": "cylinder",
     "rs_bottle": "cylinder",
-    "mw_cup": "cylinder",
+    # 6.5 cm tall, 5.4 cm wide: too short for the wrap (WRAP_MIN_LENGTH).
+    "mw_cup": "sphere",
     "dish_plate_8in": "box",
     "gs_chopping_board": "box",
     "rs_cereal": "box",
