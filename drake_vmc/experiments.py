@@ -32,6 +32,7 @@ from drake_vmc.grasps import (
     GraspType,
 )
 from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.scenario import SupportSpec
 
 # The published object set (m): cylinder radius, sphere radius, box
 # half-thickness.
@@ -87,6 +88,14 @@ def _fitted(mesh: str):
     from drake_vmc.mesh_grasp import fit_mesh
 
     return fit_mesh(mesh)
+
+
+@functools.lru_cache(maxsize=256)
+def _presented(mesh: str):
+    """How the mesh is put before the hand (``mesh_grasp.present_mesh``)."""
+    from drake_vmc.mesh_grasp import present_mesh
+
+    return present_mesh(mesh, _fitted(mesh))
 
 
 @dataclasses.dataclass(kw_only=True, frozen=True)
@@ -145,7 +154,7 @@ class TrialSpec:
 
     def primitive(self):
         if self.mesh:
-            return dataclasses.replace(self.fit().primitive, X_WP=RigidTransform())
+            return _presented(self.mesh).primitive
         return planning_primitives()[self.plan_size]
 
     def params(self) -> GraspParams:
@@ -164,8 +173,18 @@ class TrialSpec:
 
     def X_PO(self) -> RigidTransform:
         if self.mesh:
-            return self.fit().primitive.X_WP.inverse()
+            return _presented(self.mesh).X_PO
         return perturbation(self.axis, self.magnitude)
+
+    def presentation(self) -> str:
+        """A mesh's presentation: "lying", "standing", "upright" (a ball)
+        or "as planned" ("" without a mesh)."""
+        return _presented(self.mesh).how if self.mesh else ""
+
+    def support(self) -> SupportSpec:
+        """The object's support: a mesh's from its presentation, else the
+        grasp's."""
+        return _presented(self.mesh).support if self.mesh else SupportSpec()
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)

@@ -4,23 +4,34 @@ validate on the mesh.
 ``grasp_mesh(path)`` samples the mesh's surface, fits a primitive
 (``fitting.fit_primitive``), plans the primitive's grasp and validates the
 plan on the mesh itself (non-convex, rigid hydroelastic). The object is
-presented with its fitted primitive where the planned primitive stands (a
-cylinder's axis vertical, a box on its edge, as the grasp places them): the
-mesh is placed at X_PO = X_MP⁻¹, M the mesh's frame, so that the plan's
-primitive and the fitted one coincide.
+presented with its fitted primitive where the planned primitive is put (the
+mesh at X_PO = X_MP⁻¹, M the mesh's frame, so that the plan's primitive and
+the fitted one coincide), the right way up (``present_mesh``): in the
+orientation of its most probable stable resting pose on a plane (trimesh's
+``compute_stable_poses``), turned about the vertical. A cylinder that lies
+in that pose is presented lying, on end cradles, and wrapped from the top;
+one that stands, standing on its table; others (a box, which the pinch
+takes on edge, or a cylinder resting at 30-60 degrees) as the grasp places
+its primitive, on its support.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 
-from pydrake.math import RigidTransform
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.fitting import PrimitiveFit, fit_primitive, sample_surface
+from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.objects import MeshObject, ObjectError
+from drake_vmc.placement import default_X_PH
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import plan_grasp
-from drake_vmc.scenario import ValidationConfig
+from drake_vmc.primitives import Cylinder, Primitive, Sphere
+from drake_vmc.scenario import SupportSpec, ValidationConfig
+from drake_vmc.station import hand_orientation
 from drake_vmc.trial import validate_grasp
 from drake_vmc.verdict import GraspOutcome
 
@@ -43,11 +54,81 @@ def fit_mesh(path: str, *, kind: str | None = None, seed: int = 0) -> PrimitiveF
     return fit_primitive(points, normals=normals, kind=kind, seed=seed)
 
 
+@functools.lru_cache(maxsize=256)
+def resting_up(path: str) -> np.ndarray:
+    """The world's up direction in the mesh's frame M when the mesh lies in
+    its most probable stable pose on a plane (trimesh's quasi-static
+    ``compute_stable_poses``, uniform density)."""
+    import trimesh
+
+    mesh = trimesh.load(str(path), force="mesh")
+    transforms, _ = trimesh.poses.compute_stable_poses(mesh)
+    return np.asarray(transforms[0][2, :3], dtype=float)
+
+
+@dataclasses.dataclass
+class MeshPresentation:
+    """How a mesh is put before the hand: the primitive to plan on (at the
+    origin of its own frame P), the mesh's pose in P and its support."""
+
+    primitive: Primitive
+    X_PO: RigidTransform
+    support: SupportSpec
+    # "lying", "standing" or "as planned" (see present_mesh).
+    how: str
+
+
+def _about_z(angle: float) -> RigidTransform:
+    return RigidTransform(RotationMatrix.MakeZRotation(angle), np.zeros(3))
+
+
+def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
+    """The presentation of the mesh at ``path`` with its fitted primitive
+    (see the module docstring). The fitted primitive's frame is free up to
+    its symmetries (a cylinder's turn about its axis and its flip, a
+    sphere's any turn); they are chosen so that the mesh comes out with
+    its resting pose's up direction up: for a lying cylinder about its
+    axis, for a standing one along it, for a ball exactly."""
+    X_MP = fit.primitive.X_WP
+    primitive = dataclasses.replace(fit.primitive, X_WP=RigidTransform())
+    plain = MeshPresentation(primitive, X_MP.inverse(), SupportSpec(), "as planned")
+    if not isinstance(fit.primitive, (Cylinder, Sphere)):
+        return plain
+    up_P = X_MP.rotation().inverse() @ resting_up(path)  # the rest's up, in P
+    if isinstance(fit.primitive, Sphere):
+        g = GraspType.POWER_SPHERE
+        R_PH = default_X_PH(primitive, g, GraspParams.default(g)).rotation()
+        want = (hand_orientation(g) @ R_PH.inverse()).inverse() @ [0.0, 0.0, 1.0]
+        R = RotationMatrix.MakeFromOneVector(up_P, 2)
+        R_want = RotationMatrix.MakeFromOneVector(want, 2)
+        X_MP2 = X_MP @ RigidTransform(R @ R_want.inverse(), np.zeros(3))
+        return MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "upright")
+    along = float(up_P[2])
+    if abs(along) > np.cos(np.radians(30.0)):
+        # Standing: the primitive's axis up is the rest's up (flipped).
+        flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
+        X_MP2 = X_MP if along > 0 else X_MP @ flip
+        return MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "standing")
+    if abs(along) > np.sin(np.radians(30.0)):
+        return plain
+    # Lying: turn the primitive's frame about its axis so that the up of
+    # the lying presentation (station: the wrap from the top) is the rest's.
+    g = GraspType.MEDIUM_WRAP
+    R_PH = default_X_PH(primitive, g, GraspParams.default(g)).rotation()
+    u = (hand_orientation(g, lying=True) @ R_PH.inverse()).inverse() @ [0, 0, 1.0]
+    theta = np.arctan2(up_P[1], up_P[0]) - np.arctan2(u[1], u[0])
+    X_MP2 = X_MP @ _about_z(theta)
+    return MeshPresentation(
+        primitive, X_MP2.inverse(), SupportSpec(kind="cradles"), "lying"
+    )
+
+
 @dataclasses.dataclass
 class MeshGrasp:
     fit: PrimitiveFit
     plan: GraspPlan
     outcome: GraspOutcome
+    presentation: MeshPresentation | None = None
 
 
 def grasp_mesh(
@@ -63,14 +144,14 @@ def grasp_mesh(
     None: the validation's density x its volume; ``kind`` forces the
     primitive). Raises FitError when no graspable primitive fits it."""
     fit = fit_mesh(path, kind=kind, seed=seed)
-    # The primitive's sizes in its own frame: the plan's primitive frame.
-    primitive = dataclasses.replace(fit.primitive, X_WP=RigidTransform())
-    plan = plan_grasp(primitive)
+    shown = present_mesh(str(path), fit)
+    plan = plan_grasp(shown.primitive)
     outcome = validate_grasp(
         plan,
         MeshObject(path=str(path), mass=mass),
-        X_PO=fit.primitive.X_WP.inverse(),
+        X_PO=shown.X_PO,
         config=config,
+        support=shown.support,
         meshcat=meshcat,
     )
-    return MeshGrasp(fit=fit, plan=plan, outcome=outcome)
+    return MeshGrasp(fit=fit, plan=plan, outcome=outcome, presentation=shown)

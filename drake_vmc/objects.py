@@ -16,7 +16,7 @@ import numpy as np
 from pydrake.geometry import Box, Convex, Mesh
 from pydrake.geometry import Cylinder as CylinderShape
 from pydrake.geometry import Sphere as SphereShape
-from pydrake.math import RotationMatrix
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import CalcSpatialInertia, SpatialInertia
 
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
@@ -184,6 +184,24 @@ def half_extents_W(shape, R_WO: RotationMatrix) -> np.ndarray:
         r, L = shape.radius(), 0.5 * shape.length()
         return a * L + r * np.sqrt(np.maximum(0.0, 1.0 - a * a))
     return np.abs(R) @ (0.5 * np.array([shape.width(), shape.depth(), shape.height()]))
+
+
+def hull_underside(shape: Convex | Mesh, X_WO: RigidTransform):
+    """The height (m) at which a vertical line at (x, y) enters the shape's
+    convex hull from below, as a function of the point (x, y) in W."""
+    from scipy.spatial import ConvexHull
+
+    V = _hull_vertices(shape) @ X_WO.rotation().matrix().T + X_WO.translation()
+    eq = ConvexHull(V).equations  # n·p + offset <= 0 inside, n outward
+    down = eq[eq[:, 2] < -1e-9]
+
+    def z_at(xy) -> float:
+        x, y = float(xy[0]), float(xy[1])
+        return float(
+            np.max(-(down[:, 0] * x + down[:, 1] * y + down[:, 3]) / down[:, 2])
+        )
+
+    return z_at
 
 
 def lowest_point(shape, R_WO: RotationMatrix) -> float:

@@ -27,7 +27,7 @@ from drake_vmc.primitives import Primitive, make_primitive
 PRIMITIVE_KINDS = ("cylinder", "sphere", "box")
 HAND_REFERENCES = ("plan", "plan_file", "online", "input_port")
 ARM_REFERENCES = ("trajectory", "input_port")
-SUPPORT_KINDS = ("auto", "table", "post", "pedestal")
+SUPPORT_KINDS = ("auto", "table", "post", "pedestal", "cradles")
 
 
 def _sizes(owner: str, kind: str, radius, length, size) -> dict:
@@ -156,8 +156,10 @@ class SupportSpec:
     """What the object rests on, and where."""
 
     # "auto" (by grasp: a table for the wrap, a post with a three-point
-    # cradle for the sphere, a narrow pedestal for the pinch), "table",
-    # "post" or "pedestal".
+    # cradle for the sphere, a narrow pedestal for the pinch; a lying
+    # cylinder, from primitive_pose, on end cradles), "table", "post",
+    # "pedestal" or "cradles" (the cylinder lying on a cradle under each
+    # end, along y, the wrap from the top: station.end_cradles).
     kind: str = "auto"
     # Height of the support surface (m); the UR10e base is at z = 0.
     height: float = 0.2

@@ -31,8 +31,10 @@ from pydrake.geometry import (
     AddRigidHydroelasticProperties,
     Box,
     CollisionFilterDeclaration,
+    Convex,
     GeometryId,
     GeometrySet,
+    Mesh,
     Meshcat,
     MeshcatVisualizer,
     MeshcatVisualizerParams,
@@ -66,6 +68,7 @@ from drake_vmc.object_contact import ObjectContactSensor, digit_of
 from drake_vmc.objects import (
     ObjectModel,
     half_extents_W,
+    hull_underside,
     lowest_point,
     make_object_model,
     primitive_shape,
@@ -122,27 +125,44 @@ def approach_direction_H(grasp_type: GraspType, config: ValidationConfig) -> np.
     return d / np.linalg.norm(d)
 
 
-def hand_orientation(grasp_type: GraspType) -> RotationMatrix:
+def hand_orientation(grasp_type: GraspType, lying: bool = False) -> RotationMatrix:
     """R_WH: the hand base's orientation in world for each grasp.
 
     Fingers (H's z) point away from the robot (+x); medium wrap: side grasp,
-    thumb up (H's x = +z), palm facing +y; power sphere and lateral pinch:
-    palm down (H's y = +z), thumb side +y.
+    thumb up (H's x = +z), palm facing +y; power sphere, lateral pinch and
+    the wrap of a ``lying`` cylinder (from the top, the cylinder's axis
+    along y): palm down (H's y = +z), thumb side +y.
     """
-    if grasp_type is GraspType.MEDIUM_WRAP:
+    if grasp_type is GraspType.MEDIUM_WRAP and not lying:
         x, y, z = [0, 0, 1], [0, -1, 0], [1, 0, 0]
     else:
         x, y, z = [0, 1, 0], [0, 0, 1], [1, 0, 0]
     return RotationMatrix(np.array([x, y, z], dtype=float).T)
 
 
-def support_pieces(half_extents_W: np.ndarray, p_WO: np.ndarray, top: float, kind: str):
+def is_lying(X_WP: RigidTransform) -> bool:
+    """Whether a cylinder at X_WP lies (its axis within 30 degrees of
+    horizontal): the wrap then comes from the top, and it rests on end
+    cradles."""
+    return abs(X_WP.rotation().matrix()[2, 2]) < np.sin(np.radians(30.0))
+
+
+def support_pieces(
+    half_extents_W: np.ndarray,
+    p_WO: np.ndarray,
+    top: float,
+    kind: str,
+    lower_surface=None,
+):
     """[(shape, X_WS)] of the support on which the object rests at ``top``.
 
     ``half_extents_W`` are the object's half extents along the world axes.
     Power sphere: a thin post, narrow enough for the fingers to wrap under
-    the object's equator. Lateral pinch: a pedestal narrower than the object,
-    so that index and thumb pass beside it. Otherwise a table.
+    the object's equator, ending in a three-point cradle; its balls meet a
+    ball's surface, or, given ``lower_surface(x, y)`` (the height of the
+    object's underside above a point, m), the object's underside. Lateral
+    pinch: a pedestal narrower than the object, so that index and thumb
+    pass beside it. Otherwise a table.
     """
     x, y = p_WO[0], p_WO[1]
     h = 0.15
@@ -154,17 +174,19 @@ def support_pieces(half_extents_W: np.ndarray, p_WO: np.ndarray, top: float, kin
         zc = top + float(half_extents_W[2])  # the object's centre height
         d = R + rc - 5e-4
         dz = np.sqrt(d * d - rho * rho)
-        pieces = [(CylinderShape(0.4 * R, h), RigidTransform([x, y, zc - dz - h / 2]))]
+        balls = []
         for k in range(3):
             ang = 2 * np.pi * k / 3
-            pieces.append(
-                (
-                    SphereShape(rc),
-                    RigidTransform(
-                        [x + rho * np.cos(ang), y + rho * np.sin(ang), zc - dz]
-                    ),
-                )
-            )
+            xy = np.array([x + rho * np.cos(ang), y + rho * np.sin(ang)])
+            z = zc - dz
+            if lower_surface is not None:
+                # Its top 0.5 mm into the underside (as into a ball).
+                z = lower_surface(xy) - rc + 5e-4
+            balls.append((xy, z))
+        z_post = min(z for _, z in balls)
+        pieces = [(CylinderShape(0.4 * R, h), RigidTransform([x, y, z_post - h / 2]))]
+        for xy, z in balls:
+            pieces.append((SphereShape(rc), RigidTransform([xy[0], xy[1], z])))
         return pieces
     if kind == "pedestal":
         # 60 % of the object along its thin horizontal side, 80 % along the
@@ -249,6 +271,41 @@ def _tilted(X_WO: RigidTransform) -> bool:
     return abs(X_WO.rotation().matrix()[2, 2]) < np.cos(TILT_FOR_POST)
 
 
+def end_cradles(
+    radius: float, length: float, X_WP: RigidTransform, lower_surface=None
+) -> list:
+    """[(shape, X_WS)]: a two-point cradle under each end of a lying
+    cylinder (radius, length, at X_WP; its axis made horizontal), each two
+    6 mm balls 0.6 radii either side of the axis on a thin post, 8 mm in
+    from the end, so that the wrap's fingers close around the middle from
+    the top. Balls, not a flat top: a cylinder on two narrow flat posts
+    rolls off them at the first disturbance (seen: with no contact at all).
+    Given ``lower_surface(x, y)`` (the height of the object's underside
+    above a point, m), each ball meets it (a bottle's neck is narrower than
+    its body)."""
+    a = X_WP.rotation().matrix()[:, 2].copy()
+    a[2] = 0.0
+    a /= np.linalg.norm(a)
+    n = np.cross([0.0, 0.0, 1.0], a)
+    rc, rho, h = 0.006, 0.6 * radius, 0.15
+    d = radius + rc - 5e-4
+    dz = np.sqrt(d * d - rho * rho)
+    c = X_WP.translation()
+    out = []
+    for sgn in (-1.0, 1.0):
+        p = c + sgn * (0.5 * length - 0.008) * a - [0.0, 0.0, dz]
+        zs = []
+        for side in (-1.0, 1.0):
+            q = p + side * rho * n
+            if lower_surface is not None:
+                q[2] = lower_surface(q[:2]) - rc + 5e-4
+            zs.append(q[2])
+            out.append((SphereShape(rc), RigidTransform(q)))
+        post = np.array([p[0], p[1], min(zs) - rc - 0.5 * h])
+        out.append((Box(0.01, 0.01, h), RigidTransform(post)))
+    return out
+
+
 def cylinder_post(shape: CylinderShape, X_WO: RigidTransform) -> list:
     """[(shape, X_WS)]: a post under a tilted cylinder's lower end, coaxial
     with it (as a test stand presents a turned object), 15 cm long and 1.8
@@ -330,8 +387,10 @@ def place_object(
     rests on the support at its planned position), the real object (Drake
     ``shape``) at X_WP · X_PO, and its support under it."""
     X_WP = scenario.get_primitive_pose()
+    kind = scenario.support.kind
     if X_WP is None:
-        R_WP = hand_orientation(grasp_type) @ X_PH.rotation().inverse()
+        lying = kind == "cradles" and isinstance(primitive, Cylinder)
+        R_WP = hand_orientation(grasp_type, lying) @ X_PH.rotation().inverse()
         xy = scenario.support.primitive_position
         z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
         X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
@@ -346,16 +405,40 @@ def place_object(
     X_rest = X_WO  # resting exactly on the support
     p[2] -= 2e-5
     X_WO = RigidTransform(X_WO.rotation(), p)
-    kind = scenario.support.kind
     if kind == "auto":
         kind = SUPPORT_FOR_GRASP[grasp_type]
-    if kind == "pedestal" and isinstance(shape, Box):
+        if isinstance(primitive, Cylinder) and is_lying(X_WP):
+            kind = "cradles"
+    if kind == "cradles":
+        if not isinstance(primitive, Cylinder):
+            raise ValueError(
+                "SupportSpec.kind 'cradles' holds a lying cylinder; the "
+                f"primitive is a {type(primitive).__name__}"
+            )
+        if isinstance(shape, CylinderShape):
+            pieces = end_cradles(shape.radius(), shape.length(), X_rest)
+        else:
+            pieces = end_cradles(
+                primitive.radius,
+                primitive.length,
+                X_WP,
+                hull_underside(shape, X_rest)
+                if isinstance(shape, (Mesh, Convex))
+                else None,
+            )
+    elif kind == "pedestal" and isinstance(shape, Box):
         pieces = box_pedestal(shape, X_rest)
     elif kind == "table" and isinstance(shape, CylinderShape) and _tilted(X_rest):
         pieces = cylinder_post(shape, X_rest)
     else:
         pieces = support_pieces(
-            half_extents_W(shape, X_WO.rotation()), p, support_top, kind
+            half_extents_W(shape, X_WO.rotation()),
+            p,
+            support_top,
+            kind,
+            hull_underside(shape, X_rest)
+            if isinstance(shape, (Mesh, Convex))
+            else None,
         )
     return ObjectPlacement(X_WP, X_WO, support_top, kind, pieces)
 

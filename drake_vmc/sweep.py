@@ -74,9 +74,15 @@ def run_one(trial: TrialSpec, plan) -> dict:
     rec["grasp_type"] = plan.grasp_type.value
     if trial.mesh:
         fit = trial.fit()
-        rec.update(fitted_kind=fit.kind, fitted_size_m=fit.chosen.size)
+        rec.update(
+            fitted_kind=fit.kind,
+            fitted_size_m=fit.chosen.size,
+            presented=trial.presentation(),
+        )
     try:
-        out = validate_grasp(plan, trial.object(), X_PO=trial.X_PO())
+        out = validate_grasp(
+            plan, trial.object(), X_PO=trial.X_PO(), support=trial.support()
+        )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)
         return rec
