@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.solvers import SolutionResult, Solve
 
 from drake_vmc.robots import UR10E_JOINT_NAMES, joint_position_indices
@@ -24,11 +24,6 @@ Q_ARM_NOMINAL = np.array([0.0, -1.9, 2.0, -1.7, -1.57, 0.0])
 # path: its waypoints are centimetres apart, a change this large is a jump
 # to another IK branch.
 MAX_JOINT_STEP = 0.8
-
-# Tolerances of the Newton steps between neighbouring waypoints (m, rad):
-# tighter than the full IK's, which stops on its bounds.
-NEWTON_POSITION_TOL = 1e-5
-NEWTON_ANGLE_TOL = 2e-5
 
 
 class UnreachableError(ValueError):
@@ -151,45 +146,6 @@ def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
     return Solve(prog), q
 
 
-def _newton_ik(
-    plant, idx, X_WH, seed, position_tolerance, angle_tolerance, iterations=6
-) -> np.ndarray | None:
-    """Damped Newton steps on the hand base's pose error from ``seed``
-    (a neighbouring waypoint's posture): the same local solution as
-    ``solve_arm_ik`` from that seed, in ~0.3 ms instead of ~5 ms. None when
-    it does not reach the tolerances within ``iterations`` steps or leaves
-    the joint or shoulder-lift bounds (the caller then runs the full IK)."""
-    ctx = plant.CreateDefaultContext()
-    frame_H = plant.GetFrameByName("rh_forearm")
-    q_all = plant.GetPositions(ctx)
-    lo = plant.GetPositionLowerLimits()[idx]
-    hi = plant.GetPositionUpperLimits()[idx]
-    k_lift = UR10E_JOINT_NAMES.index("shoulder_lift_joint")
-    q = np.array(seed, dtype=float)
-    for _ in range(iterations + 1):
-        q_all[idx] = q
-        plant.SetPositions(ctx, q_all)
-        X = frame_H.CalcPoseInWorld(ctx)
-        dp = X_WH.translation() - X.translation()
-        aa = (X_WH.rotation() @ X.rotation().inverse()).ToAngleAxis()
-        if np.abs(dp).max() <= position_tolerance and aa.angle() <= angle_tolerance:
-            ok = np.all(q >= lo) and np.all(q <= hi)
-            return q if ok and -np.pi <= q[k_lift] <= 0.0 else None
-        J = plant.CalcJacobianSpatialVelocity(
-            ctx,
-            JacobianWrtVariable.kQDot,
-            frame_H,
-            np.zeros(3),
-            plant.world_frame(),
-            plant.world_frame(),
-        )[:, idx]
-        e = np.concatenate([aa.axis() * aa.angle(), dp])
-        # Damped (Levenberg) so that the step stays bounded near the wrist
-        # singularity, where the wrap's side grasp puts wrist 2.
-        q = q + np.linalg.solve(J.T @ J + 1e-6 * np.eye(6), J.T @ e)
-    return None
-
-
 def _nearest_turn(plant, arm, q_new: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
     """q_new with each joint shifted by whole turns towards q_ref where the
     limits allow (the UR10e's joints turn ±2π: the same posture, and a
@@ -221,19 +177,10 @@ def solve_cartesian_path(
     p0, p1 = X_WH_start.translation(), X_WH_end.translation()
     R = X_WH_end.rotation()
     qs, q = [], q_seed
-    idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
     for s in fractions:
         X = RigidTransform(R, (1 - s) * p0 + s * p1)
-        # From the previous waypoint a few Newton steps suffice; the full IK
-        # (with its fallback seeds) otherwise.
-        q_next = (
-            None
-            if q is None
-            else _newton_ik(plant, idx, X, q, NEWTON_POSITION_TOL, NEWTON_ANGLE_TOL)
-        )
         try:
-            if q_next is None:
-                q_next = solve_arm_ik(plant, arm, X, q)
+            q_next = solve_arm_ik(plant, arm, X, q)
         except UnreachableError as e:
             raise UnreachableError(
                 f"{what} is unreachable {100 * s:.0f} % of the way: {e}"

@@ -204,6 +204,7 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
             args.object_mesh, mass=args.object_mass, config=config, meshcat=meshcat
         )
         args.fit = got.fit
+        args.presented = got.presentation.how
         return got.outcome, got.plan, got.plan.grasp_type.value, got.fit.kind
     if args.shape is None:
         raise ValueError(
@@ -244,6 +245,7 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     fit = getattr(args, "fit", None)
     if fit is not None:
         d["fitted_primitive"] = fit.to_dict()
+        d["presented"] = args.presented
     if args.json:
         print(json.dumps(d, indent=2))
     else:
@@ -260,7 +262,7 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
                 f"contacts {outcome.contacts}"
             )
         if fit is not None:
-            print(f"fitted primitive: {fit.reason}")
+            print(f"fitted primitive: {fit.reason}; presented {args.presented}")
         print(
             f"plan {outcome.plan_wall_time:.2f} s wall; validation "
             f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s wall"

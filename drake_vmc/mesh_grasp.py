@@ -119,7 +119,7 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
     theta = np.arctan2(up_P[1], up_P[0]) - np.arctan2(u[1], u[0])
     X_MP2 = X_MP @ _about_z(theta)
     return MeshPresentation(
-        primitive, X_MP2.inverse(), SupportSpec(kind="cradles"), "lying"
+        primitive, X_MP2.inverse(), SupportSpec(kind="lying"), "lying"
     )
 
 

@@ -6,7 +6,8 @@ writes what it finds: E1 (size) as the published Fig. 5, object size against
 the interval of success of each planning size; E2 (pose) as Fig. 6, success
 against the perturbation per axis and planning size, with the range all
 three sizes hold shaded; E3 (params) and E4 (VMC against the static-pose
-baseline, paired case by case) as tables. Also ``summary.md`` with every
+baseline, paired case by case) as tables; E5 (meshes) as a table and a
+picture grid of each mesh with its fitted primitive. Also ``summary.md`` with every
 number, and ``summary.json`` with the metrics.
 
 Intervals (our reading of the published figures): a plan's interval of
@@ -174,6 +175,7 @@ def meshes_table(records: list[dict]) -> dict:
                 grasp=r.get("grasp_type", ""),
                 held=_ok(r),
                 reason=r.get("reason") or "error",
+                presented=r.get("presented", ""),
                 slip_m=r.get("slip_m"),
                 detail=(r.get("detail") or r.get("error") or "")[:120],
             )
@@ -333,6 +335,108 @@ def _fig_pose(records: list[dict], metrics: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def _primitive_lines(prim) -> list[np.ndarray]:
+    """Wireframe polylines (each (n, 3), in the primitive's X_WP frame's
+    parent) of a fitted primitive."""
+    R = prim.X_WP.rotation().matrix()
+    c = prim.X_WP.translation()
+    t = np.linspace(0.0, 2 * np.pi, 40)
+    lines = []
+    if hasattr(prim, "length"):  # cylinder: two rims and four generators
+        r, h = prim.radius, 0.5 * prim.length
+        for z in (-h, h):
+            lines.append(
+                np.column_stack([r * np.cos(t), r * np.sin(t), np.full_like(t, z)])
+            )
+        for a in np.arange(4) * np.pi / 2:
+            lines.append(
+                np.array(
+                    [
+                        [r * np.cos(a), r * np.sin(a), -h],
+                        [r * np.cos(a), r * np.sin(a), h],
+                    ]
+                )
+            )
+    elif hasattr(prim, "size"):  # box: its twelve edges
+        hx, hy, hz = 0.5 * np.asarray(prim.size)
+        corners = np.array(
+            [
+                [sx * hx, sy * hy, sz * hz]
+                for sx in (-1, 1)
+                for sy in (-1, 1)
+                for sz in (-1, 1)
+            ]
+        )
+        for i in range(8):
+            for j in range(i + 1, 8):
+                if np.sum(corners[i] != corners[j]) == 1:
+                    lines.append(corners[[i, j]])
+    else:  # sphere: three great circles
+        r = prim.radius
+        z = np.zeros_like(t)
+        for a, b, cc in (
+            (np.cos(t), np.sin(t), z),
+            (np.cos(t), z, np.sin(t)),
+            (z, np.cos(t), np.sin(t)),
+        ):
+            lines.append(r * np.column_stack([a, b, cc]))
+    return [line @ R.T + c for line in lines]
+
+
+def fig_meshes(records: list[dict], path: Path) -> bool:
+    """E5's picture grid: each mesh (grey) with the primitive fitted to it
+    (red wireframe), titled with its outcome on the mesh itself. Skipped
+    (False) when a mesh file is missing."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import trimesh
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    from drake_vmc.mesh_grasp import fit_mesh
+
+    rows = sorted(
+        (r for r in records if r.get("mesh_collision", "mesh") == "mesh"),
+        key=lambda r: Path(r["mesh"]).stem,
+    )
+    if not rows or not all(Path(r["mesh"]).is_file() for r in rows):
+        return False
+    ncol = 7
+    nrow = int(np.ceil(len(rows) / ncol))
+    fig = plt.figure(figsize=(2.1 * ncol, 2.3 * nrow))
+    for k, r in enumerate(rows):
+        ax = fig.add_subplot(nrow, ncol, k + 1, projection="3d")
+        mesh = trimesh.load(r["mesh"], force="mesh")
+        faces = mesh.vertices[mesh.faces]
+        ax.add_collection3d(
+            Poly3DCollection(
+                faces, facecolor=(0.7, 0.7, 0.72), edgecolor="none", alpha=0.6
+            )
+        )
+        try:
+            for line in _primitive_lines(fit_mesh(r["mesh"]).primitive):
+                ax.plot(*line.T, color="tab:red", lw=0.8)
+        except ValueError:
+            pass  # no graspable primitive: the mesh alone
+        lo, hi = mesh.bounds
+        c, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))
+        for set_lim, i in ((ax.set_xlim, 0), (ax.set_ylim, 1), (ax.set_zlim, 2)):
+            set_lim(c[i] - half, c[i] + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_axis_off()
+        held = _ok(r)
+        ax.set_title(
+            f"{Path(r['mesh']).stem}\n{r.get('reason') or 'error'}",
+            fontsize=7,
+            color="tab:green" if held else "tab:red",
+        )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def _cm(v) -> str:
     return "-" if v is None else f"{v * 100:.2f}"
 
@@ -445,6 +549,8 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
         m = meshes_table(kinds["meshes"])
         metrics["e5"] = m
         md += ["", "## E5 everyday objects (primitive fitted by drake_vmc.fitting)", ""]
+        if fig_meshes(kinds["meshes"], out / "e5_everyday.png"):
+            md += ["![E5](e5_everyday.png)", ""]
         for group in [k for k in m if k != "objects"]:
             g = m[group]
             if not g["tried"]:
@@ -460,15 +566,17 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
             )
         md += [
             "",
-            "| object | collision | fitted | size (cm) | grasp | outcome | slip (mm) |",
-            "|---|---|---|---|---|---|---|",
+            "| object | collision | fitted | size (cm) | presented | grasp | outcome "
+            "| slip (mm) |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for x in m["objects"]:
             size = "-" if x["size_m"] is None else f"{x['size_m'] * 100:.2f}"
             slip = "-" if x["slip_m"] is None else f"{x['slip_m'] * 1e3:.1f}"
             md.append(
                 f"| {x['object']} | {x['collision']} | {x['fitted'] or '-'} | {size} | "
-                f"{x['grasp'] or '-'} | {x['reason']} | {slip} |"
+                f"{x['presented'] or '-'} | {x['grasp'] or '-'} | {x['reason']} "
+                f"| {slip} |"
             )
     if any(r.get("method") == "baseline" for r in records):
         m = baseline_table(records)

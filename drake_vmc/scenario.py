@@ -27,7 +27,7 @@ from drake_vmc.primitives import Primitive, make_primitive
 PRIMITIVE_KINDS = ("cylinder", "sphere", "box")
 HAND_REFERENCES = ("plan", "plan_file", "online", "input_port")
 ARM_REFERENCES = ("trajectory", "input_port")
-SUPPORT_KINDS = ("auto", "table", "post", "pedestal", "cradles")
+SUPPORT_KINDS = ("auto", "table", "post", "pedestal", "lying")
 
 
 def _sizes(owner: str, kind: str, radius, length, size) -> dict:
@@ -156,10 +156,11 @@ class SupportSpec:
     """What the object rests on, and where."""
 
     # "auto" (by grasp: a table for the wrap, a post with a three-point
-    # cradle for the sphere, a narrow pedestal for the pinch; a lying
-    # cylinder, from primitive_pose, on end cradles), "table", "post",
-    # "pedestal" or "cradles" (the cylinder lying on a cradle under each
-    # end, along y, the wrap from the top: station.end_cradles).
+    # cradle for the sphere, a narrow pedestal for the pinch; "lying" for a
+    # primitive_pose that lies, station.is_lying), "table", "post",
+    # "pedestal" or "lying": the cylinder lies along y on a cradle under
+    # each end (station.end_cradles) and is wrapped from the top
+    # (station.hand_orientation).
     kind: str = "auto"
     # Height of the support surface (m); the UR10e base is at z = 0.
     height: float = 0.2

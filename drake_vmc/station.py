@@ -140,10 +140,15 @@ def hand_orientation(grasp_type: GraspType, lying: bool = False) -> RotationMatr
     return RotationMatrix(np.array([x, y, z], dtype=float).T)
 
 
-def is_lying(X_WP: RigidTransform) -> bool:
-    """Whether a cylinder at X_WP lies (its axis within 30 degrees of
-    horizontal): the wrap then comes from the top, and it rests on end
-    cradles."""
+def is_lying(primitive: Primitive, X_WP: RigidTransform) -> bool:
+    """Whether ``primitive`` at X_WP is a cylinder that lies (its axis
+    within 30 degrees of horizontal): the wrap then comes from the top, and
+    it rests on end cradles. (A flat box lying flat is not taken: pinched
+    by its near edge, thumb under it, a 19 cm plate, 1.7 cm thick, turned
+    40 degrees in the pinch and fell, measured; the pinch takes boxes on
+    edge.)"""
+    if not isinstance(primitive, Cylinder):
+        return False
     return abs(X_WP.rotation().matrix()[2, 2]) < np.sin(np.radians(30.0))
 
 
@@ -389,8 +394,7 @@ def place_object(
     X_WP = scenario.get_primitive_pose()
     kind = scenario.support.kind
     if X_WP is None:
-        lying = kind == "cradles" and isinstance(primitive, Cylinder)
-        R_WP = hand_orientation(grasp_type, lying) @ X_PH.rotation().inverse()
+        R_WP = hand_orientation(grasp_type, kind == "lying") @ X_PH.rotation().inverse()
         xy = scenario.support.primitive_position
         z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
         X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
@@ -407,25 +411,21 @@ def place_object(
     X_WO = RigidTransform(X_WO.rotation(), p)
     if kind == "auto":
         kind = SUPPORT_FOR_GRASP[grasp_type]
-        if isinstance(primitive, Cylinder) and is_lying(X_WP):
-            kind = "cradles"
-    if kind == "cradles":
-        if not isinstance(primitive, Cylinder):
-            raise ValueError(
-                "SupportSpec.kind 'cradles' holds a lying cylinder; the "
-                f"primitive is a {type(primitive).__name__}"
-            )
+        if is_lying(primitive, X_WP):
+            kind = "lying"
+    underside = (
+        hull_underside(shape, X_rest) if isinstance(shape, (Mesh, Convex)) else None
+    )
+    if kind == "lying" and isinstance(primitive, Cylinder):
         if isinstance(shape, CylinderShape):
             pieces = end_cradles(shape.radius(), shape.length(), X_rest)
         else:
-            pieces = end_cradles(
-                primitive.radius,
-                primitive.length,
-                X_WP,
-                hull_underside(shape, X_rest)
-                if isinstance(shape, (Mesh, Convex))
-                else None,
-            )
+            pieces = end_cradles(primitive.radius, primitive.length, X_WP, underside)
+    elif kind == "lying":
+        raise ValueError(
+            "SupportSpec.kind 'lying' holds a lying cylinder; the primitive "
+            f"is a {type(primitive).__name__}"
+        )
     elif kind == "pedestal" and isinstance(shape, Box):
         pieces = box_pedestal(shape, X_rest)
     elif kind == "table" and isinstance(shape, CylinderShape) and _tilted(X_rest):
@@ -436,9 +436,7 @@ def place_object(
             p,
             support_top,
             kind,
-            hull_underside(shape, X_rest)
-            if isinstance(shape, (Mesh, Convex))
-            else None,
+            underside,
         )
     return ObjectPlacement(X_WP, X_WO, support_top, kind, pieces)
 

@@ -6,10 +6,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drake_vmc.arm_ik import UnreachableError, _newton_ik, solve_arm_ik
+from drake_vmc.arm_ik import UnreachableError
 from drake_vmc.arm_motion import GuardedArmTrajectory, TrialPhases, smooth_fraction
 from drake_vmc.primitives import Sphere, planning_primitives
-from drake_vmc.robots import UR10E_JOINT_NAMES, joint_position_indices
 from drake_vmc.scenario import (
     ObjectSpec,
     PrimitiveSpec,
@@ -208,26 +207,3 @@ def test_guard_ignores_a_one_step_spike():
 
     assert stop_after(0.0075) == 1.0
     assert stop_after(0.2) < 1.0
-
-
-@pytest.mark.parametrize("name", ["cylinder_2.5", "sphere_3.75"])
-def test_newton_waypoints_equal_the_full_ik(name):
-    """Between neighbouring waypoints a few Newton steps replace the full IK
-    (``solve_cartesian_path``): the postures are the full IK's from the same
-    seed, to its 0.1 mm tolerance, and put the hand on the path to 10 µm."""
-    station = build_station(_scenario(PLANNING[name]))
-    plant, arm = station.plant, station.arm
-    idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
-    ctx = plant.CreateDefaultContext()
-    frame_H = plant.GetFrameByName("rh_forearm")
-    q_path = station.q_arm_path
-    for q_prev, q_next in zip(q_path[:-1], q_path[1:], strict=True):
-        q_all = plant.GetPositions(ctx)
-        q_all[idx] = q_next
-        plant.SetPositions(ctx, q_all)
-        X = frame_H.CalcPoseInWorld(ctx)
-        q_newton = _newton_ik(plant, idx, X, q_prev, 1e-5, 2e-5)
-        q_full = solve_arm_ik(plant, arm, X, q_prev)
-        assert q_newton is not None
-        np.testing.assert_allclose(q_newton, q_next, atol=1e-4)
-        assert np.abs(q_newton - q_full).max() < 2e-3

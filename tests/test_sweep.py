@@ -259,3 +259,27 @@ def test_meshes_experiment_fits_plans_and_grasps_each_mesh(tmp_path):
     assert metrics["e5"]["everyday"]["tried"] == 2
     assert metrics["e5"]["everyday (hull)"]["tried"] == 2
     assert "## E5" in (tmp_path / "rep" / "summary.md").read_text()
+
+
+def test_e5_picture_grid_draws_each_mesh_with_its_fit(tmp_path):
+    """The E5 grid: one panel per mesh, its fitted primitive over it; no
+    figure (False) when a mesh file is gone."""
+    import trimesh
+
+    from drake_vmc.report import fig_meshes
+
+    records = []
+    for name, mesh in (
+        ("can", trimesh.creation.cylinder(radius=0.03, height=0.12)),
+        ("ball", trimesh.creation.icosphere(3, radius=0.035)),
+    ):
+        path = tmp_path / f"{name}.obj"
+        mesh.export(path)
+        records.append(
+            dict(mesh=str(path), mesh_collision="mesh", success=True, reason="held")
+        )
+    out = tmp_path / "grid.png"
+    assert fig_meshes(records, out)
+    assert out.stat().st_size > 10_000
+    records.append(dict(records[0], mesh=str(tmp_path / "gone.obj")))
+    assert not fig_meshes(records, tmp_path / "none.png")

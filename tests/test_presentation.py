@@ -1,0 +1,163 @@
+"""How objects are put before the hand: a cylinder lying on end cradles and
+wrapped from the top, cradles that meet the object's underside, and a mesh
+presented the right way up (its resting pose's up direction)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from pydrake.geometry import Convex
+from pydrake.geometry import Sphere as SphereShape
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from drake_vmc.grasps import GraspType
+from drake_vmc.mesh_grasp import fit_mesh, present_mesh, resting_up
+from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
+from drake_vmc.planner import plan_grasp
+from drake_vmc.primitives import Cylinder, Sphere
+from drake_vmc.scenario import (
+    PrimitiveSpec,
+    SupportSpec,
+    ValidationConfig,
+    ValidationScenario,
+)
+from drake_vmc.station import (
+    end_cradles,
+    hand_orientation,
+    is_lying,
+    place_object,
+    support_pieces,
+)
+from drake_vmc.trial import validate_grasp
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
+
+
+def test_lying_means_a_cylinder_within_30_degrees_of_horizontal():
+    cyl = Cylinder(radius=0.02, length=0.1)
+
+    def tilt(deg):
+        return RigidTransform(RollPitchYaw(np.radians([deg, 0, 0])), np.zeros(3))
+
+    assert not is_lying(cyl, tilt(0.0)) and not is_lying(cyl, tilt(55.0))
+    assert is_lying(cyl, tilt(65.0)) and is_lying(cyl, tilt(90.0))
+    assert not is_lying(Sphere(radius=0.03), tilt(90.0))
+
+
+def test_lying_wrap_comes_from_the_top_with_the_axis_along_y():
+    R = hand_orientation(GraspType.MEDIUM_WRAP, lying=True).matrix()
+    np.testing.assert_allclose(R[:, 1], [0, 0, 1])  # palm down
+    np.testing.assert_allclose(R[:, 2], [1, 0, 0])  # fingers away from the robot
+    plan = plan_grasp(Cylinder(radius=0.025, length=0.12))
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(plan.primitive),
+        support=SupportSpec(kind="lying"),
+        hand_reference="input_port",
+        validation=ValidationConfig(),
+    )
+    placed = place_object(
+        scenario,
+        plan.primitive,
+        plan.grasp_type,
+        plan.X_PH,
+        primitive_shape(plan.primitive),
+    )
+    axis = placed.X_WP.rotation().matrix()[:, 2]
+    assert abs(axis[1]) == pytest.approx(1.0, abs=1e-9)
+    # The cradles hold the cylinder at its ends, the middle free for the
+    # hand: every ball is within 1 cm of an end and meets the surface.
+    balls = [(s, X) for s, X in placed.support_pieces if isinstance(s, SphereShape)]
+    assert len(balls) == 4
+    c = placed.X_WP.translation()
+    for s, X in balls:
+        q = X.translation() - c
+        along = abs(q @ axis)
+        assert 0.06 - 0.012 < along < 0.06
+        radial = np.linalg.norm(q - (q @ axis) * axis)
+        assert radial == pytest.approx(0.025 + s.radius(), abs=1e-3)
+        assert q[2] < 0
+
+
+@pytest.mark.parametrize("radius", [0.015, 0.025])
+def test_a_lying_cylinder_is_held_from_the_top(radius):
+    """Measured: r 1.5-2.5 cm held (slip 0.7-8.8 mm), r 3.0 and 3.5 cm
+    slip 12-14 mm (the fingers close less than half around them from the
+    top, and they turn out on lift)."""
+    plan = plan_grasp(Cylinder(radius=radius, length=0.12))
+    out = validate_grasp(plan, support=SupportSpec(kind="lying"))
+    print(f"\nlying r {radius}: {out.to_dict()}")
+    assert out.success, out.reason
+    assert out.approach_displacement < 0.005
+
+
+def test_end_cradles_meet_a_given_underside():
+    """With the object's underside given, each ball's top is 0.5 mm into it
+    (a bottle's narrow neck is not left hanging above its cradle)."""
+    X = RigidTransform(RollPitchYaw(np.pi / 2, 0, 0), [0.7, 0.0, 0.3])
+
+    def underside(xy):
+        return 0.27 + 0.01 * (xy[1] > 0)
+
+    pieces = end_cradles(0.02, 0.12, X, underside)
+    for s, X_WS in pieces:
+        if isinstance(s, SphereShape):
+            top = X_WS.translation()[2] + s.radius()
+            want = underside(X_WS.translation()[:2]) + 5e-4
+            assert top == pytest.approx(want, abs=1e-9)
+
+
+def test_hull_underside_of_a_turned_box():
+    box = trimesh.creation.box([0.04, 0.06, 0.02])
+    path = Path(__file__).parent / "_box_for_underside.obj"
+    try:
+        box.export(path)
+        X = RigidTransform(RollPitchYaw(0.0, 0.0, 0.7), [0.1, -0.2, 0.5])
+        z_at = hull_underside(Convex(str(path)), X)
+        assert z_at([0.1, -0.2]) == pytest.approx(0.49, abs=1e-9)
+        assert z_at([0.105, -0.195]) == pytest.approx(0.49, abs=1e-9)
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def test_post_cradle_meets_a_flat_underside(tmp_path):
+    """The sphere grasp's three-point cradle under a flat-bottomed object
+    (a cup fitted as a ball): the balls' tops at its bottom, not sunk into
+    it by the ball formula (1 cm into a 6.5 cm cup, which then jumped off)."""
+    cup = trimesh.creation.cylinder(radius=0.027, height=0.065, sections=48)
+    path = tmp_path / "cup.obj"
+    cup.export(path)
+    shape = Convex(str(path))
+    X_WO = RigidTransform([0.75, 0.0, 0.2325])
+    p = X_WO.translation()
+    half = half_extents_W(shape, X_WO.rotation())
+    under = hull_underside(shape, X_WO)
+    pieces = support_pieces(half, p, 0.2, "post", under)
+    tops = [X.translation()[2] + s.radius() for s, X in pieces[1:]]
+    assert len(tops) == 3
+    np.testing.assert_allclose(tops, 0.2 + 5e-4, atol=1e-9)
+    # Without it, the ball formula: the tops 1 cm above the bottom.
+    plain = support_pieces(half, p, 0.2, "post")
+    assert min(X.translation()[2] + s.radius() for s, X in plain[1:]) > 0.205
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
+@pytest.mark.parametrize(
+    "name, how", [("rs_can", "standing"), ("gr_pen", "lying"), ("mw_soccer", "upright")]
+)
+def test_meshes_are_presented_the_right_way_up(name, how):
+    path = str(SHARED / f"{name}.obj")
+    fit = fit_mesh(path)
+    shown = present_mesh(path, fit)
+    assert shown.how == how
+    # The mesh's rest up direction, carried to W by the presentation, is
+    # the presented primitive's up (within the fit's tilt).
+    g = {"standing": GraspType.MEDIUM_WRAP, "lying": GraspType.MEDIUM_WRAP}.get(
+        how, GraspType.POWER_SPHERE
+    )
+    plan = plan_grasp(shown.primitive, g)
+    R_WP = hand_orientation(g, lying=how == "lying") @ plan.X_PH.rotation().inverse()
+    up_W = (R_WP @ shown.X_PO.rotation()).matrix() @ resting_up(path)
+    angle = np.degrees(np.arccos(np.clip(up_W[2], -1, 1)))
+    print(f"\n{name}: {how}, rest up {angle:.1f} deg from vertical")
+    assert angle < 5.0
