@@ -183,7 +183,8 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
     the --scenario file describe."""
 
     from drake_vmc.planner import plan_grasp
-    from drake_vmc.scenario import ValidationConfig, load_scenario
+    from drake_vmc.primitives import Cylinder
+    from drake_vmc.scenario import SupportSpec, ValidationConfig, load_scenario
     from drake_vmc.trial import run_trial, validate_grasp
 
     if args.scenario:
@@ -218,12 +219,18 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
         if args.validation_config
         else None
     )
+    support = SupportSpec(kind=args.support)
+    if args.support == "lying" and not isinstance(primitive, Cylinder):
+        raise ValueError(
+            f"--support lying holds a lying cylinder; the primitive is a {args.shape}"
+        )
     plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args, primitive))
     outcome = validate_grasp(
         plan,
         obj,
         X_PO=X_PO,
         config=config,
+        support=support,
         object_mass=None if args.object_mesh else args.object_mass,
         meshcat=meshcat,
         online=args.online,
@@ -353,6 +360,13 @@ def add_subcommands(sub) -> None:
         "--online",
         action="store_true",
         help="stream references from the planner while the hand moves",
+    )
+    p.add_argument(
+        "--support",
+        default="auto",
+        help="what the object rests on: auto (the grasp's), table, post, "
+        "pedestal or lying (a cylinder lying on end cradles, wrapped from the "
+        "top)",
     )
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
     vis = p.add_mutually_exclusive_group()

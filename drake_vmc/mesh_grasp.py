@@ -139,16 +139,18 @@ def grasp_mesh(
     config: ValidationConfig | None = None,
     meshcat=None,
     seed: int = 0,
+    collision: str = "mesh",
 ) -> MeshGrasp:
     """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
     None: the validation's density x its volume; ``kind`` forces the
-    primitive). Raises FitError when no graspable primitive fits it."""
+    primitive; ``collision`` "hull" validates on its convex hull instead of
+    the mesh itself). Raises FitError when no graspable primitive fits it."""
     fit = fit_mesh(path, kind=kind, seed=seed)
     shown = present_mesh(str(path), fit)
     plan = plan_grasp(shown.primitive)
     outcome = validate_grasp(
         plan,
-        MeshObject(path=str(path), mass=mass),
+        MeshObject(path=str(path), mass=mass, collision=collision),
         X_PO=shown.X_PO,
         config=config,
         support=shown.support,

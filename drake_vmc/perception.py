@@ -594,11 +594,12 @@ def present_for_grasp(prim: Primitive, grasp_type: GraspType, params: GraspParam
     frame of its symmetries (a cylinder turned about or flipped along its
     axis, a box's axes permuted and signed, any frame for a sphere) in which
     the hand's grasp orientation, ``X_WP · X_PH``, is nearest to the grasp's
-    canonical one (``station.hand_orientation``: the one the arm is known to
-    reach): a fit's frame is arbitrary up to those symmetries."""
-    from drake_vmc.station import hand_orientation
+    canonical one (``station.hand_orientation``, of a lying cylinder for a
+    cylinder that lies: the one the arm is known to reach): a fit's frame is
+    arbitrary up to those symmetries."""
+    from drake_vmc.station import hand_orientation, is_lying
 
-    R_WH0 = hand_orientation(grasp_type).matrix()
+    R_WH0 = hand_orientation(grasp_type, is_lying(prim, prim.X_WP)).matrix()
     R_fit = prim.X_WP.rotation().matrix()
     c = prim.X_WP.translation()
     at_origin = dataclasses.replace(prim, X_WP=RigidTransform())

@@ -109,3 +109,23 @@ def test_camera_config_loads_from_yaml(tmp_path):
     path.write_text("lens: wide\n")
     with pytest.raises(ValueError, match="lens"):
         CameraConfig.load(path)
+
+
+def test_a_lying_fit_is_presented_for_the_wrap_from_the_top():
+    """A cylinder fitted lying (its axis 5 degrees off horizontal, in any
+    turn about it) is re-expressed for the lying wrap's hand orientation
+    (palm down), as the station takes a lying cylinder."""
+    g = GraspType.MEDIUM_WRAP
+    params = GraspParams.default(g)
+    R = RotationMatrix(RollPitchYaw(np.radians([85.0, 0.0, 30.0]))) @ RotationMatrix(
+        RollPitchYaw(0.0, 0.0, 1.1)
+    )
+    cyl = Cylinder(radius=0.02, length=0.15, X_WP=RigidTransform(R, [0.7, 0, 0.3]))
+    out = present_for_grasp(cyl, g, params)
+    at = dataclasses.replace(out, X_WP=RigidTransform())
+    R_WH = (out.X_WP @ default_X_PH(at, g, params)).rotation()
+    lying = hand_orientation(g, lying=True)
+    angle = np.degrees(R_WH.inverse().multiply(lying).ToAngleAxis().angle())
+    # Only the axis's 5 degree tilt and 30 degree turn remain.
+    assert angle < 32.0
+    assert R_WH.matrix()[2, 1] > 0.99  # palm down: H's y up

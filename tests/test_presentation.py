@@ -2,17 +2,19 @@
 wrapped from the top, cradles that meet the object's underside, and a mesh
 presented the right way up (its resting pose's up direction)."""
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
+from conftest import run_cli
 from pydrake.geometry import Convex
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_vmc.grasps import GraspType
-from drake_vmc.mesh_grasp import fit_mesh, present_mesh, resting_up
+from drake_vmc.mesh_grasp import fit_mesh, grasp_mesh, present_mesh, resting_up
 from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, Sphere
@@ -30,6 +32,7 @@ from drake_vmc.station import (
     support_pieces,
 )
 from drake_vmc.trial import validate_grasp
+from drake_vmc.verdict import Reason
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 
@@ -89,6 +92,16 @@ def test_a_lying_cylinder_is_held_from_the_top(radius):
     print(f"\nlying r {radius}: {out.to_dict()}")
     assert out.success, out.reason
     assert out.approach_displacement < 0.005
+
+
+def test_cli_grasps_a_lying_cylinder():
+    r = run_cli(
+        "grasp", "cylinder", "--radius", "0.02", "--length", "0.15",
+        "--support", "lying", "--json",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["success"] and d["reason"] == "held", d["reason"]
 
 
 def test_end_cradles_meet_a_given_underside():
@@ -161,3 +174,18 @@ def test_meshes_are_presented_the_right_way_up(name, how):
     angle = np.degrees(np.arccos(np.clip(up_W[2], -1, 1)))
     print(f"\n{name}: {how}, rest up {angle:.1f} deg from vertical")
     assert angle < 5.0
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
+def test_a_mug_is_held_by_its_real_geometry_and_compared_with_its_hull():
+    """The mug (a ball grasp from the top) is held by its own non-convex
+    surface (slip 9.8 mm in E5: at the edge of the 10 mm bound); on its
+    convex hull (its hollow filled, 2.8 times as heavy, rim and handle one
+    smooth shell) it slipped 11.6 mm."""
+    path = str(SHARED / "pb_mug.obj")
+    mesh = grasp_mesh(path)
+    hull = grasp_mesh(path, collision="hull")
+    print(f"\nmug: mesh {mesh.outcome.reason}, hull {hull.outcome.reason}")
+    assert mesh.outcome.success, mesh.outcome.reason
+    assert hull.outcome.object_mass > 1.5 * mesh.outcome.object_mass
+    assert hull.outcome.reason in {r.value for r in Reason}

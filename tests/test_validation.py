@@ -288,6 +288,14 @@ def test_cli_grasp_json():
             ("grasp", "sphere", "--radius", "0.03", "--object-mass", "-2"),
             "--object-mass must be > 0",
         ),
+        (
+            ("grasp", "sphere", "--radius", "0.03", "--support", "lying"),
+            "--support lying holds a lying cylinder",
+        ),
+        (
+            ("grasp", "sphere", "--radius", "0.03", "--support", "shelf"),
+            "SupportSpec.kind must be one of",
+        ),
     ],
 )
 def test_cli_grasp_bad_input_exits_2(args, message):

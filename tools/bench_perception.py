@@ -20,7 +20,6 @@ points), the fit errors, and the render + fit wall time per object
 """
 
 import argparse
-import dataclasses
 import json
 import multiprocessing as mp
 import statistics
@@ -46,11 +45,10 @@ def _cases(mesh_dir: Path | None) -> list[tuple]:
 
 def _run(case) -> dict:
     from pydrake.common.schema import Transform
-    from pydrake.math import RigidTransform
 
     from drake_vmc.experiments import make_object
     from drake_vmc.fitting import FitError
-    from drake_vmc.mesh_grasp import fit_mesh
+    from drake_vmc.mesh_grasp import fit_mesh, present_mesh
     from drake_vmc.objects import ObjectError
     from drake_vmc.perception import PerceptionError, grasp_unknown_object
     from drake_vmc.planner import PlanningError, plan_grasp
@@ -65,17 +63,13 @@ def _run(case) -> dict:
             scenario = ValidationScenario(primitive=PrimitiveSpec.of(obj))
             mesh_as_planned = False
         else:
-            full = fit_mesh(kind)
-            # As E5 presents a mesh: its whole-surface fit where the
-            # grasp places a primitive (mesh_grasp.grasp_mesh).
-            fitted = full.primitive
+            # As E5 presents a mesh: the right way up, with its whole-surface
+            # fit where the grasp places a primitive (mesh_grasp.present_mesh).
+            shown = present_mesh(kind, fit_mesh(kind))
             scenario = ValidationScenario(
-                primitive=PrimitiveSpec.of(
-                    dataclasses.replace(fitted, X_WP=RigidTransform())
-                ),
-                object=ObjectSpec(
-                    kind="mesh", mesh=kind, X_PO=Transform(fitted.X_WP.inverse())
-                ),
+                primitive=PrimitiveSpec.of(shown.primitive),
+                object=ObjectSpec(kind="mesh", mesh=kind, X_PO=Transform(shown.X_PO)),
+                support=shown.support,
             )
             mesh_as_planned = True
     except (FitError, ObjectError, ValueError) as e:
