@@ -149,8 +149,9 @@ class TrialSpec:
         return key + (f"/{self.param}x{self.factor:g}" if self.param else "")
 
     def fit(self):
-        """The primitive fitted to ``mesh`` (a ``fitting.PrimitiveFit``)."""
-        return _fitted(self.mesh)
+        """The primitive fitted to ``mesh`` that its presentation plans on
+        (a ``fitting.PrimitiveFit``; ``mesh_grasp.present_mesh``)."""
+        return _presented(self.mesh).fit
 
     def primitive(self):
         if self.mesh:

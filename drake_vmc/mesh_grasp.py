@@ -35,6 +35,15 @@ from drake_vmc.station import hand_orientation
 from drake_vmc.trial import validate_grasp
 from drake_vmc.verdict import GraspOutcome
 
+# The wrap from the top takes a lying cylinder of at most this radius (m)
+# and at least this length (m): measured, r 1-2.5 cm held and r 3-3.5 cm
+# slipped 12-14 mm (the fingers close less than half around them); a 10 cm
+# cylinder held, and under an 8.9 cm bunny and a 9.2 cm piece the end
+# cradles were in the hand's way. Out of that range a lying object goes to
+# its sphere fit when that is graspable.
+LYING_MAX_RADIUS = 0.0275
+LYING_MIN_LENGTH = 0.10
+
 # Surface samples for the fit (uniform by area, seeded).
 FIT_SAMPLES = 3000
 
@@ -74,8 +83,12 @@ class MeshPresentation:
     primitive: Primitive
     X_PO: RigidTransform
     support: SupportSpec
-    # "lying", "standing" or "as planned" (see present_mesh).
+    # "lying", "standing", "upright" (a ball) or "as planned" (see
+    # present_mesh).
     how: str
+    # The fit it presents: the given one, or its sphere when a cylinder
+    # would lie out of the top wrap's range.
+    fit: PrimitiveFit | None = None
 
 
 def _about_z(angle: float) -> RigidTransform:
@@ -88,10 +101,35 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
     its symmetries (a cylinder's turn about its axis and its flip, a
     sphere's any turn); they are chosen so that the mesh comes out with
     its resting pose's up direction up: for a lying cylinder about its
-    axis, for a standing one along it, for a ball exactly."""
+    axis, for a standing one along it, for a ball exactly. A cylinder that
+    would lie outside the top wrap's range (``LYING_MAX_RADIUS``,
+    ``LYING_MIN_LENGTH``) is presented as its sphere fit when that is
+    graspable."""
+    shown = _present(path, fit)
+    prim = fit.primitive
+    if shown.how == "lying" and (
+        prim.radius > LYING_MAX_RADIUS or prim.length < LYING_MIN_LENGTH
+    ):
+        ball = fit.fits.get("sphere")
+        if ball is not None and ball.graspable:
+            alt = dataclasses.replace(
+                fit,
+                kind="sphere",
+                primitive=ball.primitive,
+                runner_up="cylinder",
+                reason=f"{fit.reason}; presented as its sphere fit (lying out "
+                "of the top wrap's range)",
+            )
+            return _present(path, alt)
+    return shown
+
+
+def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     X_MP = fit.primitive.X_WP
     primitive = dataclasses.replace(fit.primitive, X_WP=RigidTransform())
-    plain = MeshPresentation(primitive, X_MP.inverse(), SupportSpec(), "as planned")
+    plain = MeshPresentation(
+        primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
+    )
     if not isinstance(fit.primitive, (Cylinder, Sphere)):
         return plain
     up_P = X_MP.rotation().inverse() @ resting_up(path)  # the rest's up, in P
@@ -102,13 +140,17 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
         R = RotationMatrix.MakeFromOneVector(up_P, 2)
         R_want = RotationMatrix.MakeFromOneVector(want, 2)
         X_MP2 = X_MP @ RigidTransform(R @ R_want.inverse(), np.zeros(3))
-        return MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "upright")
+        return MeshPresentation(
+            primitive, X_MP2.inverse(), SupportSpec(), "upright", fit
+        )
     along = float(up_P[2])
     if abs(along) > np.cos(np.radians(30.0)):
         # Standing: the primitive's axis up is the rest's up (flipped).
         flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
         X_MP2 = X_MP if along > 0 else X_MP @ flip
-        return MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "standing")
+        return MeshPresentation(
+            primitive, X_MP2.inverse(), SupportSpec(), "standing", fit
+        )
     if abs(along) > np.sin(np.radians(30.0)):
         return plain
     # Lying: turn the primitive's frame about its axis so that the up of
@@ -119,7 +161,7 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
     theta = np.arctan2(up_P[1], up_P[0]) - np.arctan2(u[1], u[0])
     X_MP2 = X_MP @ _about_z(theta)
     return MeshPresentation(
-        primitive, X_MP2.inverse(), SupportSpec(kind="lying"), "lying"
+        primitive, X_MP2.inverse(), SupportSpec(kind="lying"), "lying", fit
     )
 
 
@@ -156,4 +198,4 @@ def grasp_mesh(
         support=shown.support,
         meshcat=meshcat,
     )
-    return MeshGrasp(fit=fit, plan=plan, outcome=outcome, presentation=shown)
+    return MeshGrasp(fit=shown.fit, plan=plan, outcome=outcome, presentation=shown)

@@ -156,13 +156,22 @@ def test_post_cradle_meets_a_flat_underside(tmp_path):
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
 @pytest.mark.parametrize(
-    "name, how", [("rs_can", "standing"), ("gr_pen", "lying"), ("mw_soccer", "upright")]
+    "name, how",
+    [
+        ("rs_can", "standing"),
+        ("gr_pen", "lying"),
+        ("mw_soccer", "upright"),
+        # Fitted a lying cylinder 8.9 cm long, too short for the end
+        # cradles: presented as its sphere fit.
+        ("pb_bunny", "upright"),
+    ],
 )
 def test_meshes_are_presented_the_right_way_up(name, how):
     path = str(SHARED / f"{name}.obj")
     fit = fit_mesh(path)
     shown = present_mesh(path, fit)
     assert shown.how == how
+    assert shown.fit.kind == ("cylinder" if how in ("standing", "lying") else "sphere")
     # The mesh's rest up direction, carried to W by the presentation, is
     # the presented primitive's up (within the fit's tilt).
     g = {"standing": GraspType.MEDIUM_WRAP, "lying": GraspType.MEDIUM_WRAP}.get(
