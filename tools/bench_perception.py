@@ -6,8 +6,8 @@
 On the 27-object set of the published experiments (9 sizes per kind, each
 where its grasp places it) and, when ``--mesh-dir`` holds meshes (default:
 ../shared/objects/meshes beside the repository, skipped when absent), on
-E5's everyday objects presented as E5 presents them (with the primitive
-fitted to the whole mesh, on that grasp's support):
+E5's everyday objects presented as E5 presents them (``mesh_grasp.present_mesh``:
+the right way up, with the primitive fitted to the whole mesh, on its support):
 
 - ground truth: the grasp planned on the true primitive (for a mesh: the
   primitive fitted to its whole surface) and validated;
