@@ -62,6 +62,13 @@ FLAT = 1.5
 # grasp, from the top, as the published mapping sends near-isotropic
 # objects (4 of the 7 such E5 objects then held, against none).
 WRAP_MIN_LENGTH = 0.07
+# A ball fitted smaller than this (m) is planned on a sphere of this radius,
+# the smallest planning sphere of the published experiments: the power
+# sphere planned on its own 2 cm ball drops it (the virtual fingers close
+# past it), while the 3 cm plan holds balls of R = 2.0-4.5 cm (E1); on E5's
+# small balls (R 1.9-2.3 cm) planned at 3 cm, two of three are held, none
+# planned at their own size.
+SPHERE_PLAN_MIN_RADIUS = 0.03
 SIMPLER_FIRST = ("sphere", "cylinder", "box")
 TIE = 1.25
 MIN_POINTS = 30
@@ -492,6 +499,15 @@ def fit_primitive(
     return PrimitiveFit(
         chosen.kind, chosen.primitive, fits, rest[0].kind if rest else "", reason
     )
+
+
+def planning_primitive(primitive):
+    """The primitive a fitted ``primitive`` is planned on: itself, or a
+    ball smaller than ``SPHERE_PLAN_MIN_RADIUS`` at that radius about the
+    same centre."""
+    if isinstance(primitive, Sphere) and primitive.radius < SPHERE_PLAN_MIN_RADIUS:
+        return dataclasses.replace(primitive, radius=SPHERE_PLAN_MIN_RADIUS)
+    return primitive
 
 
 def _describe(f: ShapeFit) -> str:

@@ -23,7 +23,12 @@ import functools
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_vmc.fitting import PrimitiveFit, fit_primitive, sample_surface
+from drake_vmc.fitting import (
+    PrimitiveFit,
+    fit_primitive,
+    planning_primitive,
+    sample_surface,
+)
 from drake_vmc.grasps import GraspParams, GraspType
 from drake_vmc.objects import MeshObject, ObjectError
 from drake_vmc.placement import default_X_PH
@@ -126,7 +131,9 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
 
 def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     X_MP = fit.primitive.X_WP
-    primitive = dataclasses.replace(fit.primitive, X_WP=RigidTransform())
+    primitive = planning_primitive(
+        dataclasses.replace(fit.primitive, X_WP=RigidTransform())
+    )
     plain = MeshPresentation(
         primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
     )

@@ -63,7 +63,13 @@ from pydrake.systems.sensors import (
 )
 
 from drake_vmc.checks import YamlLoadable, check_numeric_fields
-from drake_vmc.fitting import FitError, PrimitiveFit, estimate_normals, fit_primitive
+from drake_vmc.fitting import (
+    FitError,
+    PrimitiveFit,
+    estimate_normals,
+    fit_primitive,
+    planning_primitive,
+)
 from drake_vmc.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.objects import MeshObject, lowest_point, make_object_model
 from drake_vmc.placement import default_X_PH
@@ -877,7 +883,7 @@ def grasp_unknown_object(
         rest_on_support(fit.primitive, cloud.support_plane_z), g, params
     )
     X_WP = prim.X_WP
-    planned = dataclasses.replace(prim, X_WP=RigidTransform())
+    planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
     plan = plan_grasp(planned, g, params, config=scenario.planner)
     X_PO = X_WP.inverse() @ truth.X_WO
     trial = dataclasses.replace(

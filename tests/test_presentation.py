@@ -13,6 +13,7 @@ from pydrake.geometry import Convex
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from drake_vmc.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
 from drake_vmc.grasps import GraspType
 from drake_vmc.mesh_grasp import fit_mesh, grasp_mesh, present_mesh, resting_up
 from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
@@ -198,3 +199,21 @@ def test_a_mug_is_held_by_its_real_geometry_and_compared_with_its_hull():
     assert mesh.outcome.success, mesh.outcome.reason
     assert hull.outcome.object_mass > 1.5 * mesh.outcome.object_mass
     assert hull.outcome.reason in {r.value for r in Reason}
+
+
+def test_a_small_ball_is_planned_on_the_smallest_planning_sphere():
+    """A 2 cm ball: the power sphere planned on it drops it (the virtual
+    fingers close past it); planned on the 3 cm sphere about the same
+    centre (``fitting.planning_primitive``) it holds it."""
+    ball = Sphere(radius=0.02, X_WP=RigidTransform([0.1, 0.2, 0.3]))
+    planned = planning_primitive(ball)
+    assert planned.radius == SPHERE_PLAN_MIN_RADIUS == 0.03
+    assert planned.X_WP.IsExactlyEqualTo(ball.X_WP)
+    assert planning_primitive(Sphere(radius=0.035)).radius == 0.035
+    cyl = Cylinder(radius=0.01, length=0.1)
+    assert planning_primitive(cyl) is cyl
+    at = Sphere(radius=0.02)
+    own = validate_grasp(plan_grasp(at))
+    big = validate_grasp(plan_grasp(planning_primitive(at)), at)
+    print(f"\n2 cm ball: own plan {own.reason}, 3 cm plan {big.reason}")
+    assert not own.success and big.success, (own.reason, big.reason)
