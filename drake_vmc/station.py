@@ -311,6 +311,21 @@ def end_cradles(
     return out
 
 
+def _lying_extent(shape, X_WO: RigidTransform):
+    """(half width, length, X_WA) of a mesh lying at X_WO: its world-aligned
+    hull box, the frame A at the box's centre with z along its longer
+    horizontal side (as ``end_cradles`` takes a lying cylinder)."""
+    V = shape.GetConvexHull()
+    V = np.array([V.vertex(i) for i in range(V.num_vertices())])
+    V = V @ X_WO.rotation().matrix().T + X_WO.translation()
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    k = 0 if hi[0] - lo[0] >= hi[1] - lo[1] else 1
+    a = np.zeros(3)
+    a[k] = 1.0
+    X_WA = RigidTransform(RotationMatrix.MakeFromOneVector(a, 2), 0.5 * (lo + hi))
+    return 0.5 * (hi[1 - k] - lo[1 - k]), hi[k] - lo[k], X_WA
+
+
 def cylinder_post(shape: CylinderShape, X_WO: RigidTransform) -> list:
     """[(shape, X_WS)]: a post under a tilted cylinder's lower end, coaxial
     with it (as a test stand presents a turned object), 15 cm long and 1.8
@@ -421,10 +436,14 @@ def place_object(
             pieces = end_cradles(shape.radius(), shape.length(), X_rest)
         else:
             pieces = end_cradles(primitive.radius, primitive.length, X_WP, underside)
+    elif kind == "lying" and underside is not None:
+        # A lying mesh planned as another shape (a camera's fit of it, say):
+        # the cradles of its own extent, along its longer horizontal side.
+        pieces = end_cradles(*_lying_extent(shape, X_rest), underside)
     elif kind == "lying":
         raise ValueError(
-            "SupportSpec.kind 'lying' holds a lying cylinder; the primitive "
-            f"is a {type(primitive).__name__}"
+            "SupportSpec.kind 'lying' holds a lying cylinder or mesh; the "
+            f"primitive is a {type(primitive).__name__}"
         )
     elif kind == "pedestal" and isinstance(shape, Box):
         pieces = box_pedestal(shape, X_rest)

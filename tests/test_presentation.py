@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import trimesh
 from conftest import run_cli
+from pydrake.common.schema import Transform
 from pydrake.geometry import Convex
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RollPitchYaw
@@ -20,6 +21,7 @@ from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, Sphere
 from drake_vmc.scenario import (
+    ObjectSpec,
     PrimitiveSpec,
     SupportSpec,
     ValidationConfig,
@@ -217,3 +219,37 @@ def test_a_small_ball_is_planned_on_the_smallest_planning_sphere():
     big = validate_grasp(plan_grasp(planning_primitive(at)), at)
     print(f"\n2 cm ball: own plan {own.reason}, 3 cm plan {big.reason}")
     assert not own.success and big.success, (own.reason, big.reason)
+
+
+def test_a_lying_mesh_planned_as_another_shape_gets_cradles_of_its_own_extent(
+    tmp_path,
+):
+    """The camera may fit a lying piece as a box or a ball: its cradles then
+    come from the mesh's own extent (along its longer horizontal side),
+    their balls on its underside."""
+    bar = trimesh.creation.box([0.03, 0.14, 0.03])
+    path = tmp_path / "bar.obj"
+    bar.export(path)
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(Sphere(radius=0.03)),
+        object=ObjectSpec(kind="mesh", mesh=str(path)),
+        primitive_pose=Transform(RigidTransform([0.75, 0.0, 0.23])),
+        support=SupportSpec(kind="lying"),
+        hand_reference="input_port",
+    )
+    shape = Convex(str(path))
+    placed = place_object(
+        scenario,
+        Sphere(radius=0.03),
+        GraspType.POWER_SPHERE,
+        RigidTransform(),
+        shape,
+    )
+    balls = [
+        X.translation() for s, X in placed.support_pieces if isinstance(s, SphereShape)
+    ]
+    assert len(balls) == 4
+    bottom = 0.23 - 0.015
+    for p in balls:
+        assert abs(p[1]) == pytest.approx(0.07 - 0.008, abs=1e-9)  # along y
+        assert p[2] + 0.006 == pytest.approx(bottom + 5e-4, abs=1e-6)
