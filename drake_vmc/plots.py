@@ -114,7 +114,7 @@ def plot_grip(outcome: GraspOutcome, ax=None):
     return fig
 
 
-def _primitive_edges(prim) -> list[np.ndarray]:
+def primitive_edges(prim) -> list[np.ndarray]:
     """Polylines (k, 3) in W outlining a primitive: a cylinder's end circles
     and four sides, a sphere's three great circles, a box's twelve edges."""
     from drake_vmc.primitives import Cylinder, Sphere
@@ -163,7 +163,7 @@ def plot_sensed(
     fig = ax.figure
     ax.scatter(*np.asarray(points).T, s=1, c="#1f77b4", alpha=0.6)
     if primitive is not None:
-        for line in _primitive_edges(primitive):
+        for line in primitive_edges(primitive):
             ax.plot(*line.T, color="#d62728", lw=1)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_vmc.experiments import OBJECT_SET
+from drake_vmc.plots import primitive_edges
 from drake_vmc.primitives import planning_primitives
 
 GRASP_ORDER = ("medium_wrap", "power_sphere", "lateral_pinch")
@@ -335,54 +336,6 @@ def _fig_pose(records: list[dict], metrics: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _primitive_lines(prim) -> list[np.ndarray]:
-    """Wireframe polylines (each (n, 3), in the primitive's X_WP frame's
-    parent) of a fitted primitive."""
-    R = prim.X_WP.rotation().matrix()
-    c = prim.X_WP.translation()
-    t = np.linspace(0.0, 2 * np.pi, 40)
-    lines = []
-    if hasattr(prim, "length"):  # cylinder: two rims and four generators
-        r, h = prim.radius, 0.5 * prim.length
-        for z in (-h, h):
-            lines.append(
-                np.column_stack([r * np.cos(t), r * np.sin(t), np.full_like(t, z)])
-            )
-        for a in np.arange(4) * np.pi / 2:
-            lines.append(
-                np.array(
-                    [
-                        [r * np.cos(a), r * np.sin(a), -h],
-                        [r * np.cos(a), r * np.sin(a), h],
-                    ]
-                )
-            )
-    elif hasattr(prim, "size"):  # box: its twelve edges
-        hx, hy, hz = 0.5 * np.asarray(prim.size)
-        corners = np.array(
-            [
-                [sx * hx, sy * hy, sz * hz]
-                for sx in (-1, 1)
-                for sy in (-1, 1)
-                for sz in (-1, 1)
-            ]
-        )
-        for i in range(8):
-            for j in range(i + 1, 8):
-                if np.sum(corners[i] != corners[j]) == 1:
-                    lines.append(corners[[i, j]])
-    else:  # sphere: three great circles
-        r = prim.radius
-        z = np.zeros_like(t)
-        for a, b, cc in (
-            (np.cos(t), np.sin(t), z),
-            (np.cos(t), z, np.sin(t)),
-            (z, np.cos(t), np.sin(t)),
-        ):
-            lines.append(r * np.column_stack([a, b, cc]))
-    return [line @ R.T + c for line in lines]
-
-
 def fig_meshes(records: list[dict], path: Path) -> bool:
     """E5's picture grid: each mesh (grey) with the primitive fitted to it
     (red wireframe), titled with its outcome on the mesh itself. Skipped
@@ -415,7 +368,7 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
             )
         )
         try:
-            for line in _primitive_lines(fit_mesh(r["mesh"]).primitive):
+            for line in primitive_edges(fit_mesh(r["mesh"]).primitive):
                 ax.plot(*line.T, color="tab:red", lw=0.8)
         except ValueError:
             pass  # no graspable primitive: the mesh alone
