@@ -186,13 +186,19 @@ def half_extents_W(shape, R_WO: RotationMatrix) -> np.ndarray:
     return np.abs(R) @ (0.5 * np.array([shape.width(), shape.depth(), shape.height()]))
 
 
+def hull_vertices_W(shape: Convex | Mesh, X_WO: RigidTransform) -> np.ndarray:
+    """The vertices (n, 3) of the shape's convex hull at X_WO, in W."""
+    return _hull_vertices(shape) @ X_WO.rotation().matrix().T + X_WO.translation()
+
+
 def hull_underside(shape: Convex | Mesh, X_WO: RigidTransform):
     """The height (m) at which a vertical line at (x, y) enters the shape's
     convex hull from below, as a function of the point (x, y) in W."""
     from scipy.spatial import ConvexHull
 
-    V = _hull_vertices(shape) @ X_WO.rotation().matrix().T + X_WO.translation()
-    eq = ConvexHull(V).equations  # n·p + offset <= 0 inside, n outward
+    eq = ConvexHull(
+        hull_vertices_W(shape, X_WO)
+    ).equations  # n·p + offset <= 0 inside, n outward
     down = eq[eq[:, 2] < -1e-9]
 
     def z_at(xy) -> float:

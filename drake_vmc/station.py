@@ -69,6 +69,7 @@ from drake_vmc.objects import (
     ObjectModel,
     half_extents_W,
     hull_underside,
+    hull_vertices_W,
     lowest_point,
     make_object_model,
     primitive_shape,
@@ -152,6 +153,29 @@ def is_lying(primitive: Primitive, X_WP: RigidTransform) -> bool:
     return abs(X_WP.rotation().matrix()[2, 2]) < np.sin(np.radians(30.0))
 
 
+# Cradle balls (m) and how far from the object's axis they stand (in radii).
+CRADLE_BALL = 0.006
+CRADLE_OFFSET = 0.6
+
+
+def _cradle_balls(xys, radius: float, z_axis: float, lower_surface=None) -> list:
+    """[(ball, X_WS)]: cradle balls at the points ``xys`` (x, y in W),
+    CRADLE_OFFSET radii from the axis of a round object of ``radius`` whose
+    axis (or centre) is at height ``z_axis``, each 0.5 mm into its surface;
+    or, given ``lower_surface(x, y)`` (the height of the object's underside
+    above a point, m), 0.5 mm into that."""
+    d = radius + CRADLE_BALL - 5e-4
+    rho = CRADLE_OFFSET * radius
+    z_round = z_axis - np.sqrt(d * d - rho * rho)
+    out = []
+    for xy in xys:
+        z = z_round
+        if lower_surface is not None:
+            z = lower_surface(xy) - CRADLE_BALL + 5e-4
+        out.append((SphereShape(CRADLE_BALL), RigidTransform([xy[0], xy[1], z])))
+    return out
+
+
 def support_pieces(
     half_extents_W: np.ndarray,
     p_WO: np.ndarray,
@@ -175,24 +199,16 @@ def support_pieces(
         # A post ending in a three-point cradle that centres the object (a
         # ball on a flat post top rolls off at the first sideways touch).
         R = float(min(half_extents_W[:2]))
-        rc, rho = 0.006, 0.6 * R
-        zc = top + float(half_extents_W[2])  # the object's centre height
-        d = R + rc - 5e-4
-        dz = np.sqrt(d * d - rho * rho)
-        balls = []
-        for k in range(3):
-            ang = 2 * np.pi * k / 3
-            xy = np.array([x + rho * np.cos(ang), y + rho * np.sin(ang)])
-            z = zc - dz
-            if lower_surface is not None:
-                # Its top 0.5 mm into the underside (as into a ball).
-                z = lower_surface(xy) - rc + 5e-4
-            balls.append((xy, z))
-        z_post = min(z for _, z in balls)
-        pieces = [(CylinderShape(0.4 * R, h), RigidTransform([x, y, z_post - h / 2]))]
-        for xy, z in balls:
-            pieces.append((SphereShape(rc), RigidTransform([xy[0], xy[1], z])))
-        return pieces
+        rho = CRADLE_OFFSET * R
+        angles = 2 * np.pi * np.arange(3) / 3
+        xys = np.column_stack([x + rho * np.cos(angles), y + rho * np.sin(angles)])
+        # The object's centre height.
+        zc = top + float(half_extents_W[2])
+        balls = _cradle_balls(xys, R, zc, lower_surface)
+        z_post = min(X.translation()[2] for _, X in balls)
+        return [
+            (CylinderShape(0.4 * R, h), RigidTransform([x, y, z_post - h / 2]))
+        ] + balls
     if kind == "pedestal":
         # 60 % of the object along its thin horizontal side, 80 % along the
         # other.
@@ -292,22 +308,16 @@ def end_cradles(
     a[2] = 0.0
     a /= np.linalg.norm(a)
     n = np.cross([0.0, 0.0, 1.0], a)
-    rc, rho, h = 0.006, 0.6 * radius, 0.15
-    d = radius + rc - 5e-4
-    dz = np.sqrt(d * d - rho * rho)
+    rho, h = CRADLE_OFFSET * radius, 0.15
     c = X_WP.translation()
     out = []
     for sgn in (-1.0, 1.0):
-        p = c + sgn * (0.5 * length - 0.008) * a - [0.0, 0.0, dz]
-        zs = []
-        for side in (-1.0, 1.0):
-            q = p + side * rho * n
-            if lower_surface is not None:
-                q[2] = lower_surface(q[:2]) - rc + 5e-4
-            zs.append(q[2])
-            out.append((SphereShape(rc), RigidTransform(q)))
-        post = np.array([p[0], p[1], min(zs) - rc - 0.5 * h])
-        out.append((Box(0.01, 0.01, h), RigidTransform(post)))
+        p = c + sgn * (0.5 * length - 0.008) * a
+        xys = [(p + side * rho * n)[:2] for side in (-1.0, 1.0)]
+        balls = _cradle_balls(xys, radius, c[2], lower_surface)
+        z = min(X.translation()[2] for _, X in balls)
+        post = [p[0], p[1], z - CRADLE_BALL - 0.5 * h]
+        out += balls + [(Box(0.01, 0.01, h), RigidTransform(post))]
     return out
 
 
@@ -315,9 +325,7 @@ def _lying_extent(shape, X_WO: RigidTransform):
     """(half width, length, X_WA) of a mesh lying at X_WO: its world-aligned
     hull box, the frame A at the box's centre with z along its longer
     horizontal side (as ``end_cradles`` takes a lying cylinder)."""
-    V = shape.GetConvexHull()
-    V = np.array([V.vertex(i) for i in range(V.num_vertices())])
-    V = V @ X_WO.rotation().matrix().T + X_WO.translation()
+    V = hull_vertices_W(shape, X_WO)
     lo, hi = V.min(axis=0), V.max(axis=0)
     k = 0 if hi[0] - lo[0] >= hi[1] - lo[1] else 1
     a = np.zeros(3)
@@ -428,18 +436,24 @@ def place_object(
         kind = SUPPORT_FOR_GRASP[grasp_type]
         if is_lying(primitive, X_WP):
             kind = "lying"
-    underside = (
-        hull_underside(shape, X_rest) if isinstance(shape, (Mesh, Convex)) else None
-    )
+    # A mesh's cradles meet its hull's underside (objects.hull_underside).
+    is_mesh = isinstance(shape, (Mesh, Convex))
     if kind == "lying" and isinstance(primitive, Cylinder):
         if isinstance(shape, CylinderShape):
             pieces = end_cradles(shape.radius(), shape.length(), X_rest)
         else:
-            pieces = end_cradles(primitive.radius, primitive.length, X_WP, underside)
-    elif kind == "lying" and underside is not None:
+            pieces = end_cradles(
+                primitive.radius,
+                primitive.length,
+                X_WP,
+                hull_underside(shape, X_rest) if is_mesh else None,
+            )
+    elif kind == "lying" and is_mesh:
         # A lying mesh planned as another shape (a camera's fit of it, say):
         # the cradles of its own extent, along its longer horizontal side.
-        pieces = end_cradles(*_lying_extent(shape, X_rest), underside)
+        pieces = end_cradles(
+            *_lying_extent(shape, X_rest), hull_underside(shape, X_rest)
+        )
     elif kind == "lying":
         raise ValueError(
             "SupportSpec.kind 'lying' holds a lying cylinder or mesh; the "
@@ -455,7 +469,7 @@ def place_object(
             p,
             support_top,
             kind,
-            underside,
+            hull_underside(shape, X_rest) if is_mesh and kind == "post" else None,
         )
     return ObjectPlacement(X_WP, X_WO, support_top, kind, pieces)
 
