@@ -36,7 +36,7 @@ from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, Primitive, Sphere
 from drake_vmc.scenario import SupportSpec, ValidationConfig
-from drake_vmc.station import hand_orientation
+from drake_vmc.station import LYING_WITHIN_DEG, primitive_orientation
 from drake_vmc.trial import validate_grasp
 from drake_vmc.verdict import GraspOutcome
 
@@ -96,6 +96,13 @@ class MeshPresentation:
     fit: PrimitiveFit | None = None
 
 
+def _up_in_P(primitive: Primitive, g: GraspType, lying: bool = False) -> np.ndarray:
+    """The world's up direction in the frame of ``primitive`` as grasp ``g``
+    puts it (``station.primitive_orientation``)."""
+    X_PH = default_X_PH(primitive, g, GraspParams.default(g))
+    return primitive_orientation(g, X_PH, lying).inverse() @ [0.0, 0.0, 1.0]
+
+
 def _about_z(angle: float) -> RigidTransform:
     return RigidTransform(RotationMatrix.MakeZRotation(angle), np.zeros(3))
 
@@ -141,9 +148,7 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
         return plain
     up_P = X_MP.rotation().inverse() @ resting_up(path)  # the rest's up, in P
     if isinstance(fit.primitive, Sphere):
-        g = GraspType.POWER_SPHERE
-        R_PH = default_X_PH(primitive, g, GraspParams.default(g)).rotation()
-        want = (hand_orientation(g) @ R_PH.inverse()).inverse() @ [0.0, 0.0, 1.0]
+        want = _up_in_P(primitive, GraspType.POWER_SPHERE)
         R = RotationMatrix.MakeFromOneVector(up_P, 2)
         R_want = RotationMatrix.MakeFromOneVector(want, 2)
         X_MP2 = X_MP @ RigidTransform(R @ R_want.inverse(), np.zeros(3))
@@ -151,20 +156,18 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
             primitive, X_MP2.inverse(), SupportSpec(), "upright", fit
         )
     along = float(up_P[2])
-    if abs(along) > np.cos(np.radians(30.0)):
+    if abs(along) > np.cos(np.radians(LYING_WITHIN_DEG)):
         # Standing: the primitive's axis up is the rest's up (flipped).
         flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
         X_MP2 = X_MP if along > 0 else X_MP @ flip
         return MeshPresentation(
             primitive, X_MP2.inverse(), SupportSpec(), "standing", fit
         )
-    if abs(along) > np.sin(np.radians(30.0)):
+    if abs(along) > np.sin(np.radians(LYING_WITHIN_DEG)):
         return plain
     # Lying: turn the primitive's frame about its axis so that the up of
     # the lying presentation (station: the wrap from the top) is the rest's.
-    g = GraspType.MEDIUM_WRAP
-    R_PH = default_X_PH(primitive, g, GraspParams.default(g)).rotation()
-    u = (hand_orientation(g, lying=True) @ R_PH.inverse()).inverse() @ [0, 0, 1.0]
+    u = _up_in_P(primitive, GraspType.MEDIUM_WRAP, lying=True)
     theta = np.arctan2(up_P[1], up_P[0]) - np.arctan2(u[1], u[0])
     X_MP2 = X_MP @ _about_z(theta)
     return MeshPresentation(

@@ -141,6 +141,18 @@ def hand_orientation(grasp_type: GraspType, lying: bool = False) -> RotationMatr
     return RotationMatrix(np.array([x, y, z], dtype=float).T)
 
 
+def primitive_orientation(
+    grasp_type: GraspType, X_PH: RigidTransform, lying: bool = False
+) -> RotationMatrix:
+    """R_WP: the orientation in which a grasp puts its primitive, so that
+    the hand at X_PH has ``hand_orientation``."""
+    return hand_orientation(grasp_type, lying) @ X_PH.rotation().inverse()
+
+
+# A cylinder whose axis is within this many degrees of horizontal lies.
+LYING_WITHIN_DEG = 30.0
+
+
 def is_lying(primitive: Primitive, X_WP: RigidTransform) -> bool:
     """Whether ``primitive`` at X_WP is a cylinder that lies (its axis
     within 30 degrees of horizontal): the wrap then comes from the top, and
@@ -150,7 +162,7 @@ def is_lying(primitive: Primitive, X_WP: RigidTransform) -> bool:
     edge.)"""
     if not isinstance(primitive, Cylinder):
         return False
-    return abs(X_WP.rotation().matrix()[2, 2]) < np.sin(np.radians(30.0))
+    return abs(X_WP.rotation().matrix()[2, 2]) < np.sin(np.radians(LYING_WITHIN_DEG))
 
 
 # Cradle balls (m) and how far from the object's axis they stand (in radii).
@@ -417,7 +429,7 @@ def place_object(
     X_WP = scenario.get_primitive_pose()
     kind = scenario.support.kind
     if X_WP is None:
-        R_WP = hand_orientation(grasp_type, kind == "lying") @ X_PH.rotation().inverse()
+        R_WP = primitive_orientation(grasp_type, X_PH, kind == "lying")
         xy = scenario.support.primitive_position
         z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
         X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
