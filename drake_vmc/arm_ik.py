@@ -1,19 +1,37 @@
 """Arm inverse kinematics: UR10e joint positions that put the hand base at a
 pose (Drake ``InverseKinematics``).
 
-Frames (the package key): W world, H the hand base.
+The IK runs on a kinematic twin of the arm alone (the UR10e, base at its
+origin; built once per process), not on the station's plant: its program
+has the arm's six joints as its only variables, where the station's has all
+37 of arm, hand and object with 31 of them bound to their defaults. The
+constraints and the cost are the same; a solve costs ~1.5 ms against ~5 ms
+(measured on the approach paths of the nine planning sizes, whose postures
+agree to 1e-6 rad).
+
+Frames (the package key): W world, B the arm base, F the flange, H the hand
+base.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.solvers import SolutionResult, Solve
 
-from drake_vmc.robots import UR10E_JOINT_NAMES, joint_position_indices
+from drake_vmc.robots import (
+    UR10E_JOINT_NAMES,
+    UR10E_URL,
+    ConfigureParser,
+    joint_position_indices,
+)
 
 # A nominal UR10e posture (elbow up, wrist down) that seeds and regularises
 # IK so that neighbouring poses get neighbouring solutions.
@@ -48,6 +66,48 @@ _NUDGES = [
 ]
 
 
+@dataclasses.dataclass(frozen=True)
+class _ArmTwin:
+    """The arm alone, for IK: its plant (world = the arm base B), its
+    flange and its joints' indices in q."""
+
+    plant: MultibodyPlant
+    flange: object
+    idx: np.ndarray
+
+
+@functools.cache
+def _arm_twin() -> _ArmTwin:
+    plant = MultibodyPlant(0.0)
+    (arm,) = ConfigureParser(Parser(plant)).AddModels(url=UR10E_URL)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", arm))
+    plant.Finalize()
+    return _ArmTwin(
+        plant,
+        plant.GetFrameByName("flange", arm),
+        joint_position_indices(plant, arm, UR10E_JOINT_NAMES),
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class _ArmMount:
+    """Where the station's arm stands and carries the hand: the arm base in
+    world X_WB and the hand base on the flange X_FH, read from its plant."""
+
+    X_WB: RigidTransform
+    X_FH: RigidTransform
+
+
+def _mount(plant: MultibodyPlant, arm: ModelInstanceIndex) -> _ArmMount:
+    ctx = plant.CreateDefaultContext()
+    base = plant.GetFrameByName("base_link", arm)
+    flange = plant.GetFrameByName("flange", arm)
+    return _ArmMount(
+        plant.CalcRelativeTransform(ctx, plant.world_frame(), base),
+        plant.CalcRelativeTransform(ctx, flange, plant.GetFrameByName("rh_forearm")),
+    )
+
+
 def solve_arm_ik(
     plant: MultibodyPlant,
     arm: ModelInstanceIndex,
@@ -56,6 +116,7 @@ def solve_arm_ik(
     *,
     position_tolerance: float = 1e-4,
     angle_tolerance: float = 2e-4,
+    mount: _ArmMount | None = None,
 ) -> np.ndarray:
     """UR10e joint positions that put the hand base at X_WH, with the upper
     arm above the base plane and close to the seed (the previous posture
@@ -65,8 +126,11 @@ def solve_arm_ik(
     target; raises UnreachableError (with the solver's result) when none
     converges within tolerance. Tolerances 0.1 mm / 2e-4 rad: the solver
     stops on the bounds, and looser ones left the hand up to 1.6 mm off.
+    ``plant`` holds the arm ``arm`` carrying the hand (``rh_forearm``);
+    only where they stand is read from it (``mount``: that, read once).
     """
-    idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
+    mount = mount or _mount(plant, arm)
+    X_BH = mount.X_WB.inverse() @ X_WH
     # The seed, then the seed nudged (near the wrist singularity, wrist_2
     # at 0 or π, the solver can stall on the seed itself), then postures
     # turned towards the target.
@@ -74,26 +138,26 @@ def solve_arm_ik(
     if q_seed is not None:
         q_seed = np.asarray(q_seed, dtype=float)
         near = [q_seed] + [q_seed + d for d in _NUDGES]
-    seeds = near + arm_seeds(X_WH.translation())
+    seeds = near + arm_seeds(X_WH.translation() - mount.X_WB.translation())
     last = None
     for seed in seeds:
         result, q = _solve_ik_once(
-            plant, idx, X_WH, seed, position_tolerance, angle_tolerance
+            X_BH, mount.X_FH, seed, position_tolerance, angle_tolerance
         )
         if result.is_success():
-            return result.GetSolution(q)[idx]
+            return result.GetSolution(q)
         # Near the wrist singularity (wrist_2 at 0 or π, where the wrap's
         # side grasp puts it) the solver can run out of iterations a hair
         # from a solution (0.1 mm, 1e-3 rad off, measured): accept it when
         # the hand is within 2x the position and 10x the angle tolerance
         # (0.1 degrees) and every bound holds.
         if result.get_solution_result() == SolutionResult.kIterationLimit:
-            q_all = result.GetSolution(q)
-            lift = q_all[idx][UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
+            q_arm = result.GetSolution(q)
+            lift = q_arm[UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
             if -np.pi <= lift <= 0.0 and _pose_error_ok(
-                plant, q_all, X_WH, 2 * position_tolerance, 10 * angle_tolerance
+                q_arm, X_BH, mount.X_FH, 2 * position_tolerance, 10 * angle_tolerance
             ):
-                return q_all[idx]
+                return q_arm
         last = result
     p = X_WH.translation()
     raise UnreachableError(
@@ -104,46 +168,51 @@ def solve_arm_ik(
     )
 
 
-def _pose_error_ok(plant, q_all, X_WH, position_tolerance, angle_tolerance) -> bool:
+def _pose_error_ok(
+    q_arm, X_BH, X_FH, position_tolerance: float, angle_tolerance: float
+) -> bool:
+    twin = _arm_twin()
+    plant = twin.plant
     lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
-    if np.any(q_all < lo - 1e-9) or np.any(q_all > hi + 1e-9):
+    if np.any(q_arm < lo - 1e-9) or np.any(q_arm > hi + 1e-9):
         return False
     ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q_all)
-    X = plant.CalcRelativeTransform(
-        ctx, plant.world_frame(), plant.GetFrameByName("rh_forearm")
-    )
-    dp = np.abs(X.translation() - X_WH.translation()).max()
-    dR = X.rotation().inverse().multiply(X_WH.rotation()).ToAngleAxis().angle()
+    plant.SetPositions(ctx, q_arm)
+    X = plant.CalcRelativeTransform(ctx, plant.world_frame(), twin.flange) @ X_FH
+    dp = np.abs(X.translation() - X_BH.translation()).max()
+    dR = X.rotation().inverse().multiply(X_BH.rotation()).ToAngleAxis().angle()
     return dp <= position_tolerance and dR <= angle_tolerance
 
 
-def _solve_ik_once(plant, idx, X_WH, seed, position_tolerance, angle_tolerance):
+def _solve_ik_once(X_BH, X_FH, seed, position_tolerance, angle_tolerance):
+    twin = _arm_twin()
+    plant = twin.plant
     ik = InverseKinematics(plant, with_joint_limits=True)
-    frame_H = plant.GetFrameByName("rh_forearm")
-    p = X_WH.translation()
+    p = X_BH.translation()
     tol = np.full(3, position_tolerance)
     ik.AddPositionConstraint(
-        frame_H, np.zeros(3), plant.world_frame(), p - tol, p + tol
+        twin.flange, X_FH.translation(), plant.world_frame(), p - tol, p + tol
     )
     ik.AddOrientationConstraint(
-        frame_H, RotationMatrix(), plant.world_frame(), X_WH.rotation(), angle_tolerance
+        twin.flange,
+        X_FH.rotation(),
+        plant.world_frame(),
+        X_BH.rotation(),
+        angle_tolerance,
     )
     q = ik.q()
-    q0 = plant.GetPositions(plant.CreateDefaultContext())
-    q0[idx] = seed
     prog = ik.get_mutable_prog()
-    # Only the arm moves: hold every other joint at its default.
-    for k in np.setdiff1d(np.arange(plant.num_positions()), idx):
-        prog.AddBoundingBoxConstraint(q0[k], q0[k], q[k])
     # The arm stands on the floor: its upper arm must stay above the base
     # plane (shoulder lift in [-pi, 0]); otherwise IK may return a posture
     # that passes through the floor.
-    k_lift = idx[UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
+    k_lift = twin.idx[UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
     prog.AddBoundingBoxConstraint(-np.pi, 0.0, q[k_lift])
-    prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q[idx])
+    prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q[twin.idx])
+    q0 = np.zeros(plant.num_positions())
+    q0[twin.idx] = seed
     prog.SetInitialGuess(q, q0)
-    return Solve(prog), q
+    result = Solve(prog)
+    return result, q[twin.idx]
 
 
 def _nearest_turn(plant, arm, q_new: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
@@ -176,11 +245,12 @@ def solve_cartesian_path(
     was found."""
     p0, p1 = X_WH_start.translation(), X_WH_end.translation()
     R = X_WH_end.rotation()
+    mount = _mount(plant, arm)
     qs, q = [], q_seed
     for s in fractions:
         X = RigidTransform(R, (1 - s) * p0 + s * p1)
         try:
-            q_next = solve_arm_ik(plant, arm, X, q)
+            q_next = solve_arm_ik(plant, arm, X, q, mount=mount)
         except UnreachableError as e:
             raise UnreachableError(
                 f"{what} is unreachable {100 * s:.0f} % of the way: {e}"

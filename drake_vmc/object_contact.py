@@ -3,11 +3,13 @@ which digit, and whether it rests on its support, as vector signals to log."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import GeometryId
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import BasicVector, Context, LeafSystem
+from pydrake.systems.framework import BasicVector, Context, LeafSystem, ValueProducer
 
 # The hand's digits, in the order of ``digit_forces``.
 from drake_vmc.verdict import DIGITS
@@ -32,17 +34,16 @@ def contacts_with(results: ContactResults, ids: set[GeometryId]):
         s = info.contact_surface()
         a, b = s.id_M(), s.id_N()
         if (a in ids) != (b in ids):
-            f = float(np.linalg.norm(info.F_Ac_W().translational()))
-            yield (b if a in ids else a), f, True
+            yield (
+                (b if a in ids else a),
+                math.hypot(*info.F_Ac_W().translational()),
+                True,
+            )
     for i in range(results.num_point_pair_contacts()):
         info = results.point_pair_contact_info(i)
         a, b = info.point_pair().id_A, info.point_pair().id_B
         if (a in ids) != (b in ids):
-            yield (
-                (b if a in ids else a),
-                float(np.linalg.norm(info.contact_force())),
-                False,
-            )
+            yield (b if a in ids else a), math.hypot(*info.contact_force()), False
 
 
 class ObjectContactSensor(LeafSystem):
@@ -82,8 +83,25 @@ class ObjectContactSensor(LeafSystem):
         self._results = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults())
         )
-        self.DeclareVectorOutputPort("object_contact", 3, self._calc)
-        self.DeclareVectorOutputPort("digit_forces", len(DIGITS), self._calc_digits)
+        # Both outputs read one pass over the contacts (they are logged at
+        # the same times).
+        self._summary = self.DeclareCacheEntry(
+            description="object contact summary",
+            value_producer=ValueProducer(
+                allocate=AbstractValue.Make(np.zeros(3 + len(DIGITS))).Clone,
+                calc=self._calc_summary,
+            ),
+            prerequisites_of_calc={self.input_port_ticket(self._results.get_index())},
+        )
+        self.DeclareVectorOutputPort(
+            "object_contact", 3, self._calc, {self._summary.ticket()}
+        )
+        self.DeclareVectorOutputPort(
+            "digit_forces",
+            len(DIGITS),
+            self._calc_digits,
+            {self._summary.ticket()},
+        )
 
     def get_contact_results_input_port(self):
         return self._results
@@ -94,22 +112,21 @@ class ObjectContactSensor(LeafSystem):
     def get_digit_forces_output_port(self):
         return self.get_output_port(1)
 
-    def _calc(self, context: Context, output: BasicVector) -> None:
-        force = 0.0
-        n_hand = 0
-        on_support = False
+    def _calc_summary(self, context: Context, value: AbstractValue) -> None:
+        out = np.zeros(3 + len(DIGITS))
         for other, f, _ in contacts_with(self._results.Eval(context), self._object):
             if other in self._support:
-                on_support = True
+                out[2] = 1.0
             else:
-                n_hand += 1
-                force += f
-        output.SetFromVector([force, n_hand, float(on_support)])
+                out[0] += f
+                out[1] += 1
+                k = self._digit.get(other)
+                if k is not None:
+                    out[3 + k] += f
+        value.set_value(out)
+
+    def _calc(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(self._summary.Eval(context)[:3])
 
     def _calc_digits(self, context: Context, output: BasicVector) -> None:
-        f = np.zeros(len(DIGITS))
-        for other, force, _ in contacts_with(self._results.Eval(context), self._object):
-            k = self._digit.get(other)
-            if k is not None:
-                f[k] += force
-        output.SetFromVector(f)
+        output.SetFromVector(self._summary.Eval(context)[3:])

@@ -109,7 +109,7 @@ SUPPORT_FOR_GRASP = {
 # fingers: the ball clears the hand by 1.5 mm at the grasp, by 11 mm 1 cm
 # above it.
 APPROACH_H = {
-    GraspType.MEDIUM_WRAP: np.array([0.0, -0.2, 1.0]),
+    GraspType.MEDIUM_WRAP: np.array([0.0, -0.5, 1.0]),
     GraspType.POWER_SPHERE: np.array([0.0, -1.0, 0.2]),
     GraspType.LATERAL_PINCH: np.array([0.2, 0.0, 1.0]),
 }
