@@ -243,16 +243,30 @@ class ValidationConfig(YamlLoadable):
     object_density: float = 400.0
     # Object Coulomb friction (-), > 0.
     object_friction: float = 0.6
-    # Hydroelastic modulus of the support (Pa), > 0.
-    support_modulus: float = 1.0e7
+    # Hydroelastic modulus of the support (Pa), > 0: a rubber mat's 3 MPa
+    # (a choice; the published setup does not say). On 10 MPa, the first
+    # choice, a cylinder the fingers draw towards the palm tipped on its
+    # rim instead of sliding (the table pushed it back with 10-12 N
+    # sideways), and when the lift took it off the table it turned 8
+    # degrees in the hand: the middle wrap's object 1.6-2.6 cm off along
+    # the fingers or the palm normal slipped 11-22 mm in 5 of 16 trials,
+    # and 0 of 16 at 3 MPa (at 100 MPa, 16 of 16). Over the pose grids
+    # (x, y and a turn about z at 5 mm / 5 degree steps) the wrap held
+    # 36 of 39 objects on 10 MPa and 39 of 39 on 3 MPa; the sphere's and
+    # the pinch's grids were unchanged or better.
+    support_modulus: float = 3.0e6
     # Hunt-Crossley dissipation of the object (s/m), >= 0.
     object_dissipation: float = 5.0
     # Phases (s): the object settles on its support with the hand at its
     # pre-grasp pose, the arm moves the hand to the grasp pose, the fingers
-    # close, the arm lifts, and holds.
-    settle_time: float = 0.2
-    approach_time: float = 1.0
-    close_time: float = 2.0
+    # close, the arm lifts, and holds. The settling, the approach (12 cm,
+    # at up to 0.23 m/s), the closure and the lift (10 cm) are as short as
+    # the robustness trials allow: at 0.1 / 0.8 / 1.6 / 0.8 s every trial
+    # of tests/test_robustness.py and of the pose grids above that held at
+    # 0.2 / 1.0 / 2.0 / 1.0 s still holds, for 0.09 s less wall time.
+    settle_time: float = 0.1
+    approach_time: float = 0.8
+    close_time: float = 1.6
     # Online references (the planner streams them in real time): the lift
     # starts after this long (s), > 0, when no plan tells how long the
     # closure lasts (the middle sizes' closures take 3.9-7.8 s).
@@ -271,7 +285,7 @@ class ValidationConfig(YamlLoadable):
     # moving on by 0.19 rad as the lift began), 8.3 mm at 0.25 s, 8.0 mm at
     # 0.5 s. The slip is measured from the lift on.
     grip_settle_time: float = 0.25
-    lift_time: float = 1.0
+    lift_time: float = 0.8
     hold_time: float = 5.0
     # The pre-grasp pose is this far (m), > 0, back from the grasp pose
     # along the approach direction ...

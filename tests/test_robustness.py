@@ -105,16 +105,18 @@ def test_middle_plan_holds_displaced_and_turned_objects(middle_plans, g, X_PO):
 def _reason_trial(middle_plans, case: str):
     wrap = middle_plans["medium_wrap"]
     if case == "slipped":
-        # The box turned 20 degrees about the vertical: lifted, but it
-        # turns 11 mm in the pinch.
-        return validate_grasp(middle_plans["lateral_pinch"], X_PO=_pose(ry=-20.0))
+        # The pinch's box weighing 0.9 kg (as a steel part would, against
+        # its 56 g in PLA): lifted 8 cm, but it slides 17 mm down the
+        # pinch (0.8 kg: 11 mm; 1.2 kg: dropped).
+        return validate_grasp(middle_plans["lateral_pinch"], object_mass=0.9)
     if case == "dropped":
         # 4 cm away from the palm: only the fingertips reach it, and it
         # falls over as they close.
         return validate_grasp(wrap, X_PO=_pose(dx=-0.04))
     if case == "pushed_away":
-        # 6 cm towards the palm: the hand sweeps it 8.5 cm along the table.
-        return validate_grasp(wrap, X_PO=_pose(dx=0.06))
+        # 8 cm towards the palm: the hand sweeps it 8.7 cm along the table
+        # (at 6 cm it is swept 7 cm and still held).
+        return validate_grasp(wrap, X_PO=_pose(dx=0.08))
     if case == "missed":
         # 30 cm off, on its own table: the hand closes on air.
         return validate_grasp(wrap, X_PO=_pose(dx=0.3))

@@ -76,7 +76,7 @@ def test_station_default_context_runs_the_default_trial():
     simulator = Simulator(station)
     ctx = simulator.get_mutable_context()
     z0 = _object_height(station, ctx)
-    simulator.AdvanceTo(5.0)  # settle 0.2, approach 1, close 2, lift 1, hold
+    simulator.AdvanceTo(5.0)  # settle, approach, close, lift (ends at 3.55 s), hold
     assert _object_height(station, ctx) - z0 > 0.09
 
 
@@ -122,9 +122,11 @@ def test_online_planner_divergence_is_a_diverged_outcome():
     assert (out.success, out.reason) == (False, "diverged")
     assert "online planner: virtual hand diverged" in out.detail
     assert "velocity of rh_" in out.detail
-    # The virtual hand starts when the approach ends (1.2 s) and diverges
-    # within its first second.
-    assert 1.2 <= out.sim_time < 2.2
+    # The virtual hand starts when the approach ends and diverges within its
+    # first second.
+    cfg = scenario.validation
+    t_close = cfg.settle_time + cfg.approach_time
+    assert t_close <= out.sim_time < t_close + 1.0
 
 
 def test_online_hand_holds_its_preshape_until_the_approach_ends():

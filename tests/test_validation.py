@@ -24,6 +24,13 @@ from drake_vmc.scenario import (
 from drake_vmc.station import build_station
 from drake_vmc.trial import validate_grasp
 
+_CFG = ValidationConfig()
+# When the lift starts and when the trial ends (s).
+LIFT_START = (
+    _CFG.settle_time + _CFG.approach_time + _CFG.close_time + _CFG.grip_settle_time
+)
+TRIAL_TIME = LIFT_START + _CFG.lift_time + _CFG.hold_time
+
 MIDDLE = list(MIDDLE_NAMES)
 
 
@@ -54,12 +61,13 @@ def test_each_grasp_lifts_and_holds(outcomes, g):
     assert out.success, out.reason
     assert out.slip <= 0.01
     assert out.lift >= 0.09  # the arm lifts 10 cm
-    # settle 0.2 + approach 1 + close 2 + grip settling 0.25 + lift 1 + hold 5 s
-    assert out.sim_time == pytest.approx(9.45)
+    # settle + approach + close + grip settling + lift + hold
+    assert out.sim_time == pytest.approx(TRIAL_TIME)
     # The histories cover the whole trial.
-    assert out.times[0] == 0.0 and out.times[-1] == pytest.approx(9.45, abs=0.06)
+    assert out.times[0] == 0.0
+    assert out.times[-1] == pytest.approx(TRIAL_TIME, abs=0.06)
     assert len(out.lift_history) == len(out.tilt_history) == len(out.times)
-    k_lift = int(np.searchsorted(out.times, 3.45 + 1e-9)) - 1  # the lift starts
+    k_lift = int(np.searchsorted(out.times, LIFT_START + 1e-9)) - 1
     assert out.lift_history[-1] - out.lift_history[k_lift] == pytest.approx(
         out.lift, abs=1e-9
     )
@@ -122,7 +130,7 @@ def test_small_plan_on_large_cylinder_is_judged_by_physics():
     out = validate_grasp(plan, Cylinder(radius=0.04, length=0.12))
     print(f"\n1.5 cm plan on a 4 cm cylinder: {out.to_dict()}")
     assert out.approach_overlap > 0.01
-    assert out.sim_time == pytest.approx(9.45)
+    assert out.sim_time == pytest.approx(TRIAL_TIME)
     assert np.isfinite(out.slip) and np.max(out.grip_history) > 1.0
     assert out.success == (out.lift >= 0.09 and out.slip <= 0.01), out.reason
 
