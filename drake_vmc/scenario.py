@@ -259,14 +259,16 @@ class ValidationConfig(YamlLoadable):
     object_dissipation: float = 5.0
     # Phases (s): the object settles on its support with the hand at its
     # pre-grasp pose, the arm moves the hand to the grasp pose, the fingers
-    # close, the arm lifts, and holds. The settling, the approach (12 cm,
-    # at up to 0.23 m/s), the closure and the lift (10 cm) are as short as
-    # the robustness trials allow: at 0.1 / 0.8 / 1.6 / 0.8 s every trial
-    # of tests/test_robustness.py and of the pose grids above that held at
-    # 0.2 / 1.0 / 2.0 / 1.0 s still holds, for 0.09 s less wall time.
+    # close, the arm lifts, and holds. Measured against 0.2 / 1.0 / 2.0 /
+    # 1.0 s (settle, approach, close, lift): the object is placed at rest,
+    # and 0.1 s of settling is enough; an approach of 0.8 s or a closure of
+    # 1.6 s kept every trial of tests/test_robustness.py and of the pose
+    # grids above, but dropped a 10 cm prism (approach) and let a Jenga
+    # block slip 14 mm (closure) among the E5 meshes; a lift of 0.8 s (10
+    # cm at up to 0.19 m/s) changed none of them.
     settle_time: float = 0.1
-    approach_time: float = 0.8
-    close_time: float = 1.6
+    approach_time: float = 1.0
+    close_time: float = 2.0
     # Online references (the planner streams them in real time): the lift
     # starts after this long (s), > 0, when no plan tells how long the
     # closure lasts (the middle sizes' closures take 3.9-7.8 s).

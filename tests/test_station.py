@@ -76,7 +76,7 @@ def test_station_default_context_runs_the_default_trial():
     simulator = Simulator(station)
     ctx = simulator.get_mutable_context()
     z0 = _object_height(station, ctx)
-    simulator.AdvanceTo(5.0)  # settle, approach, close, lift (ends at 3.55 s), hold
+    simulator.AdvanceTo(5.0)  # settle, approach, close, lift (ends at 4.15 s), hold
     assert _object_height(station, ctx) - z0 > 0.09
 
 

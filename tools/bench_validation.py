@@ -4,7 +4,7 @@
 
 Per grasp type at its middle planning size (object = primitive): wall time of
 the plan, of the validation trial (settle 0.1 s on the support, approach
-0.8 s, close 1.6 s, settle the grip 0.25 s, lift 10 cm in 0.8 s, hold 5 s)
+1 s, close 2 s, settle the grip 0.25 s, lift 10 cm in 0.8 s, hold 5 s)
 and the real-time factor,
 median of --repeats (target: plan + trial <= 1.5 s), with the trial's wall
 time split into station build and phases; then the same trial at a 4x finer
