@@ -5,9 +5,11 @@ The IK runs on a kinematic twin of the arm alone (the UR10e, base at its
 origin; built once per process), not on the station's plant: its program
 has the arm's six joints as its only variables, where the station's has all
 37 of arm, hand and object with 31 of them bound to their defaults. The
-constraints and the cost are the same; a solve costs ~1.5 ms against ~5 ms
-(measured on the approach paths of the nine planning sizes, whose postures
-agree to 1e-6 rad).
+constraints and the cost are the same; a trial's 11 solves cost ~0.02 s
+against ~0.06 s. On the nine planning sizes' paths the hand poses are the
+same; the postures agree to 1e-3 rad up to whole turns of a joint, except
+where the wrap's grasp puts the wrist near its singularity, where either
+program may land on the other wrist branch (it did between sizes before).
 
 Frames (the package key): W world, B the arm base, F the flange, H the hand
 base.

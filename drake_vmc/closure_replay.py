@@ -7,7 +7,9 @@ the index and little fingers arrive at 42-45 % of the closure, the thumb at
 61 % and the middle finger at 66 %. Replayed as recorded on an object that
 is not where the primitive was, the early digits meet it alone and push it:
 the ball displaced 2 cm towards the little finger was rolled off its cradle
-by the little finger (1.3 N) before the thumb arrived, and dropped. A
+by the little finger (1.3 N) before the thumb arrived, and dropped (on the
+10 MPa supports first used; on the 3 MPa ones the same happens at 2.1-2.3
+cm, where the synchronised replay holds it). A
 synchronised replay keeps every digit's path (the same configurations, in
 the same order) and only re-times it, so that each digit reaches the
 surface when the last one does; the grasp then closes on the object from

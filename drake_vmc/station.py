@@ -98,12 +98,14 @@ SUPPORT_FOR_GRASP = {
 # frame H (a choice; the published setup approached the wrap and the pinch
 # from the side and the sphere from the top). Medium wrap and lateral pinch:
 # forwards along the fingers (H's z), so that the object enters the open
-# hand between the finger plane and the abducted thumb, turned 11° away
-# from the object's side so that the gap closes only at the grasp: the
-# preshaped hand's clearance from the planned primitive then grows by 2 mm
-# per cm back along the path (straight along the fingers it stays at 6 mm
-# for the cylinder and the index rubs along the box's face all the way,
-# which topples a 1 cm box off its pedestal). Along the palm normal the
+# hand between the finger plane and the abducted thumb, turned away from
+# the object's side so that the gap closes only at the grasp (straight
+# along the fingers the clearance stays at 6 mm for the cylinder and the
+# index rubs along the box's face all the way, which topples a 1 cm box
+# off its pedestal). The pinch turns 11°; the wrap 27° (the palm comes
+# down on the object as much as it slides along it): at 11° a cylinder
+# 1.6-2.4 cm towards the palm was held in 3 of 7 trials, pushed and
+# tilted by the sliding hand, at 27° in 6 of 7. Along the palm normal the
 # abducted thumb (THJ4 = 1.2) sweeps through the cylinder (12 mm deep) and
 # the box. Power sphere: down the palm normal (-H's y), 11° towards the
 # fingers: the ball clears the hand by 1.5 mm at the grasp, by 11 mm 1 cm

@@ -93,11 +93,13 @@ def test_replay_holds_the_preshape_then_scales_the_closure(middle_plans):
 def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
     middle_plans,
 ):
-    """The 3.75 cm ball 2 cm towards the little finger: replayed as
+    """The 3.75 cm ball 2.2 cm towards the little finger: replayed as
     recorded, the little finger meets it first and rolls it off its cradle;
-    re-timed, the hand closes on it from all sides and holds it."""
+    re-timed, the hand closes on it from all sides and holds it (measured:
+    dropped / held at 2.1-2.3 cm, both held at 2.0 cm, both dropped at 2.4
+    cm)."""
     plan = middle_plans["power_sphere"]
-    X_PO = RigidTransform([-0.02, 0.0, 0.0])
+    X_PO = RigidTransform([-0.022, 0.0, 0.0])
     cfg = ValidationConfig()
     plain = validate_grasp(
         plan, X_PO=X_PO, config=dataclasses.replace(cfg, synchronous_closure=False)
