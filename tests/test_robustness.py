@@ -78,10 +78,15 @@ POSE_CASES = [
     pytest.param("medium_wrap", _pose(dy=0.02), id="wrap_y+2cm"),
     pytest.param("medium_wrap", _pose(dy=-0.02), id="wrap_y-2cm"),
     pytest.param("medium_wrap", _pose(rz=20.0), id="wrap_turned_20deg"),
+    # 3 cm on the sides where the fingers draw the cylinder in: it slides on
+    # the 3 MPa mat (on 10 MPa it could tip on its rim and turn in the hand
+    # at the lift: 5 of 16 trials at 1.6-2.6 cm slipped 11-22 mm).
+    pytest.param("medium_wrap", _pose(dx=0.03), id="wrap_x+3cm"),
+    pytest.param("medium_wrap", _pose(dy=0.03), id="wrap_y+3cm"),
     pytest.param("power_sphere", _pose(dx=0.02), id="sphere_x+2cm"),
-    # 2 cm towards the little finger: held because the digits reach the
-    # ball together (closure_replay); replayed as recorded, the little
-    # finger rolls it off its cradle before the thumb arrives.
+    # 2 cm towards the little finger: the digits reach the ball together
+    # (closure_replay; at 2.1-2.3 cm, replayed as recorded, the little
+    # finger rolls it off its cradle before the thumb arrives).
     pytest.param("power_sphere", _pose(dx=-0.02), id="sphere_x-2cm"),
     pytest.param("power_sphere", _pose(dz=0.02), id="sphere_z+2cm"),
     pytest.param("power_sphere", _pose(dz=-0.02), id="sphere_z-2cm"),
