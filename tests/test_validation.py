@@ -362,7 +362,9 @@ def test_hand_clears_its_own_primitive_at_the_grasp_pose(planning_plans, name):
     ],
     ids=["ball_2cm", "ball_4.5cm", "box_1cm"],
 )
-@pytest.mark.parametrize("time_step", [0.0075, 0.001875])
+@pytest.mark.parametrize(
+    "time_step", [ValidationConfig().time_step, ValidationConfig().time_step / 4]
+)
 def test_object_stays_on_its_support(prim, sag, turn_deg, time_step):
     """With the hand away, the object stays where it was put: a ball on its
     cradle, sinking 1-2.5 mm into it (it would roll off a flat post, or a

@@ -20,6 +20,6 @@ support:
   primitive_position: [0.75, 0.0]
 hand_reference: plan
 validation:
-  time_step: 0.0075
+  time_step: 0.0085
   lift_height: 0.10
   hold_time: 5.0
