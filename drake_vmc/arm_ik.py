@@ -35,11 +35,6 @@ from drake_vmc.robots import (
     joint_position_indices,
 )
 
-# A nominal UR10e posture (elbow up, wrist down) that seeds and regularises
-# IK so that neighbouring poses get neighbouring solutions.
-Q_ARM_NOMINAL = np.array([0.0, -1.9, 2.0, -1.7, -1.57, 0.0])
-
-
 # Largest joint change (rad) between consecutive postures of a Cartesian
 # path: its waypoints are centimetres apart, a change this large is a jump
 # to another IK branch.
@@ -70,12 +65,11 @@ _NUDGES = [
 
 @dataclasses.dataclass(frozen=True)
 class _ArmTwin:
-    """The arm alone, for IK: its plant (world = the arm base B), its
-    flange and its joints' indices in q."""
+    """The arm alone, for IK: its plant (world = the arm base B; q is the
+    six joints in UR10E_JOINT_NAMES order) and its flange."""
 
     plant: MultibodyPlant
     flange: object
-    idx: np.ndarray
 
 
 @functools.cache
@@ -84,11 +78,9 @@ def _arm_twin() -> _ArmTwin:
     (arm,) = ConfigureParser(Parser(plant)).AddModels(url=UR10E_URL)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", arm))
     plant.Finalize()
-    return _ArmTwin(
-        plant,
-        plant.GetFrameByName("flange", arm),
-        joint_position_indices(plant, arm, UR10E_JOINT_NAMES),
-    )
+    idx = joint_position_indices(plant, arm, UR10E_JOINT_NAMES)
+    assert plant.num_positions() == 6 and list(idx) == list(range(6))
+    return _ArmTwin(plant, plant.GetFrameByName("flange", arm))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -207,14 +199,11 @@ def _solve_ik_once(X_BH, X_FH, seed, position_tolerance, angle_tolerance):
     # The arm stands on the floor: its upper arm must stay above the base
     # plane (shoulder lift in [-pi, 0]); otherwise IK may return a posture
     # that passes through the floor.
-    k_lift = twin.idx[UR10E_JOINT_NAMES.index("shoulder_lift_joint")]
+    k_lift = UR10E_JOINT_NAMES.index("shoulder_lift_joint")
     prog.AddBoundingBoxConstraint(-np.pi, 0.0, q[k_lift])
-    prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q[twin.idx])
-    q0 = np.zeros(plant.num_positions())
-    q0[twin.idx] = seed
-    prog.SetInitialGuess(q, q0)
-    result = Solve(prog)
-    return result, q[twin.idx]
+    prog.AddQuadraticErrorCost(np.eye(6) * 0.1, seed, q)
+    prog.SetInitialGuess(q, seed)
+    return Solve(prog), q
 
 
 def _nearest_turn(plant, arm, q_new: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
