@@ -9,7 +9,8 @@ mesh at X_PO = X_MP⁻¹, M the mesh's frame, so that the plan's primitive and
 the fitted one coincide), the right way up (``present_mesh``): in the
 orientation of its most probable stable resting pose on a plane (trimesh's
 ``compute_stable_poses``), turned about the vertical. A cylinder that lies
-in that pose is presented lying, on end cradles, and wrapped from the top;
+in that pose is presented lying, on end cradles, and wrapped from the top
+where its centre of mass projects on the fitted axis;
 one that stands, standing on its table; others (a box, which the pinch
 takes on edge, or a cylinder resting at 30-60 degrees) as the grasp places
 its primitive, on its support.
@@ -136,6 +137,32 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
     return shown
 
 
+# m; the wrap's fingers span about 9 cm along a cylinder: a grasp moved
+# towards the centre of mass keeps them this far inside the fitted ends.
+WRAP_HALF_SPAN = 0.05
+
+
+@functools.lru_cache(maxsize=256)
+def _com(path: str) -> np.ndarray:
+    """The mesh's centre of mass in its frame M (uniform density, as the
+    trial's inertia)."""
+    import trimesh
+
+    return np.asarray(trimesh.load(str(path), force="mesh").center_mass, dtype=float)
+
+
+def _axial_shift_to_com(path: str, X_MP: RigidTransform, length: float) -> float:
+    """How far (m) along the fitted cylinder's axis its centre of mass lies
+    from the cylinder's centre, clamped so that the wrap stays
+    WRAP_HALF_SPAN inside the fitted ends. A lying object held off its
+    centre of mass turns in the hand as it is lifted: a 33 cm hammer
+    wrapped at its handle's middle, 2.2 cm from its centre of mass, turned
+    16 degrees and slipped 11 mm."""
+    s = float((X_MP.inverse() @ _com(path))[2])
+    reach = max(0.5 * length - WRAP_HALF_SPAN, 0.0)
+    return float(np.clip(s, -reach, reach))
+
+
 def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     X_MP = fit.primitive.X_WP
     primitive = planning_primitive(
@@ -166,10 +193,18 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     if abs(along) > np.sin(np.radians(LYING_WITHIN_DEG)):
         return plain
     # Lying: turn the primitive's frame about its axis so that the up of
-    # the lying presentation (station: the wrap from the top) is the rest's.
+    # the lying presentation (station: the wrap from the top) is the rest's,
+    # and slide it along the axis to the centre of mass.
     u = _up_in_P(primitive, GraspType.MEDIUM_WRAP, lying=True)
     theta = np.arctan2(up_P[1], up_P[0]) - np.arctan2(u[1], u[0])
-    X_MP2 = X_MP @ _about_z(theta)
+    # Slid by s, the primitive is shortened by 2|s|: its far end stays at
+    # the fitted one, and the end cradles (station.end_cradles) under the
+    # object.
+    shift = _axial_shift_to_com(path, X_MP, fit.primitive.length)
+    X_MP2 = X_MP @ _about_z(theta) @ RigidTransform([0.0, 0.0, shift])
+    primitive = dataclasses.replace(
+        primitive, length=fit.primitive.length - 2.0 * abs(shift)
+    )
     return MeshPresentation(
         primitive, X_MP2.inverse(), SupportSpec(kind="lying"), "lying", fit
     )

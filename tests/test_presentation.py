@@ -16,7 +16,13 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_vmc.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
 from drake_vmc.grasps import GraspType
-from drake_vmc.mesh_grasp import fit_mesh, grasp_mesh, present_mesh, resting_up
+from drake_vmc.mesh_grasp import (
+    _axial_shift_to_com,
+    fit_mesh,
+    grasp_mesh,
+    present_mesh,
+    resting_up,
+)
 from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, Sphere
@@ -253,3 +259,67 @@ def test_a_lying_mesh_planned_as_another_shape_gets_cradles_of_its_own_extent(
     for p in balls:
         assert abs(p[1]) == pytest.approx(0.07 - 0.008, abs=1e-9)  # along y
         assert p[2] + 0.006 == pytest.approx(bottom + 5e-4, abs=1e-6)
+
+
+def _hammer(tmp_path, head_radius: float) -> str:
+    """A 25 cm handle (r 1.5 cm) with a 10 cm head across its end."""
+    handle = trimesh.creation.cylinder(radius=0.015, height=0.25, sections=32)
+    head = trimesh.creation.cylinder(radius=head_radius, height=0.10, sections=32)
+    head.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    head.apply_translation([0.0, 0.0, 0.125 + head_radius])
+    path = tmp_path / f"hammer_{head_radius}.obj"
+    trimesh.util.concatenate([handle, head]).export(path)
+    return str(path)
+
+
+def test_a_lying_cylinder_is_wrapped_at_its_centre_of_mass(tmp_path):
+    """A lying object is wrapped where its centre of mass projects on the
+    fitted axis, the primitive shortened so that its far end stays at the
+    fitted end (the cradles stay under the object); the shift is clamped
+    so that the fingers stay 5 cm inside the fitted ends."""
+    path = _hammer(tmp_path, 0.018)
+    fit = fit_mesh(path)
+    shown = present_mesh(path, fit)
+    assert shown.how == "lying" and fit.kind == "cylinder"
+    L = fit.primitive.length
+    X_MP = shown.X_PO.inverse()  # the presented primitive's frame, in M
+    a = X_MP.rotation().matrix()[:, 2]
+    c0 = fit.primitive.X_WP.translation()
+    shift = float(a @ (X_MP.translation() - c0))
+    com = trimesh.load(path).center_mass
+    want = float(a @ (com - c0))
+    print(f"\nhammer: shift {shift * 100:.2f} cm, centre of mass {want * 100:.2f}")
+    assert abs(want) > 0.03  # the head moves the centre of mass
+    assert abs(want) < 0.5 * L - 0.05
+    assert shift == pytest.approx(want, abs=1e-9)
+    # On a shorter fit the clamp holds the fingers 5 cm inside its ends.
+    X_fit = fit.primitive.X_WP
+    assert _axial_shift_to_com(path, X_fit, 0.15) == pytest.approx(
+        np.sign(want) * 0.025, abs=1e-12
+    )
+    # Shortened by twice the shift: the far end is the fitted one.
+    assert shown.primitive.length == pytest.approx(L - 2 * abs(shift), abs=1e-12)
+    far = X_MP.translation() + np.sign(shift) * 0.5 * shown.primitive.length * a
+    np.testing.assert_allclose(far, c0 + np.sign(shift) * 0.5 * L * a, atol=1e-9)
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
+def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand(
+    monkeypatch,
+):
+    """The hammer's head puts its centre of mass 2.2 cm from the middle of
+    its fitted cylinder: wrapped at the middle it turned about 16 degrees
+    and slipped 11 mm as it was lifted; wrapped at its centre of mass it is
+    held."""
+    import drake_vmc.mesh_grasp as mesh_grasp
+
+    path = str(SHARED / "gr_adroit_hammer.obj")
+    at_com = grasp_mesh(path).outcome
+    monkeypatch.setattr(mesh_grasp, "_axial_shift_to_com", lambda *a: 0.0)
+    middle = grasp_mesh(path).outcome
+    print(
+        f"\nhammer: at com {at_com.reason} slip {at_com.slip * 1e3:.1f} mm; "
+        f"middle {middle.reason} slip {middle.slip * 1e3:.1f} mm"
+    )
+    assert at_com.success, at_com.reason
+    assert at_com.slip < 0.5 * middle.slip
