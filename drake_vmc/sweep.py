@@ -144,8 +144,12 @@ class _LocalPool:
         done, _ = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
         return done
 
-    def close(self):
-        self.pool.shutdown(wait=False, cancel_futures=True)
+    def close(self, finished: bool = True):
+        # A finished sweep waits for its idle workers to exit: left running,
+        # the executor's exit handler wrote to their closed pipe and Python
+        # printed an OSError traceback after the summary (seen once in an
+        # E5 sweep). One cut short (an interrupt) cancels and does not wait.
+        self.pool.shutdown(wait=finished, cancel_futures=not finished)
 
 
 class _DaskPool:
@@ -165,7 +169,7 @@ class _DaskPool:
 
         return wait(list(futures), return_when="FIRST_COMPLETED").done
 
-    def close(self):
+    def close(self, finished: bool = True):
         self.client.close()
 
 
@@ -260,7 +264,7 @@ def run_sweep(
                     bar.update(1)
     finally:
         bar.close()
-        pool.close()
+        pool.close(finished=not pending)
     return SweepSummary(
         total=len(trials),
         already_done=already,
