@@ -35,8 +35,8 @@ from drake_vmc.objects import MeshObject, ObjectError
 from drake_vmc.placement import default_X_PH
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import Cylinder, Primitive, Sphere
-from drake_vmc.scenario import SupportSpec, ValidationConfig
+from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.scenario import PrimitiveSpec, SupportSpec, ValidationConfig
 from drake_vmc.station import LYING_WITHIN_DEG, primitive_orientation
 from drake_vmc.trial import validate_grasp
 from drake_vmc.verdict import GraspOutcome
@@ -163,6 +163,53 @@ def _axial_shift_to_com(path: str, X_MP: RigidTransform, length: float) -> float
     return float(np.clip(s, -reach, reach))
 
 
+# deg; a presentation whose object turns more than this on its support in
+# TOPPLE_CHECK_TIME s, with no robot near, does not stand.
+TOPPLE_TURN_DEG = 5.0
+TOPPLE_CHECK_TIME = 0.3
+
+
+def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
+    """A box as the pinch places it (on edge, its y up, on a pedestal, the
+    hand at its -z edge) in the fitted frame; if the object does not stand
+    so (``station.resting_turn``: a fitted box is only an approximation of
+    the object's edge), the frame turned a quarter about the thin axis,
+    when the object stands that way. A 25 cm paddle, fitted as a box 2.8 cm
+    by 24.6 cm, toppled 32 degrees off its pedestal standing on its long
+    side and was held standing on its end. (Turned always, to pinch the
+    edge nearer the centre of mass, a domino and a Jenga block that stood
+    and were held as fitted stood on end and were lost.)"""
+    from drake_vmc.scenario import ValidationScenario
+    from drake_vmc.station import resting_turn
+    from drake_vmc.trial import object_spec
+
+    def shown(X_MP: RigidTransform, size) -> MeshPresentation:
+        primitive = dataclasses.replace(fit.primitive, size=size, X_WP=RigidTransform())
+        return MeshPresentation(
+            primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
+        )
+
+    def stands(m: MeshPresentation) -> bool:
+        scenario = ValidationScenario(
+            primitive=PrimitiveSpec.of(m.primitive),
+            grasp_type=GraspType.LATERAL_PINCH.value,
+            object=object_spec(MeshObject(path=str(path)), m.X_PO),
+            support=m.support,
+        )
+        turn = resting_turn(scenario, m.primitive, TOPPLE_CHECK_TIME)
+        return turn < TOPPLE_TURN_DEG
+
+    X_MP, size = fit.primitive.X_WP, fit.primitive.size
+    plain = shown(X_MP, size)
+    if stands(plain):
+        return plain
+    turned = shown(
+        X_MP @ RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3)),
+        (size[0], size[2], size[1]),
+    )
+    return turned if stands(turned) else plain
+
+
 def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     X_MP = fit.primitive.X_WP
     primitive = planning_primitive(
@@ -171,6 +218,8 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     plain = MeshPresentation(
         primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
     )
+    if isinstance(fit.primitive, FlatBox):
+        return _present_box(path, fit)
     if not isinstance(fit.primitive, (Cylinder, Sphere)):
         return plain
     up_P = X_MP.rotation().inverse() @ resting_up(path)  # the rest's up, in P

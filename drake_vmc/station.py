@@ -57,6 +57,7 @@ from pydrake.multibody.tree import (
     ModelInstanceIndex,
     PdControllerGains,
 )
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, TrajectorySource
 
@@ -546,20 +547,7 @@ def build_station(
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
     arm, hand = AddUr10eWithHand(plant)
-    body = plant.AddRigidBody("object", plant.AddModelInstance("object"), model.inertia)
-    props = ProximityProperties()
-    # The object is rigid (a 3D-printed part is stiffer than the finger
-    # pads by three orders of magnitude), its support compliant.
-    AddRigidHydroelasticProperties(model.resolution, props)
-    AddContactMaterial(
-        dissipation=config.object_dissipation,
-        friction=CoulombFriction(config.object_friction, config.object_friction),
-        properties=props,
-    )
-    plant.RegisterCollisionGeometry(body, RigidTransform(), shape, "object", props)
-    plant.RegisterVisualGeometry(
-        body, RigidTransform(), shape, "object_visual", np.array([0.9, 0.55, 0.1, 1.0])
-    )
+    body = _add_object(plant, model, config)
     pieces = placed.support_pieces
     support_ids = _add_support(plant, pieces, config)
     # The arm and the hand carry their own links' weight (their controllers
@@ -895,6 +883,65 @@ def _add_support(
         )
     )
     return ids
+
+
+def _add_object(plant: MultibodyPlant, model: ObjectModel, config: ValidationConfig):
+    """Adds the real object, body "object", and returns its body."""
+    body = plant.AddRigidBody("object", plant.AddModelInstance("object"), model.inertia)
+    props = ProximityProperties()
+    # The object is rigid (a 3D-printed part is stiffer than the finger
+    # pads by three orders of magnitude), its support compliant.
+    AddRigidHydroelasticProperties(model.resolution, props)
+    AddContactMaterial(
+        dissipation=config.object_dissipation,
+        friction=CoulombFriction(config.object_friction, config.object_friction),
+        properties=props,
+    )
+    shape = model.shape
+    plant.RegisterCollisionGeometry(body, RigidTransform(), shape, "object", props)
+    plant.RegisterVisualGeometry(
+        body, RigidTransform(), shape, "object_visual", np.array([0.9, 0.55, 0.1, 1.0])
+    )
+    return body
+
+
+def resting_turn(
+    scenario: ValidationScenario, primitive: Primitive, duration: float = 0.3
+) -> float:
+    """How far (deg) the scenario's object turns in ``duration`` s on its
+    support with no robot near it: whether the presentation stands (an
+    object on edge on a narrow pedestal may topple before the hand
+    arrives). The object and the support are those ``build_station``
+    makes for ``primitive`` planned with the scenario's grasp and
+    parameters, on the same plant step."""
+    config = scenario.validation
+    g = scenario.make_grasp_type()
+    X_PH = default_X_PH(primitive, g, scenario.make_params())
+    obj = scenario.object.make(primitive)
+    model = make_object_model(
+        obj, density=config.object_density, mass=scenario.object.mass
+    )
+    placed = place_object(scenario, primitive, g, X_PH, model.shape)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=config.time_step,
+            discrete_contact_approximation="sap",
+            contact_model="hydroelastic_with_fallback",
+        ),
+        builder,
+    )
+    body = _add_object(plant, model, config)
+    _add_support(plant, placed.support_pieces, config)
+    plant.Finalize()
+    plant.SetDefaultFloatingBaseBodyPose(body, placed.X_WO)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(duration)
+    X_WO = plant.EvalBodyPoseInWorld(
+        plant.GetMyContextFromRoot(simulator.get_context()), body
+    )
+    R = placed.X_WO.rotation().inverse() @ X_WO.rotation()
+    return float(np.degrees(R.ToAngleAxis().angle()))
 
 
 def _filter_arm_contacts(plant, scene_graph, arm, hand) -> None:

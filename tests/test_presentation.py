@@ -25,7 +25,7 @@ from drake_vmc.mesh_grasp import (
 )
 from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
 from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import Cylinder, Sphere
+from drake_vmc.primitives import Cylinder, FlatBox, Sphere
 from drake_vmc.scenario import (
     ObjectSpec,
     PrimitiveSpec,
@@ -38,6 +38,7 @@ from drake_vmc.station import (
     hand_orientation,
     is_lying,
     place_object,
+    resting_turn,
     support_pieces,
 )
 from drake_vmc.trial import validate_grasp
@@ -323,3 +324,65 @@ def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand(
     )
     assert at_com.success, at_com.reason
     assert at_com.slip < 0.5 * middle.slip
+
+
+def _on_edge(tmp_path, mesh, name, size):
+    """The scenario of ``mesh`` (its thin axis along its z) presented as
+    the pinch puts a FlatBox of ``size`` (thin axis x), on its pedestal."""
+    path = tmp_path / f"{name}.obj"
+    mesh.export(path)
+    box = FlatBox(size=size)
+    X_PO = RigidTransform(RollPitchYaw(0.0, np.pi / 2, 0.0), np.zeros(3))
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(box),
+        grasp_type="lateral_pinch",
+        object=ObjectSpec(kind="mesh", mesh=str(path), X_PO=Transform(X_PO)),
+    )
+    return scenario, box
+
+
+def _triangle(point_down: bool) -> trimesh.Trimesh:
+    """A right-triangle plate, legs 8 cm, 1 cm thick (along z), centred on
+    its bounding box: a leg at the bottom (along -y), or with
+    ``point_down`` a corner."""
+    s = -1.0 if point_down else 1.0
+    tri = [(-0.04, -0.04 * s), (0.04, -0.04 * s), (-0.04, 0.04 * s)]
+    v = [(x, y, z) for z in (-0.005, 0.005) for x, y in tri]
+    f = [(0, 2, 1), (3, 4, 5), (0, 1, 4), (0, 4, 3), (1, 2, 5), (1, 5, 4)]
+    f += [(2, 0, 3), (2, 3, 5)]
+    mesh = trimesh.Trimesh(v, f)
+    mesh.fix_normals()
+    return mesh
+
+
+def test_a_plate_on_its_edge_stands_and_one_on_its_corner_topples(tmp_path):
+    """``station.resting_turn``: on edge on the pinch's pedestal, with no
+    robot near, a triangular plate standing on a leg stands; on a corner,
+    its centre of mass beside it, it falls over."""
+    box = (0.01, 0.08, 0.08)
+    s1, b1 = _on_edge(tmp_path, _triangle(False), "leg", box)
+    s2, b2 = _on_edge(tmp_path, _triangle(True), "corner", box)
+    stood, fell = resting_turn(s1, b1, 0.3), resting_turn(s2, b2, 0.3)
+    print(f"\nturned in 0.3 s: on a leg {stood:.2f} deg, on a corner {fell:.1f} deg")
+    assert stood < 1.0
+    assert fell > 10.0
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
+def test_a_box_fit_that_does_not_stand_is_presented_turned_and_held():
+    """The paddle's fitted box stands on its long side as fitted and
+    topples off the pedestal before the hand arrives (it was pushed away);
+    turned a quarter about its thin axis it stands, and the pinch holds
+    it. A Jenga block, which stands as fitted, is presented as fitted."""
+    paddle = str(SHARED / "myo_paddle.obj")
+    fit = fit_mesh(paddle)
+    shown = present_mesh(paddle, fit)
+    assert shown.primitive.size == pytest.approx(
+        (fit.primitive.size[0], fit.primitive.size[2], fit.primitive.size[1])
+    )
+    out = grasp_mesh(paddle).outcome
+    print(f"\npaddle: {out.reason}, slip {out.slip * 1e3:.1f} mm")
+    assert out.success, out.reason
+    jenga = str(SHARED / "pb_jenga.obj")
+    fit = fit_mesh(jenga)
+    assert present_mesh(jenga, fit).primitive.size == fit.primitive.size
