@@ -169,6 +169,57 @@ TOPPLE_TURN_DEG = 5.0
 TOPPLE_CHECK_TIME = 0.3
 
 
+# An object fitted as a ball whose horizontal extent is longer than this
+# many times its width is turned about the vertical (see
+# _long_side_along_fingers).
+ELONGATED_RATIO = 1.3
+
+
+def _long_side_along_fingers(
+    path: str, X_PO: RigidTransform, ball: Primitive, up_P: np.ndarray
+) -> RigidTransform:
+    """X_PO turned about the vertical through the ball's centre so that an
+    elongated object (its hull's horizontal extent ELONGATED_RATIO times
+    its width or more) points its long side along the fingers (the hand's
+    z, wrist to fingertips, in the horizontal plane): the four fingers,
+    side by side across it, then close on its narrow girth. A lemon, 6.8 by
+    4 cm, fitted as a 2.3 cm ball, lying across the fingers was knocked off
+    its cradle by the outer fingers (its ends reach 3.4 cm from the centre)
+    and dropped; turned 60-120 degrees from there it was held."""
+    import trimesh
+
+    up = up_P / np.linalg.norm(up_P)
+    V = trimesh.load(str(path), force="mesh").convex_hull.vertices
+    V_P = V @ X_PO.rotation().matrix().T + X_PO.translation()
+    e1 = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(up, e1)
+    q = np.column_stack([V_P @ e1, V_P @ e2])
+    _, W = np.linalg.eigh(np.cov(q.T))
+    long, wide = np.ptp(q @ W[:, -1]), np.ptp(q @ W[:, 0])
+    if long < ELONGATED_RATIO * wide:
+        return X_PO
+    z_H = (
+        default_X_PH(
+            ball, GraspType.POWER_SPHERE, GraspParams.default(GraspType.POWER_SPHERE)
+        )
+        .rotation()
+        .matrix()[:, 2]
+    )
+    target = np.array([z_H @ e1, z_H @ e2])
+    a = W[:, -1]
+    # The long axis is a line: turn it by the smaller angle onto the target.
+    angle = np.arctan2(a[0] * target[1] - a[1] * target[0], a @ target)
+    if angle > np.pi / 2:
+        angle -= np.pi
+    elif angle < -np.pi / 2:
+        angle += np.pi
+    from pydrake.common.eigen_geometry import AngleAxis
+
+    R = RotationMatrix(AngleAxis(angle, up))
+    return RigidTransform(R, np.zeros(3)) @ X_PO
+
+
 def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
     """A box as the pinch places it (on edge, its y up, on a pedestal, the
     hand at its -z edge) in the fitted frame; if the object does not stand
@@ -228,9 +279,8 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
         R = RotationMatrix.MakeFromOneVector(up_P, 2)
         R_want = RotationMatrix.MakeFromOneVector(want, 2)
         X_MP2 = X_MP @ RigidTransform(R @ R_want.inverse(), np.zeros(3))
-        return MeshPresentation(
-            primitive, X_MP2.inverse(), SupportSpec(), "upright", fit
-        )
+        X_PO = _long_side_along_fingers(path, X_MP2.inverse(), primitive, want)
+        return MeshPresentation(primitive, X_PO, SupportSpec(), "upright", fit)
     along = float(up_P[2])
     if abs(along) > np.cos(np.radians(LYING_WITHIN_DEG)):
         # Standing: the primitive's axis up is the rest's up (flipped).

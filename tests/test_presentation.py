@@ -38,6 +38,7 @@ from drake_vmc.station import (
     hand_orientation,
     is_lying,
     place_object,
+    primitive_orientation,
     resting_turn,
     support_pieces,
 )
@@ -386,3 +387,38 @@ def test_a_box_fit_that_does_not_stand_is_presented_turned_and_held():
     jenga = str(SHARED / "pb_jenga.obj")
     fit = fit_mesh(jenga)
     assert present_mesh(jenga, fit).primitive.size == fit.primitive.size
+
+
+def test_an_elongated_ball_is_presented_along_the_fingers_and_held(tmp_path):
+    """An ellipsoid 6.8 by 4 cm (a lemon's size) is fitted as a 2.4 cm
+    ball and presented with its long axis along the fingers (the hand's
+    z): held. Turned a quarter, across the fingers, the outer fingers
+    knock it off its cradle: not held."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RotationMatrix
+
+    from drake_vmc.objects import MeshObject
+
+    mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    mesh.apply_scale([0.034, 0.02, 0.02])
+    path = str(tmp_path / "ellipsoid.obj")
+    mesh.export(path)
+    fit = fit_mesh(path)
+    shown = present_mesh(path, fit)
+    assert fit.kind == "sphere" and shown.how == "upright"
+    plan = plan_grasp(shown.primitive)
+    long_P = shown.X_PO.rotation().matrix()[:, 0]  # the ellipsoid's long axis
+    z_H = plan.X_PH.rotation().matrix()[:, 2]
+    angle = np.degrees(np.arccos(min(abs(long_P @ z_H), 1.0)))
+    assert angle < 2.0
+    along = validate_grasp(plan, MeshObject(path=path), X_PO=shown.X_PO)
+    # The vertical, in P.
+    up = primitive_orientation(GraspType.POWER_SPHERE, plan.X_PH).matrix()[2, :]
+    quarter = RigidTransform(RotationMatrix(AngleAxis(np.pi / 2, up)), np.zeros(3))
+    across = validate_grasp(plan, MeshObject(path=path), X_PO=quarter @ shown.X_PO)
+    print(
+        f"\nellipsoid: along {along.reason} slip {along.slip * 1e3:.1f} mm, "
+        f"across {across.reason}"
+    )
+    assert along.success, along.reason
+    assert not across.success
