@@ -199,7 +199,7 @@ def test_meshes_are_presented_the_right_way_up(name, how):
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
 def test_a_mug_is_held_by_its_real_geometry_and_compared_with_its_hull():
     """The mug (a ball grasp from the top) is held by its own non-convex
-    surface (slip 9.1 mm in E5: near the 10 mm bound); on its
+    surface (slip 7.8 mm in E5); on its
     convex hull (its hollow filled, 2.8 times as heavy, rim and handle one
     smooth shell) it slipped 11.2 mm."""
     path = str(SHARED / "pb_mug.obj")
