@@ -11,7 +11,8 @@ orientation of its most probable stable resting pose on a plane (trimesh's
 ``compute_stable_poses``), turned about the vertical. A cylinder that lies
 in that pose is presented lying, on end cradles, and wrapped from the top
 where its centre of mass projects on the fitted axis;
-one that stands, standing on its table; others (a box, which the pinch
+one that stands, standing on its table; a large box on edge, pinched at its
+top edge from above (``_present_box``); others (a box, which the pinch
 takes on edge, or a cylinder resting at 30-60 degrees) as the grasp places
 its primitive, on its support.
 """
@@ -89,8 +90,8 @@ class MeshPresentation:
     primitive: Primitive
     X_PO: RigidTransform
     support: SupportSpec
-    # "lying", "standing", "upright" (a ball) or "as planned" (see
-    # present_mesh).
+    # "lying", "standing", "upright" (a ball), "from the top" (a box) or
+    # "as planned" (see present_mesh).
     how: str
     # The fit it presents: the given one, or its sphere when a cylinder
     # would lie out of the top wrap's range.
@@ -163,12 +164,6 @@ def _axial_shift_to_com(path: str, X_MP: RigidTransform, length: float) -> float
     return float(np.clip(s, -reach, reach))
 
 
-# deg; a presentation whose object turns more than this on its support in
-# TOPPLE_CHECK_TIME s, with no robot near, does not stand.
-TOPPLE_TURN_DEG = 5.0
-TOPPLE_CHECK_TIME = 0.3
-
-
 # An object fitted as a ball whose horizontal extent is longer than this
 # many times its width is turned about the vertical (see
 # _long_side_along_fingers).
@@ -220,24 +215,58 @@ def _long_side_along_fingers(
     return RigidTransform(R, np.zeros(3)) @ X_PO
 
 
+# deg; a presentation whose object turns more than this on its support in
+# TOPPLE_CHECK_TIME s, with no robot near, does not stand.
+TOPPLE_TURN_DEG = 5.0
+TOPPLE_CHECK_TIME = 0.3
+# m; a box at least this tall on edge (its shorter in-plane side) and
+# longer than SIDE_PINCH_MAX_DEPTH is pinched at its top edge from above
+# (station.TOP_PINCH_SUPPORT). The side pinch leaves the centre of mass half
+# the box's length beyond the grip: a cereal box 15 cm long slipped 18 mm
+# and a 0.56 kg chopping board fell out of it, and E5's side-pinched boxes
+# up to 10 cm by 10 cm (a puck, a ring) are held. From the top, the thumb
+# and index reach about 10 cm down the box's faces: on a 7.5 cm box they
+# met its pedestal (the approach path was refused), a 10 cm one was held.
+TOP_PINCH_MIN_HEIGHT = 0.10
+SIDE_PINCH_MAX_DEPTH = 0.12
+
+
+def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
+    """``m`` with the object slid along the box's top edge (P's y) so that
+    its centre of mass is under the pad of the thumb (its planned distal
+    terminal), about which a box pinched from the top swings as it leaves
+    its pedestal. 1-2 cm from it, a 0.56 kg chopping board swung 9 degrees
+    and slipped 19 mm; under it, it was held (4.6 mm), and 1 cm past it
+    slipped 11 mm."""
+    plan = plan_grasp(m.primitive, GraspType.LATERAL_PINCH)
+    th = np.asarray(plan.terminal_positions[plan.terminal_points.index("th_distal")])
+    com_P = m.X_PO @ _com(path)
+    X_PO = RigidTransform([0.0, float(th[1] - com_P[1]), 0.0]) @ m.X_PO
+    return dataclasses.replace(m, X_PO=X_PO)
+
+
 def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
-    """A box as the pinch places it (on edge, its y up, on a pedestal, the
-    hand at its -z edge) in the fitted frame; if the object does not stand
-    so (``station.resting_turn``: a fitted box is only an approximation of
-    the object's edge), the frame turned a quarter about the thin axis,
-    when the object stands that way. A 25 cm paddle, fitted as a box 2.8 cm
-    by 24.6 cm, toppled 32 degrees off its pedestal standing on its long
-    side and was held standing on its end. (Turned always, to pinch the
-    edge nearer the centre of mass, a domino and a Jenga block that stood
-    and were held as fitted stood on end and were lost.)"""
+    """A box as the pinch takes it. One at least TOP_PINCH_MIN_HEIGHT by
+    more than SIDE_PINCH_MAX_DEPTH in its plane: on edge on a pedestal,
+    its longer side horizontal, pinched at its top edge from above, if it
+    stands so (``station.resting_turn``). Otherwise as the side pinch
+    places it (on edge, its y up, the hand at its -z edge) in the fitted
+    frame; if the object does not stand so (a fitted box is only an
+    approximation of the object's edge), the frame turned a quarter about
+    the thin axis, when the object stands that way. A 25 cm paddle, fitted
+    as a box 2.8 cm by 24.6 cm, toppled 32 degrees off its pedestal
+    standing on its long side and was held standing on its end. (Turned
+    always, to pinch the edge nearer the centre of mass, a domino and a
+    Jenga block that stood and were held as fitted stood on end and were
+    lost.)"""
     from drake_vmc.scenario import ValidationScenario
-    from drake_vmc.station import resting_turn
+    from drake_vmc.station import TOP_PINCH_SUPPORT, resting_turn
     from drake_vmc.trial import object_spec
 
-    def shown(X_MP: RigidTransform, size) -> MeshPresentation:
+    def shown(X_MP: RigidTransform, size, how: str, support: str = "auto"):
         primitive = dataclasses.replace(fit.primitive, size=size, X_WP=RigidTransform())
         return MeshPresentation(
-            primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
+            primitive, X_MP.inverse(), SupportSpec(kind=support), how, fit
         )
 
     def stands(m: MeshPresentation) -> bool:
@@ -251,13 +280,22 @@ def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
         return turn < TOPPLE_TURN_DEG
 
     X_MP, size = fit.primitive.X_WP, fit.primitive.size
-    plain = shown(X_MP, size)
+    quarter = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3))
+    turned_size = (size[0], size[2], size[1])
+    if min(size[1:]) >= TOP_PINCH_MIN_HEIGHT and max(size[1:]) > SIDE_PINCH_MAX_DEPTH:
+        # From the top the box's y is horizontal: its longer side.
+        X_top, size_top = (
+            (X_MP, size) if size[1] >= size[2] else (X_MP @ quarter, turned_size)
+        )
+        top = _hung_under_thumb(
+            path, shown(X_top, size_top, "from the top", TOP_PINCH_SUPPORT)
+        )
+        if stands(top):
+            return top
+    plain = shown(X_MP, size, "as planned")
     if stands(plain):
         return plain
-    turned = shown(
-        X_MP @ RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3)),
-        (size[0], size[2], size[1]),
-    )
+    turned = shown(X_MP @ quarter, turned_size, "as planned")
     return turned if stands(turned) else plain
 
 

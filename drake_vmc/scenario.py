@@ -27,7 +27,14 @@ from drake_vmc.primitives import Primitive, make_primitive
 PRIMITIVE_KINDS = ("cylinder", "sphere", "box")
 HAND_REFERENCES = ("plan", "plan_file", "online", "input_port")
 ARM_REFERENCES = ("trajectory", "input_port")
-SUPPORT_KINDS = ("auto", "table", "post", "pedestal", "lying")
+SUPPORT_KINDS = (
+    "auto",
+    "table",
+    "post",
+    "pedestal",
+    "lying",
+    "pedestal_top",
+)
 
 
 def _sizes(owner: str, kind: str, radius, length, size) -> dict:
@@ -160,7 +167,9 @@ class SupportSpec:
     # primitive_pose that lies, station.is_lying), "table", "post",
     # "pedestal" or "lying": the cylinder lies along y on a cradle under
     # each end (station.end_cradles) and is wrapped from the top
-    # (station.hand_orientation).
+    # (station.hand_orientation); "pedestal_top": the pinch takes a box's
+    # top edge from above, the box on edge on a pedestal narrower than it
+    # (station.TOP_PINCH_SUPPORT).
     kind: str = "auto"
     # Height of the support surface (m); the UR10e base is at z = 0.
     height: float = 0.2

@@ -129,15 +129,26 @@ def approach_direction_H(grasp_type: GraspType, config: ValidationConfig) -> np.
     return d / np.linalg.norm(d)
 
 
-def hand_orientation(grasp_type: GraspType, lying: bool = False) -> RotationMatrix:
+def hand_orientation(
+    grasp_type: GraspType, lying: bool = False, top: bool = False
+) -> RotationMatrix:
     """R_WH: the hand base's orientation in world for each grasp.
 
     Fingers (H's z) point away from the robot (+x); medium wrap: side grasp,
     thumb up (H's x = +z), palm facing +y; power sphere, lateral pinch and
     the wrap of a ``lying`` cylinder (from the top, the cylinder's axis
-    along y): palm down (H's y = +z), thumb side +y.
+    along y): palm down (H's y = +z), thumb side +y. The lateral pinch
+    from the ``top`` (a box's top edge, ``TOP_PINCH_SUPPORT``): fingers
+    down, thumb side +x.
     """
-    if grasp_type is GraspType.MEDIUM_WRAP and not lying:
+    if top:
+        if grasp_type is not GraspType.LATERAL_PINCH:
+            raise ValueError(
+                "only the lateral pinch takes its box from the top, got "
+                f"{grasp_type.value}"
+            )
+        x, y, z = [1, 0, 0], [0, -1, 0], [0, 0, -1]
+    elif grasp_type is GraspType.MEDIUM_WRAP and not lying:
         x, y, z = [0, 0, 1], [0, -1, 0], [1, 0, 0]
     else:
         x, y, z = [0, 1, 0], [0, 0, 1], [1, 0, 0]
@@ -145,11 +156,25 @@ def hand_orientation(grasp_type: GraspType, lying: bool = False) -> RotationMatr
 
 
 def primitive_orientation(
-    grasp_type: GraspType, X_PH: RigidTransform, lying: bool = False
+    grasp_type: GraspType,
+    X_PH: RigidTransform,
+    lying: bool = False,
+    support: str = "",
 ) -> RotationMatrix:
     """R_WP: the orientation in which a grasp puts its primitive, so that
-    the hand at X_PH has ``hand_orientation``."""
-    return hand_orientation(grasp_type, lying) @ X_PH.rotation().inverse()
+    the hand at X_PH has ``hand_orientation`` (from the top on the
+    ``TOP_PINCH_SUPPORT``)."""
+    R = hand_orientation(grasp_type, lying, support == TOP_PINCH_SUPPORT)
+    return R @ X_PH.rotation().inverse()
+
+
+# The support on which the lateral pinch takes the box's top edge from
+# above (its in-plane y horizontal, z down), the box on edge on a pedestal.
+# Pinched at its top edge a box hangs under the grip; at its side edge (the
+# side pinch of the published method) its centre of mass is half its
+# length out: a cereal box, 15 cm long, turned 21 degrees in the side
+# pinch and slipped 18 mm, and from the top it is held (1.9 mm).
+TOP_PINCH_SUPPORT = "pedestal_top"
 
 
 # A cylinder whose axis is within this many degrees of horizontal lies.
@@ -224,9 +249,11 @@ def support_pieces(
         return [
             (CylinderShape(0.4 * R, h), RigidTransform([x, y, z_post - h / 2]))
         ] + balls
-    if kind == "pedestal":
+    if kind in ("pedestal", TOP_PINCH_SUPPORT):
         # 60 % of the object along its thin horizontal side, 80 % along the
-        # other.
+        # other (from the top, the pinch's thumb and index come down beside
+        # the box to its bottom: a pedestal wider than the box is in their
+        # way).
         thin_first = half_extents_W[0] < half_extents_W[1]
         w = (
             2
@@ -431,8 +458,13 @@ def place_object(
     ``shape``) at X_WP · X_PO, and its support under it."""
     X_WP = scenario.get_primitive_pose()
     kind = scenario.support.kind
+    if kind == TOP_PINCH_SUPPORT and grasp_type is not GraspType.LATERAL_PINCH:
+        raise ValueError(
+            f"SupportSpec.kind {kind!r} is for the lateral pinch of a box from "
+            f"the top; the grasp is {grasp_type.value}"
+        )
     if X_WP is None:
-        R_WP = primitive_orientation(grasp_type, X_PH, kind == "lying")
+        R_WP = primitive_orientation(grasp_type, X_PH, kind == "lying", kind)
         xy = scenario.support.primitive_position
         z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
         X_WP = RigidTransform(R_WP, [xy[0], xy[1], z_P])
