@@ -219,37 +219,26 @@ def _long_side_along_fingers(
 # TOPPLE_CHECK_TIME s, with no robot near, does not stand.
 TOPPLE_TURN_DEG = 5.0
 TOPPLE_CHECK_TIME = 0.3
-# m; a box at least this tall on edge (its shorter in-plane side) and
-# longer than SIDE_PINCH_MAX_DEPTH is pinched at its top edge from above
-# (station.TOP_PINCH_SUPPORT). The side pinch leaves the centre of mass half
-# the box's length beyond the grip: a cereal box 15 cm long slipped 18 mm
-# and a 0.56 kg chopping board fell out of it, and E5's side-pinched boxes
-# up to 10 cm by 10 cm (a puck, a ring) are held. From the top, the thumb
-# and index reach about 10 cm down the box's faces: on a 7.5 cm box they
-# met its pedestal (the approach path was refused), a 10 cm one was held.
-TOP_PINCH_MIN_HEIGHT = 0.10
-SIDE_PINCH_MAX_DEPTH = 0.12
 
 
 def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
     """``m`` with the object slid along the box's top edge (P's y) so that
-    its centre of mass is under the pad of the thumb (its planned distal
-    terminal), about which a box pinched from the top swings as it leaves
-    its pedestal. 1-2 cm from it, a 0.56 kg chopping board swung 9 degrees
-    and slipped 19 mm; under it, it was held (4.6 mm), and 1 cm past it
-    slipped 11 mm."""
+    its centre of mass is under the pad of the thumb (``station.thumb_pad_y``),
+    about which a box pinched from the top swings as it leaves its
+    pedestal."""
+    from drake_vmc.station import thumb_pad_y
+
     plan = plan_grasp(m.primitive, GraspType.LATERAL_PINCH)
-    th = np.asarray(plan.terminal_positions[plan.terminal_points.index("th_distal")])
     com_P = m.X_PO @ _com(path)
-    X_PO = RigidTransform([0.0, float(th[1] - com_P[1]), 0.0]) @ m.X_PO
+    X_PO = RigidTransform([0.0, thumb_pad_y(plan) - float(com_P[1]), 0.0]) @ m.X_PO
     return dataclasses.replace(m, X_PO=X_PO)
 
 
 def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
-    """A box as the pinch takes it. One at least TOP_PINCH_MIN_HEIGHT by
-    more than SIDE_PINCH_MAX_DEPTH in its plane: on edge on a pedestal,
-    its longer side horizontal, pinched at its top edge from above, if it
-    stands so (``station.resting_turn``). Otherwise as the side pinch
+    """A box as the pinch takes it. One large enough
+    (``station.takes_top_pinch``): on edge on a pedestal, its longer side
+    horizontal, pinched at its top edge from above, if it stands so
+    (``station.resting_turn``). Otherwise as the side pinch
     places it (on edge, its y up, the hand at its -z edge) in the fitted
     frame; if the object does not stand so (a fitted box is only an
     approximation of the object's edge), the frame turned a quarter about
@@ -260,7 +249,7 @@ def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
     Jenga block that stood and were held as fitted stood on end and were
     lost.)"""
     from drake_vmc.scenario import ValidationScenario
-    from drake_vmc.station import TOP_PINCH_SUPPORT, resting_turn
+    from drake_vmc.station import TOP_PINCH_SUPPORT, resting_turn, takes_top_pinch
     from drake_vmc.trial import object_spec
 
     def shown(X_MP: RigidTransform, size, how: str, support: str = "auto"):
@@ -282,7 +271,7 @@ def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
     X_MP, size = fit.primitive.X_WP, fit.primitive.size
     quarter = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3))
     turned_size = (size[0], size[2], size[1])
-    if min(size[1:]) >= TOP_PINCH_MIN_HEIGHT and max(size[1:]) > SIDE_PINCH_MAX_DEPTH:
+    if takes_top_pinch(size):
         # From the top the box's y is horizontal: its longer side.
         X_top, size_top = (
             (X_MP, size) if size[1] >= size[2] else (X_MP @ quarter, turned_size)

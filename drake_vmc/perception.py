@@ -602,10 +602,13 @@ def present_for_grasp(prim: Primitive, grasp_type: GraspType, params: GraspParam
     the hand's grasp orientation, ``X_WP · X_PH``, is nearest to the grasp's
     canonical one (``station.hand_orientation``, of a lying cylinder for a
     cylinder that lies: the one the arm is known to reach): a fit's frame is
-    arbitrary up to those symmetries."""
-    from drake_vmc.station import hand_orientation, is_lying
+    arbitrary up to those symmetries. A box large enough for it
+    (``station.takes_top_pinch``) is taken at its top edge from above, as
+    the mesh pipeline takes it."""
+    from drake_vmc.station import hand_orientation, is_lying, takes_top_pinch
 
-    R_WH0 = hand_orientation(grasp_type, is_lying(prim, prim.X_WP)).matrix()
+    top = isinstance(prim, FlatBox) and takes_top_pinch(prim.size)
+    R_WH0 = hand_orientation(grasp_type, is_lying(prim, prim.X_WP), top).matrix()
     R_fit = prim.X_WP.rotation().matrix()
     c = prim.X_WP.translation()
     at_origin = dataclasses.replace(prim, X_WP=RigidTransform())
@@ -750,7 +753,8 @@ class UnknownObjectGrasp:
 
     cloud: SensedCloud
     fit: PrimitiveFit
-    # The fitted primitive in W, as the grasp is planned and approached.
+    # The fitted primitive in W, as the grasp is planned and approached (a
+    # box from the top: the hand then slid along its edge, thumb_pad_y).
     primitive: Primitive
     grasp_type: GraspType
     plan: GraspPlan
@@ -861,6 +865,7 @@ def grasp_unknown_object(
     nothing of it or nothing graspable fits what they saw.
     ``mesh_as_planned``: see ``true_placement``.
     """
+    from drake_vmc.station import takes_top_pinch, thumb_pad_y
     from drake_vmc.trial import run_trial
 
     camera = camera or CameraConfig()
@@ -885,6 +890,10 @@ def grasp_unknown_object(
     X_WP = prim.X_WP
     planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
     plan = plan_grasp(planned, g, params, config=scenario.planner)
+    if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):
+        # From the top, the thumb's pad over the fitted centre (the object's
+        # centre of mass as far as the cameras can tell).
+        X_WP = X_WP @ RigidTransform([0.0, -thumb_pad_y(plan), 0.0])
     X_PO = X_WP.inverse() @ truth.X_WO
     trial = dataclasses.replace(
         scenario,

@@ -175,6 +175,36 @@ def primitive_orientation(
 # length out: a cereal box, 15 cm long, turned 21 degrees in the side
 # pinch and slipped 18 mm, and from the top it is held (1.9 mm).
 TOP_PINCH_SUPPORT = "pedestal_top"
+# m; a box at least this tall on edge (its shorter in-plane side) and
+# longer than SIDE_PINCH_MAX_DEPTH is pinched at its top edge from above
+# (``takes_top_pinch``). The side pinch leaves the centre of mass half the
+# box's length beyond the grip: a cereal box 15 cm long slipped 18 mm and
+# a 0.56 kg chopping board fell out of it, and the side-pinched everyday
+# boxes up to 10 cm by 10 cm (a puck, a ring) are held. From the top, the
+# thumb and index reach about 9 cm down the box's faces: a 15 cm box 9 cm
+# tall was held (1.6 mm), 8.5 cm tall it slipped 15 mm, and on a 7.5 cm
+# box the fingers met its pedestal (the approach path was refused). 9 cm,
+# not 10: a camera's fit of the 10 cm cereal box was 9.8 cm tall.
+TOP_PINCH_MIN_HEIGHT = 0.09
+SIDE_PINCH_MAX_DEPTH = 0.12
+
+
+def takes_top_pinch(size) -> bool:
+    """Whether a box of ``size`` (thin side first) is pinched from the top
+    (see TOP_PINCH_MIN_HEIGHT)."""
+    s = sorted(size)
+    return s[1] >= TOP_PINCH_MIN_HEIGHT and s[2] > SIDE_PINCH_MAX_DEPTH
+
+
+def thumb_pad_y(plan: GraspPlan) -> float:
+    """Where along the box's y (P's, m) a lateral pinch plan puts the pad of
+    the thumb (its distal terminal): the point about which a box pinched
+    from the top swings as it leaves its support, under which its centre of
+    mass hangs. 1-2 cm from it a 0.56 kg chopping board swung 9 degrees and
+    slipped 19 mm; under it, it was held (4.6 mm), and 1 cm past it slipped
+    11 mm."""
+    k = plan.terminal_points.index("th_distal")
+    return float(plan.terminal_positions[k][1])
 
 
 # A cylinder whose axis is within this many degrees of horizontal lies.

@@ -102,3 +102,20 @@ def test_large_everyday_boxes_are_pinched_from_the_top_and_held(name):
     out = grasp_mesh(path).outcome
     print(f"\n{name}: {out.reason}, slip {out.slip * 1e3:.1f} mm")
     assert out.success, out.reason
+
+
+def test_the_camera_pipeline_pinches_a_large_box_from_the_top():
+    """Seen by the camera (one view, 2 mm noise), the 15 x 10 cm box on
+    its pedestal is fitted 9.8 cm tall, taken from the top with the
+    thumb's pad over the fitted centre, and held."""
+    from drake_vmc.perception import grasp_unknown_object
+
+    box = FlatBox(size=(0.03, 0.15, 0.10))
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(box), support=SupportSpec(kind="pedestal_top")
+    )
+    got = grasp_unknown_object(scenario)
+    R_WH = (got.primitive.X_WP @ got.plan.X_PH).rotation().matrix()
+    print(f"\ncamera: {got.outcome.reason}, slip {got.outcome.slip * 1e3:.1f} mm")
+    assert R_WH[2, 2] < -0.95  # fingers down
+    assert got.outcome.success, got.outcome.reason
