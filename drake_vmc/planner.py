@@ -520,8 +520,11 @@ def plan_grasp(
             draw_springs=draw_springs,
         ),
     )
+    # The hand's state is logged (a state output: no Python callback per
+    # sample) and its q clamped to the joint limits below, as the
+    # hand_position_reference output does.
     logger = LogVectorOutput(
-        diagram.GetOutputPort("hand_position_reference"), builder, config.log_period
+        diagram.GetOutputPort("hand_state"), builder, config.log_period
     )
     root = builder.Build()
     simulator = Simulator(root)
@@ -561,7 +564,10 @@ def plan_grasp(
         .copy()
     )
     log = logger.FindLog(context)
-    times, samples = log.sample_times().copy(), log.data().copy()
+    hand = diagram.GetSubsystemByName("hand_dynamics")
+    n = len(HAND_JOINT_NAMES)
+    times = log.sample_times().copy()
+    samples = np.clip(log.data()[:n], hand.q_lower[:, None], hand.q_upper[:, None])
     if config.settle_method == "energy":
         settled = _settle_by_energy(diagram, context, x, config)
         t = t_closure
