@@ -178,8 +178,8 @@ class TrialSpec:
         return perturbation(self.axis, self.magnitude)
 
     def presentation(self) -> str:
-        """A mesh's presentation: "lying", "standing", "upright" (a ball)
-        or "as planned" ("" without a mesh)."""
+        """A mesh's presentation: "lying", "standing", "upright" (a ball),
+        "from the top" (a large box) or "as planned" ("" without a mesh)."""
         return _presented(self.mesh).how if self.mesh else ""
 
     def support(self) -> SupportSpec:
