@@ -365,8 +365,9 @@ def add_subcommands(sub) -> None:
         "--support",
         default="auto",
         help="what the object rests on: auto (the grasp's), table, post, "
-        "pedestal or lying (a cylinder lying on end cradles, wrapped from the "
-        "top)",
+        "pedestal, lying (a cylinder lying on end cradles, wrapped from the "
+        "top) or pedestal_top (a box on edge, pinched at its top edge from "
+        "above)",
     )
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
     vis = p.add_mutually_exclusive_group()
