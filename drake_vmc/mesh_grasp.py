@@ -23,6 +23,7 @@ import dataclasses
 import functools
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.fitting import (
@@ -37,9 +38,21 @@ from drake_vmc.placement import default_X_PH
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
-from drake_vmc.scenario import PrimitiveSpec, SupportSpec, ValidationConfig
-from drake_vmc.station import LYING_WITHIN_DEG, primitive_orientation
-from drake_vmc.trial import validate_grasp
+from drake_vmc.scenario import (
+    PrimitiveSpec,
+    SupportSpec,
+    ValidationConfig,
+    ValidationScenario,
+)
+from drake_vmc.station import (
+    LYING_WITHIN_DEG,
+    TOP_PINCH_SUPPORT,
+    primitive_orientation,
+    resting_turn,
+    takes_top_pinch,
+    thumb_pad_y,
+)
+from drake_vmc.trial import object_spec, validate_grasp
 from drake_vmc.verdict import GraspOutcome
 
 # The wrap from the top takes a lying cylinder of at most this radius (m)
@@ -209,8 +222,6 @@ def _long_side_along_fingers(
         angle -= np.pi
     elif angle < -np.pi / 2:
         angle += np.pi
-    from pydrake.common.eigen_geometry import AngleAxis
-
     R = RotationMatrix(AngleAxis(angle, up))
     return RigidTransform(R, np.zeros(3)) @ X_PO
 
@@ -226,8 +237,6 @@ def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
     its centre of mass is under the pad of the thumb (``station.thumb_pad_y``),
     about which a box pinched from the top swings as it leaves its
     pedestal."""
-    from drake_vmc.station import thumb_pad_y
-
     plan = plan_grasp(m.primitive, GraspType.LATERAL_PINCH)
     com_P = m.X_PO @ _com(path)
     X_PO = RigidTransform([0.0, thumb_pad_y(plan) - float(com_P[1]), 0.0]) @ m.X_PO
@@ -248,9 +257,6 @@ def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
     always, to pinch the edge nearer the centre of mass, a domino and a
     Jenga block that stood and were held as fitted stood on end and were
     lost.)"""
-    from drake_vmc.scenario import ValidationScenario
-    from drake_vmc.station import TOP_PINCH_SUPPORT, resting_turn, takes_top_pinch
-    from drake_vmc.trial import object_spec
 
     def shown(X_MP: RigidTransform, size, how: str, support: str = "auto"):
         primitive = dataclasses.replace(fit.primitive, size=size, X_WP=RigidTransform())
