@@ -179,8 +179,14 @@ def _axial_shift_to_com(path: str, X_MP: RigidTransform, length: float) -> float
 
 # An object fitted as a ball whose horizontal extent is longer than this
 # many times its width is turned about the vertical (see
-# _long_side_along_fingers).
+# _long_side_along_fingers) ...
 ELONGATED_RATIO = 1.3
+# ... and so is one as wide as long (within SQUARE_RATIO) along its
+# principal axes whose diagonal is SQUARE_DIAGONAL_RATIO times its width or
+# more (a square section; 1.41 sharp-cornered, 1.18 for an 8.7 cm square
+# rounded by 2.5 cm; a ball's is 1).
+SQUARE_RATIO = 1.1
+SQUARE_DIAGONAL_RATIO = 1.15
 
 
 def _long_side_along_fingers(
@@ -193,7 +199,14 @@ def _long_side_along_fingers(
     side by side across it, then close on its narrow girth. A lemon, 6.8 by
     4 cm, fitted as a 2.3 cm ball, lying across the fingers was knocked off
     its cradle by the outer fingers (its ends reach 3.4 cm from the centre)
-    and dropped; turned 60-120 degrees from there it was held."""
+    and dropped; turned 60-120 degrees from there it was held. An object
+    of square section (SQUARE_RATIO, SQUARE_DIAGONAL_RATIO) points its diagonal along
+    the fingers: a toy cube 8.7 cm square, fitted as a 5.2 cm ball, square
+    to the hand was dropped, turned 45 degrees it was held, and the 5 cm
+    cubes are held either way. (The longest extent along the fingers for
+    every object lost a duck and a toy prism, elongated 1.2-1.4 times
+    along their principal axes, whose head or corners then met the
+    approaching hand.)"""
     import trimesh
 
     up = up_P / np.linalg.norm(up_P)
@@ -205,8 +218,18 @@ def _long_side_along_fingers(
     q = np.column_stack([V_P @ e1, V_P @ e2])
     _, W = np.linalg.eigh(np.cov(q.T))
     long, wide = np.ptp(q @ W[:, -1]), np.ptp(q @ W[:, 0])
+    a = W[:, -1]
     if long < ELONGATED_RATIO * wide:
-        return X_PO
+        if long > SQUARE_RATIO * wide:
+            return X_PO
+        # As wide as long along its principal axes: a square section's
+        # longest extent is its diagonal (every 1°).
+        angles = np.radians(np.arange(180.0))
+        dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+        extent = np.ptp(q @ dirs.T, axis=0)
+        if extent.max() < SQUARE_DIAGONAL_RATIO * extent.min():
+            return X_PO
+        a = dirs[int(np.argmax(extent))]
     z_H = (
         default_X_PH(
             ball, GraspType.POWER_SPHERE, GraspParams.default(GraspType.POWER_SPHERE)
@@ -215,7 +238,6 @@ def _long_side_along_fingers(
         .matrix()[:, 2]
     )
     target = np.array([z_H @ e1, z_H @ e2])
-    a = W[:, -1]
     # The long axis is a line: turn it by the smaller angle onto the target.
     angle = np.arctan2(a[0] * target[1] - a[1] * target[0], a @ target)
     if angle > np.pi / 2:

@@ -422,3 +422,45 @@ def test_an_elongated_ball_is_presented_along_the_fingers_and_held(tmp_path):
     )
     assert along.success, along.reason
     assert not across.success
+
+
+def test_a_square_sectioned_ball_fit_points_its_diagonal_along_the_fingers(
+    tmp_path,
+):
+    """A box 8.7 cm square and 6.5 cm tall, its edges rounded by 2.5 cm,
+    is fitted as a ball and presented with a diagonal along the fingers:
+    held. Square to the hand it is dropped."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RotationMatrix
+
+    from drake_vmc.objects import MeshObject
+
+    r, hx, hz = 0.025, 0.0435, 0.0325
+    corners = []
+    for sx in (-1, 1):
+        for sy in (-1, 1):
+            for sz in (-1, 1):
+                ball = trimesh.creation.icosphere(subdivisions=2, radius=r)
+                ball.apply_translation([sx * (hx - r), sy * (hx - r), sz * (hz - r)])
+                corners.append(ball.vertices)
+    path = str(tmp_path / "rounded_cube.obj")
+    trimesh.convex.convex_hull(np.vstack(corners)).export(path)
+    fit = fit_mesh(path)
+    shown = present_mesh(path, fit)
+    assert fit.kind == "sphere" and shown.how == "upright"
+    plan = plan_grasp(shown.primitive)
+    z_H = plan.X_PH.rotation().matrix()[:, 2]
+    face_P = shown.X_PO.rotation().matrix()[:, 0]  # a face normal of the box
+    angle = np.degrees(np.arccos(min(abs(face_P @ z_H), 1.0)))
+    assert abs(angle - 45.0) < 2.0
+    diagonal = validate_grasp(plan, MeshObject(path=path), X_PO=shown.X_PO)
+    up = primitive_orientation(GraspType.POWER_SPHERE, plan.X_PH).matrix()[2, :]
+    eighth = RigidTransform(RotationMatrix(AngleAxis(np.pi / 4, up)), np.zeros(3))
+    # Turned an eighth, square to the hand.
+    X_PO = eighth @ shown.X_PO
+    face = X_PO.rotation().matrix()[:, 0]
+    assert min(abs(face @ z_H), 1 - abs(face @ z_H)) < 1e-3
+    square = validate_grasp(plan, MeshObject(path=path), X_PO=X_PO)
+    print(f"\nrounded cube: diagonal {diagonal.reason}, square {square.reason}")
+    assert diagonal.success, diagonal.reason
+    assert not square.success
