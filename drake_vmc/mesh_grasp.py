@@ -187,6 +187,10 @@ ELONGATED_RATIO = 1.3
 # rounded by 2.5 cm; a ball's is 1).
 SQUARE_RATIO = 1.1
 SQUARE_DIAGONAL_RATIO = 1.15
+# m; ... when its ball is larger than the largest planning sphere: the 5 cm
+# cubes (3.2 cm balls) are held square to the hand as well, and seen
+# corner-on by a camera they were fitted as nothing graspable.
+SQUARE_MIN_RADIUS = 0.045
 
 
 def _long_side_along_fingers(
@@ -201,9 +205,10 @@ def _long_side_along_fingers(
     its cradle by the outer fingers (its ends reach 3.4 cm from the centre)
     and dropped; turned 60-120 degrees from there it was held. An object
     of square section (SQUARE_RATIO, SQUARE_DIAGONAL_RATIO) points its diagonal along
-    the fingers: a toy cube 8.7 cm square, fitted as a 5.2 cm ball, square
-    to the hand was dropped, turned 45 degrees it was held, and the 5 cm
-    cubes are held either way. (The longest extent along the fingers for
+    the fingers when its ball is larger than SQUARE_MIN_RADIUS: a toy cube
+    8.7 cm square, fitted as a 5.2 cm ball, square to the hand was
+    dropped, turned 45 degrees it was held, and the 5 cm cubes are held
+    either way. (The longest extent along the fingers for
     every object lost a duck and a toy prism, elongated 1.2-1.4 times
     along their principal axes, whose head or corners then met the
     approaching hand.)"""
@@ -220,7 +225,7 @@ def _long_side_along_fingers(
     long, wide = np.ptp(q @ W[:, -1]), np.ptp(q @ W[:, 0])
     a = W[:, -1]
     if long < ELONGATED_RATIO * wide:
-        if long > SQUARE_RATIO * wide:
+        if long > SQUARE_RATIO * wide or ball.radius <= SQUARE_MIN_RADIUS:
             return X_PO
         # As wide as long along its principal axes: a square section's
         # longest extent is its diagonal (every 1°).

@@ -424,18 +424,8 @@ def test_an_elongated_ball_is_presented_along_the_fingers_and_held(tmp_path):
     assert not across.success
 
 
-def test_a_square_sectioned_ball_fit_points_its_diagonal_along_the_fingers(
-    tmp_path,
-):
-    """A box 8.7 cm square and 6.5 cm tall, its edges rounded by 2.5 cm,
-    is fitted as a ball and presented with a diagonal along the fingers:
-    held. Square to the hand it is dropped."""
-    from pydrake.common.eigen_geometry import AngleAxis
-    from pydrake.math import RotationMatrix
-
-    from drake_vmc.objects import MeshObject
-
-    r, hx, hz = 0.025, 0.0435, 0.0325
+def _rounded_box(path, hx: float, hz: float, r: float) -> str:
+    """A box 2hx square and 2hz tall, its edges rounded by r."""
     corners = []
     for sx in (-1, 1):
         for sy in (-1, 1):
@@ -443,8 +433,29 @@ def test_a_square_sectioned_ball_fit_points_its_diagonal_along_the_fingers(
                 ball = trimesh.creation.icosphere(subdivisions=2, radius=r)
                 ball.apply_translation([sx * (hx - r), sy * (hx - r), sz * (hz - r)])
                 corners.append(ball.vertices)
-    path = str(tmp_path / "rounded_cube.obj")
     trimesh.convex.convex_hull(np.vstack(corners)).export(path)
+    return str(path)
+
+
+def test_a_square_sectioned_ball_fit_points_its_diagonal_along_the_fingers(
+    tmp_path,
+):
+    """A box 8.7 cm square and 6.5 cm tall, its edges rounded by 2.5 cm,
+    is fitted as a ball and presented with a diagonal along the fingers:
+    held. Square to the hand it is dropped. A 5 cm cube (its ball no larger
+    than the largest planning sphere) stays square to the hand."""
+    from pydrake.common.eigen_geometry import AngleAxis
+    from pydrake.math import RotationMatrix
+
+    from drake_vmc.objects import MeshObject
+
+    small = _rounded_box(tmp_path / "small_cube.obj", 0.025, 0.025, 0.008)
+    shown = present_mesh(small, fit_mesh(small))
+    assert shown.how == "upright"
+    z_H = plan_grasp(shown.primitive).X_PH.rotation().matrix()[:, 2]
+    c = abs(shown.X_PO.rotation().matrix()[:, 0] @ z_H)
+    assert min(c, 1 - c) < 1e-3, c  # a face normal along or across the fingers
+    path = _rounded_box(tmp_path / "rounded_cube.obj", 0.0435, 0.0325, 0.025)
     fit = fit_mesh(path)
     shown = present_mesh(path, fit)
     assert fit.kind == "sphere" and shown.how == "upright"
