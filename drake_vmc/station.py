@@ -169,11 +169,10 @@ def primitive_orientation(
 
 
 # The support on which the lateral pinch takes the box's top edge from
-# above (its in-plane y horizontal, z down), the box on edge on a pedestal.
-# Pinched at its top edge a box hangs under the grip; at its side edge (the
+# above (its in-plane y horizontal, z down), the box on edge on a pedestal:
+# pinched at its top edge a box hangs under the grip, at its side edge (the
 # side pinch of the published method) its centre of mass is half its
-# length out: a cereal box, 15 cm long, turned 21 degrees in the side
-# pinch and slipped 18 mm, and from the top it is held (1.9 mm).
+# length out (see TOP_PINCH_MIN_HEIGHT).
 TOP_PINCH_SUPPORT = "pedestal_top"
 # m; a box at least this tall on edge (its shorter in-plane side) and
 # longer than SIDE_PINCH_MAX_DEPTH is pinched at its top edge from above
@@ -598,14 +597,7 @@ def build_station(
     )
 
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            discrete_contact_approximation="sap",
-            contact_model="hydroelastic_with_fallback",
-        ),
-        builder,
-    )
+    plant, scene_graph = AddMultibodyPlant(_plant_config(config), builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
     arm, hand = AddUr10eWithHand(plant)
@@ -947,6 +939,17 @@ def _add_support(
     return ids
 
 
+def _plant_config(config: ValidationConfig) -> MultibodyPlantConfig:
+    """The validation plant: discrete at ``config.time_step``, SAP,
+    hydroelastic contact (point contact where a pair has no compliant
+    side)."""
+    return MultibodyPlantConfig(
+        time_step=config.time_step,
+        discrete_contact_approximation="sap",
+        contact_model="hydroelastic_with_fallback",
+    )
+
+
 def _add_object(plant: MultibodyPlant, model: ObjectModel, config: ValidationConfig):
     """Adds the real object, body "object", and returns its body."""
     body = plant.AddRigidBody("object", plant.AddModelInstance("object"), model.inertia)
@@ -985,14 +988,7 @@ def resting_turn(
     )
     placed = place_object(scenario, primitive, g, X_PH, model.shape)
     builder = DiagramBuilder()
-    plant, _ = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=config.time_step,
-            discrete_contact_approximation="sap",
-            contact_model="hydroelastic_with_fallback",
-        ),
-        builder,
-    )
+    plant, _ = AddMultibodyPlant(_plant_config(config), builder)
     body = _add_object(plant, model, config)
     _add_support(plant, placed.support_pieces, config)
     plant.Finalize()
