@@ -83,6 +83,15 @@ def fit_mesh(path: str, *, kind: str | None = None, seed: int = 0) -> PrimitiveF
     return fit_primitive(points, normals=normals, kind=kind, seed=seed)
 
 
+@functools.lru_cache(maxsize=64)
+def _mesh(path: str):
+    """The mesh at ``path`` (trimesh), read once per process; not to be
+    modified."""
+    import trimesh
+
+    return trimesh.load(str(path), force="mesh")
+
+
 @functools.lru_cache(maxsize=256)
 def resting_up(path: str) -> np.ndarray:
     """The world's up direction in the mesh's frame M when the mesh lies in
@@ -90,8 +99,7 @@ def resting_up(path: str) -> np.ndarray:
     ``compute_stable_poses``, uniform density)."""
     import trimesh
 
-    mesh = trimesh.load(str(path), force="mesh")
-    transforms, _ = trimesh.poses.compute_stable_poses(mesh)
+    transforms, _ = trimesh.poses.compute_stable_poses(_mesh(path))
     return np.asarray(transforms[0][2, :3], dtype=float)
 
 
@@ -109,6 +117,9 @@ class MeshPresentation:
     # The fit it presents: the given one, or its sphere when a cylinder
     # would lie out of the top wrap's range.
     fit: PrimitiveFit | None = None
+    # The plan on ``primitive`` when the presentation needed it (the pinch
+    # from the top hangs the object under the thumb's planned pad).
+    plan: GraspPlan | None = None
 
 
 def _up_in_P(primitive: Primitive, g: GraspType, lying: bool = False) -> np.ndarray:
@@ -160,9 +171,7 @@ WRAP_HALF_SPAN = 0.05
 def _com(path: str) -> np.ndarray:
     """The mesh's centre of mass in its frame M (uniform density, as the
     trial's inertia)."""
-    import trimesh
-
-    return np.asarray(trimesh.load(str(path), force="mesh").center_mass, dtype=float)
+    return np.asarray(_mesh(path).center_mass, dtype=float)
 
 
 def _axial_shift_to_com(path: str, X_MP: RigidTransform, length: float) -> float:
@@ -212,10 +221,9 @@ def _long_side_along_fingers(
     every object lost a duck and a toy prism, elongated 1.2-1.4 times
     along their principal axes, whose head or corners then met the
     approaching hand.)"""
-    import trimesh
 
     up = up_P / np.linalg.norm(up_P)
-    V = trimesh.load(str(path), force="mesh").convex_hull.vertices
+    V = _mesh(path).convex_hull.vertices
     V_P = V @ X_PO.rotation().matrix().T + X_PO.translation()
     e1 = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
@@ -267,7 +275,7 @@ def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
     plan = plan_grasp(m.primitive, GraspType.LATERAL_PINCH)
     com_P = m.X_PO @ _com(path)
     X_PO = RigidTransform([0.0, thumb_pad_y(plan) - float(com_P[1]), 0.0]) @ m.X_PO
-    return dataclasses.replace(m, X_PO=X_PO)
+    return dataclasses.replace(m, X_PO=X_PO, plan=plan)
 
 
 def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
@@ -326,11 +334,11 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     primitive = planning_primitive(
         dataclasses.replace(fit.primitive, X_WP=RigidTransform())
     )
+    if isinstance(fit.primitive, FlatBox):
+        return _present_box(path, fit)
     plain = MeshPresentation(
         primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
     )
-    if isinstance(fit.primitive, FlatBox):
-        return _present_box(path, fit)
     if not isinstance(fit.primitive, (Cylinder, Sphere)):
         return plain
     up_P = X_MP.rotation().inverse() @ resting_up(path)  # the rest's up, in P
@@ -393,7 +401,7 @@ def grasp_mesh(
     the mesh itself). Raises FitError when no graspable primitive fits it."""
     fit = fit_mesh(path, kind=kind, seed=seed)
     shown = present_mesh(str(path), fit)
-    plan = plan_grasp(shown.primitive)
+    plan = shown.plan or plan_grasp(shown.primitive)
     outcome = validate_grasp(
         plan,
         MeshObject(path=str(path), mass=mass, collision=collision),

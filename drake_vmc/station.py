@@ -583,10 +583,7 @@ def build_station(
         X_PH = default_X_PH(primitive, g, params)
         if source == "plan":
             plan = plan_grasp(primitive, g, params, config=scenario.planner)
-    obj = scenario.object.make(primitive)
-    model = make_object_model(
-        obj, density=config.object_density, mass=scenario.object.mass
-    )
+    model = _object_model(scenario, primitive)
     shape = model.shape
 
     placed = place_object(scenario, primitive, g, X_PH, shape)
@@ -950,6 +947,15 @@ def _plant_config(config: ValidationConfig) -> MultibodyPlantConfig:
     )
 
 
+def _object_model(scenario: ValidationScenario, primitive: Primitive) -> ObjectModel:
+    """The scenario's real object (``primitive`` when it is "primitive")."""
+    return make_object_model(
+        scenario.object.make(primitive),
+        density=scenario.validation.object_density,
+        mass=scenario.object.mass,
+    )
+
+
 def _add_object(plant: MultibodyPlant, model: ObjectModel, config: ValidationConfig):
     """Adds the real object, body "object", and returns its body."""
     body = plant.AddRigidBody("object", plant.AddModelInstance("object"), model.inertia)
@@ -982,10 +988,7 @@ def resting_turn(
     config = scenario.validation
     g = scenario.make_grasp_type()
     X_PH = default_X_PH(primitive, g, scenario.make_params())
-    obj = scenario.object.make(primitive)
-    model = make_object_model(
-        obj, density=config.object_density, mass=scenario.object.mass
-    )
+    model = _object_model(scenario, primitive)
     placed = place_object(scenario, primitive, g, X_PH, model.shape)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(_plant_config(config), builder)
