@@ -83,19 +83,12 @@ def perturbation(axis: str, magnitude: float) -> RigidTransform:
 
 
 @functools.lru_cache(maxsize=256)
-def _fitted(mesh: str):
-    """The primitive fitted to a mesh (deterministic: seeded sampling)."""
-    from drake_vmc.mesh_grasp import fit_mesh
-
-    return fit_mesh(mesh)
-
-
-@functools.lru_cache(maxsize=256)
 def _presented(mesh: str):
-    """How the mesh is put before the hand (``mesh_grasp.present_mesh``)."""
-    from drake_vmc.mesh_grasp import present_mesh
+    """The primitive fitted to a mesh and how the mesh is put before the
+    hand (``mesh_grasp.present_object``; deterministic: seeded sampling)."""
+    from drake_vmc.mesh_grasp import present_object
 
-    return present_mesh(mesh, _fitted(mesh))
+    return present_object(mesh)
 
 
 @dataclasses.dataclass(kw_only=True, frozen=True)
@@ -150,7 +143,7 @@ class TrialSpec:
 
     def fit(self):
         """The primitive fitted to ``mesh`` that its presentation plans on
-        (a ``fitting.PrimitiveFit``; ``mesh_grasp.present_mesh``)."""
+        (a ``fitting.PrimitiveFit``; ``mesh_grasp.present_object``)."""
         return _presented(self.mesh).fit
 
     def primitive(self):
@@ -177,9 +170,15 @@ class TrialSpec:
             return _presented(self.mesh).X_PO
         return perturbation(self.axis, self.magnitude)
 
+    def X_WP(self) -> RigidTransform | None:
+        """The planned primitive's pose in W when a mesh's presentation sets
+        it (None: the grasp's placement)."""
+        return _presented(self.mesh).X_WP if self.mesh else None
+
     def presentation(self) -> str:
         """A mesh's presentation: "lying", "standing", "upright" (a ball),
-        "from the top" (a large box) or "as planned" ("" without a mesh)."""
+        "from the top" (a large box), "by its rim" (an open container) or
+        "as planned" ("" without a mesh)."""
         return _presented(self.mesh).how if self.mesh else ""
 
     def support(self) -> SupportSpec:

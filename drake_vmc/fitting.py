@@ -76,7 +76,12 @@ FIT_SAMPLE = 1500
 
 
 class FitError(ValueError):
-    """The points are unusable or fit no primitive; the message says why."""
+    """The points are unusable or fit no primitive; the message says why.
+    ``fits`` has the shapes' fits when none was graspable (else empty)."""
+
+    def __init__(self, message: str, fits: dict | None = None):
+        super().__init__(message)
+        self.fits = fits or {}
 
 
 @dataclasses.dataclass
@@ -483,7 +488,7 @@ def fit_primitive(
     ok = [f for f in fits.values() if f.graspable]
     if not ok:
         sizes = ", ".join(_describe(f) for f in fits.values())
-        raise FitError(f"no graspable primitive fits the points: {sizes}")
+        raise FitError(f"no graspable primitive fits the points: {sizes}", fits)
     best = min(f.score for f in ok)
     near = [f for f in ok if f.score <= TIE * best]
     chosen = min(near, key=lambda f: SIMPLER_FIRST.index(f.kind))

@@ -27,7 +27,9 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.fitting import (
+    FitError,
     PrimitiveFit,
+    ShapeFit,
     fit_primitive,
     planning_primitive,
     sample_surface,
@@ -38,6 +40,7 @@ from drake_vmc.placement import default_X_PH
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import plan_grasp
 from drake_vmc.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.rim import RIM_BOX_LENGTH, fit_rim, rim_box_pose
 from drake_vmc.scenario import (
     PrimitiveSpec,
     SupportSpec,
@@ -93,14 +96,20 @@ def _mesh(path: str):
 
 
 @functools.lru_cache(maxsize=256)
-def resting_up(path: str) -> np.ndarray:
-    """The world's up direction in the mesh's frame M when the mesh lies in
-    its most probable stable pose on a plane (trimesh's quasi-static
+def resting_ups(path: str) -> tuple[np.ndarray, ...]:
+    """The world's up direction in the mesh's frame M in each stable pose
+    of the mesh on a plane, most probable first (trimesh's quasi-static
     ``compute_stable_poses``, uniform density)."""
     import trimesh
 
     transforms, _ = trimesh.poses.compute_stable_poses(_mesh(path))
-    return np.asarray(transforms[0][2, :3], dtype=float)
+    return tuple(np.asarray(T[2, :3], dtype=float) for T in transforms)
+
+
+def resting_up(path: str) -> np.ndarray:
+    """The world's up direction in M in the mesh's most probable stable
+    pose (``resting_ups``)."""
+    return resting_ups(path)[0]
 
 
 @dataclasses.dataclass
@@ -120,6 +129,9 @@ class MeshPresentation:
     # The plan on ``primitive`` when the presentation needed it (the pinch
     # from the top hangs the object under the thumb's planned pad).
     plan: GraspPlan | None = None
+    # The primitive's pose in W when the presentation sets it (a rim's
+    # box leans with the wall); None: the grasp's placement.
+    X_WP: RigidTransform | None = None
 
 
 def _up_in_P(primitive: Primitive, g: GraspType, lying: bool = False) -> np.ndarray:
@@ -377,6 +389,86 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     )
 
 
+# Surface samples for the rim (its top band is a few millimetres).
+RIM_SAMPLES = 12000
+
+
+def _present_rim(path: str, whole: FitError) -> MeshPresentation | None:
+    """The mesh pinched by its rim from the top (``rim``), resting opening
+    up on a pedestal, the thumb inside; None when it has no rim to pinch
+    in any of its stable poses.
+    ``whole`` is why no primitive fits the whole object (its fits are
+    kept in the report)."""
+    mesh = _mesh(path)
+    points, normals = sample_surface(mesh, RIM_SAMPLES, seed=0)
+    # Turned opening up: the most probable stable pose that has its rim on
+    # top (a steep bowl rests upside down more often than upright).
+    found = next(
+        (
+            r
+            for r in (fit_rim(points, normals, up) for up in resting_ups(path))
+            if r is not None
+        ),
+        None,
+    )
+    if found is None:
+        return None
+    g = GraspType.LATERAL_PINCH
+    box = FlatBox(size=(max(found.thickness, 0.002), RIM_BOX_LENGTH, found.pinch_depth))
+    plan = plan_grasp(box, g)
+    R_WP = primitive_orientation(g, plan.X_PH, False, TOP_PINCH_SUPPORT)
+    up_z = 1.0 if R_WP.matrix()[2, 2] > 0 else -1.0  # P's z up or down
+    p_PQ = np.array([0.0, thumb_pad_y(plan), 0.5 * up_z * box.size[2]])
+    k = plan.terminal_points.index("th_distal")
+    thumb_side = float(plan.terminal_positions[k][0])
+    support = SupportSpec(kind=TOP_PINCH_SUPPORT)
+    xy = support.primitive_position
+    # The rim's top at the height that puts the object's bottom on the
+    # support's.
+    p_WQ = np.array([xy[0], xy[1], support.height + found.height])
+    X_WP, X_WO = rim_box_pose(found, R_WP, p_PQ, p_WQ, thumb_side)
+    X_PO = X_WP.inverse() @ X_WO
+    X_MP = X_PO.inverse()
+    shape = ShapeFit(
+        kind="box",
+        primitive=dataclasses.replace(box, X_WP=X_MP),
+        size=0.5 * box.size[0],
+        centre=X_MP.translation(),
+        rms=found.roundness,
+        median=found.roundness,
+        inlier_fraction=found.inlier_fraction,
+        score=found.roundness / found.radius,
+        graspable=True,
+    )
+    fit = PrimitiveFit(
+        "box",
+        shape.primitive,
+        {**whole.fits, "rim": shape},
+        "",
+        f"{whole}; its rim (radius {found.radius * 100:.1f} cm, wall "
+        f"{found.thickness * 1e3:.1f} mm leaning {np.degrees(found.lean):.0f} "
+        f"degrees) fitted as a box {box.size[0] * 1e3:.1f} mm thick",
+    )
+    return MeshPresentation(box, X_PO, support, "by its rim", fit, plan=plan, X_WP=X_WP)
+
+
+def present_object(
+    path: str, *, kind: str | None = None, seed: int = 0
+) -> MeshPresentation:
+    """The mesh's fitted primitive and its presentation (``fit_mesh``,
+    ``present_mesh``); an object that no graspable primitive fits as a
+    whole is pinched by its rim when it is an open container
+    (``_present_rim``). Raises FitError otherwise."""
+    try:
+        fit = fit_mesh(path, kind=kind, seed=seed)
+    except FitError as e:
+        shown = _present_rim(str(path), e) if kind is None and e.fits else None
+        if shown is None:
+            raise
+        return shown
+    return present_mesh(str(path), fit)
+
+
 @dataclasses.dataclass
 class MeshGrasp:
     fit: PrimitiveFit
@@ -399,13 +491,13 @@ def grasp_mesh(
     None: the validation's density x its volume; ``kind`` forces the
     primitive; ``collision`` "hull" validates on its convex hull instead of
     the mesh itself). Raises FitError when no graspable primitive fits it."""
-    fit = fit_mesh(path, kind=kind, seed=seed)
-    shown = present_mesh(str(path), fit)
+    shown = present_object(path, kind=kind, seed=seed)
     plan = shown.plan or plan_grasp(shown.primitive)
     outcome = validate_grasp(
         plan,
         MeshObject(path=str(path), mass=mass, collision=collision),
         X_PO=shown.X_PO,
+        X_WP=shown.X_WP,
         config=config,
         support=shown.support,
         meshcat=meshcat,

@@ -347,7 +347,8 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
     import trimesh
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    from drake_vmc.mesh_grasp import fit_mesh
+    from drake_vmc.fitting import FitError
+    from drake_vmc.mesh_grasp import fit_mesh, present_object
 
     rows = sorted(
         (r for r in records if r.get("mesh_collision", "mesh") == "mesh"),
@@ -368,7 +369,12 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
             )
         )
         try:
-            for line in primitive_edges(fit_mesh(r["mesh"]).primitive):
+            try:
+                fitted = fit_mesh(r["mesh"]).primitive
+            except FitError:
+                # No primitive fits it whole: its rim's box, if it has one.
+                fitted = present_object(r["mesh"]).fit.primitive
+            for line in primitive_edges(fitted):
                 ax.plot(*line.T, color="tab:red", lw=0.8)
         except ValueError:
             pass  # no graspable primitive: the mesh alone

@@ -78,7 +78,7 @@ from drake_vmc.objects import (
 from drake_vmc.placement import default_X_PH, hand_extent_below, preshape_vector
 from drake_vmc.plan import GraspPlan
 from drake_vmc.planner import MakeGraspPlanner, plan_grasp
-from drake_vmc.primitives import Cylinder, Primitive
+from drake_vmc.primitives import Cylinder, FlatBox, Primitive
 from drake_vmc.robots import (
     AddUr10eWithHand,
     coupled_reference,
@@ -251,6 +251,7 @@ def support_pieces(
     top: float,
     kind: str,
     lower_surface=None,
+    thin_W: np.ndarray | None = None,
 ):
     """[(shape, X_WS)] of the support on which the object rests at ``top``.
 
@@ -283,7 +284,13 @@ def support_pieces(
         # other (from the top, the pinch's thumb and index come down beside
         # the box to its bottom: a pedestal wider than the box is in their
         # way).
-        thin_first = half_extents_W[0] < half_extents_W[1]
+        # The narrower side across the pinch: along the box's thin axis
+        # ``thin_W`` when given (a round object's extents do not say).
+        thin_first = (
+            half_extents_W[0] < half_extents_W[1]
+            if thin_W is None
+            else abs(thin_W[0]) > abs(thin_W[1])
+        )
         w = (
             2
             * half_extents_W[:2]
@@ -292,6 +299,10 @@ def support_pieces(
         return [(Box(w[0], w[1], h), RigidTransform([x, y, top - h / 2]))]
     return [(Box(0.5, 0.6, 0.05), RigidTransform([x, y, top - 0.025]))]
 
+
+# m; a mesh's footprint on its support: its hull's vertices this close to
+# its lowest point.
+FOOTPRINT_HEIGHT = 0.003
 
 # m; the pedestal is this much wider than a flat box is thick, so that a thin
 # box stands on it when a finger brushes it (at 60 % of the thickness, the
@@ -539,6 +550,24 @@ def place_object(
         pieces = box_pedestal(shape, X_rest)
     elif kind == "table" and isinstance(shape, CylinderShape) and _tilted(X_rest):
         pieces = cylinder_post(shape, X_rest)
+    elif kind == TOP_PINCH_SUPPORT and is_mesh:
+        # A mesh stands on its footprint (a bowl on its foot ring): the
+        # pedestal is narrower than that, under it.
+        V = hull_vertices_W(shape, X_rest)
+        foot = V[V[:, 2] < V[:, 2].min() + FOOTPRINT_HEIGHT]
+        lo, hi = foot.min(axis=0), foot.max(axis=0)
+        centre = np.array([*(0.5 * (lo + hi))[:2], p[2]])
+        pieces = support_pieces(
+            # (An object on an edge has a footprint of no width: it will not
+            # stand, but the pedestal needs one.)
+            np.maximum(0.5 * (hi - lo), FOOTPRINT_HEIGHT),
+            centre,
+            support_top,
+            kind,
+            thin_W=X_WP.rotation().col(primitive.thin_axis)
+            if isinstance(primitive, FlatBox)
+            else None,
+        )
     else:
         pieces = support_pieces(
             half_extents_W(shape, X_WO.rotation()),
@@ -546,6 +575,11 @@ def place_object(
             support_top,
             kind,
             hull_underside(shape, X_rest) if is_mesh and kind == "post" else None,
+            thin_W=(
+                X_WP.rotation().col(primitive.thin_axis)
+                if kind == TOP_PINCH_SUPPORT and isinstance(primitive, FlatBox)
+                else None
+            ),
         )
     return ObjectPlacement(X_WP, X_WO, support_top, kind, pieces)
 

@@ -81,7 +81,11 @@ def run_one(trial: TrialSpec, plan) -> dict:
         )
     try:
         out = validate_grasp(
-            plan, trial.object(), X_PO=trial.X_PO(), support=trial.support()
+            plan,
+            trial.object(),
+            X_PO=trial.X_PO(),
+            X_WP=trial.X_WP(),
+            support=trial.support(),
         )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)

@@ -329,6 +329,7 @@ def validate_grasp(
     obj: RealObject | None = None,
     *,
     X_PO: RigidTransform | None = None,
+    X_WP: RigidTransform | None = None,
     config: ValidationConfig | None = None,
     support: SupportSpec | None = None,
     object_mass: float | None = None,
@@ -338,13 +339,17 @@ def validate_grasp(
 ) -> GraspOutcome:
     """Validates ``plan`` on the real object ``obj`` (None: the plan's
     primitive) at pose error ``X_PO``: ``run_trial`` of the scenario these
-    make. ``online=True`` streams the references from the planner diagram
-    in real time instead of replaying the plan."""
+    make. ``X_WP`` puts the planned primitive in W (None: the grasp's
+    placement on its support). ``online=True`` streams the references from
+    the planner diagram in real time instead of replaying the plan."""
     scenario = ValidationScenario(
         primitive=PrimitiveSpec.of(plan.primitive),
         grasp_type=plan.grasp_type.value,
         params=plan.params,
         object=object_spec(obj, X_PO, object_mass),
+        primitive_pose=None
+        if X_WP is None
+        else Transform(as_rigid_transform(X_WP, "X_WP")),
         support=support or SupportSpec(),
         hand_reference="online" if online else "plan",
         validation=config or ValidationConfig(),
