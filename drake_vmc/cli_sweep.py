@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 
@@ -53,7 +54,14 @@ def _cmd_report(args: argparse.Namespace) -> int:
         got = read_records(f)
         if not got:
             raise ValueError(f"results file {f} holds no records")
+        if not all("id" in r and "grasp_type" in r for r in got):
+            # Another tool's JSON lines (tools/bench_perception.py writes
+            # results/perception.jsonl beside the sweeps' files).
+            print(f"skipped {f}: not records of drake-vmc sweep", file=sys.stderr)
+            continue
         records += got
+    if not records:
+        raise ValueError("no results file holds records of drake-vmc sweep")
     write_report(records, args.out)
     print(f"wrote {Path(args.out) / 'summary.md'} and its figures")
     return 0

@@ -440,10 +440,15 @@ def _present_rim(path: str, whole: FitError) -> MeshPresentation | None:
         score=found.roundness / found.radius,
         graspable=True,
     )
+    # The rim's box is the fit chosen ("box"); the whole object's box fit
+    # stays in the report as "whole_box".
+    fits = {k: f for k, f in whole.fits.items() if k != "box"}
+    if "box" in whole.fits:
+        fits["whole_box"] = whole.fits["box"]
     fit = PrimitiveFit(
         "box",
         shape.primitive,
-        {**whole.fits, "rim": shape},
+        {**fits, "box": shape},
         "",
         f"{whole}; its rim (radius {found.radius * 100:.1f} cm, wall "
         f"{found.thickness * 1e3:.1f} mm leaning {np.degrees(found.lean):.0f} "

@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 # m; a rim smaller than this is not pinched (the hand's thumb goes inside).
@@ -176,7 +177,7 @@ def rim_box_pose(
     axis = np.cross(a, target)
     s = float(np.linalg.norm(axis))
     R_lean = (
-        RotationMatrix(_axis_angle(axis / s, float(np.arctan2(s, a @ target))))
+        RotationMatrix(AngleAxis(float(np.arctan2(s, a @ target)), axis / s))
         if s > 1e-12
         else RotationMatrix()
     )
@@ -187,11 +188,3 @@ def rim_box_pose(
     # round rim: any turn about the vertical).
     X_WR = RigidTransform(p_WQ - rim.radius * u)
     return X_WP, X_WR @ rim.X_MR.inverse()
-
-
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues' rotation matrix about the unit ``axis``."""
-    K = np.array(
-        [[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]]
-    )
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K

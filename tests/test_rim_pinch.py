@@ -135,5 +135,7 @@ def test_cli_grasps_a_bowl_by_its_rim(tmp_path):
     assert out.returncode == 0, out.stderr
     got = json.loads(out.stdout)
     assert got["presented"] == "by its rim"
-    assert got["fitted_primitive"]["fits"]["rim"]["graspable"]
+    fits = got["fitted_primitive"]["fits"]
+    assert fits["box"]["graspable"] and not fits["whole_box"]["graspable"]
+    assert abs(fits["box"]["box_size_m"][0] - 0.004 * np.cos(np.radians(17))) < 5e-4
     assert got["success"], got["reason"]

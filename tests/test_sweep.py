@@ -219,6 +219,21 @@ def test_report_renders_every_figure_and_table(tmp_path):
         assert heading in text
 
 
+def test_report_skips_other_tools_json_lines(tmp_path):
+    """``drake-vmc report results/*.jsonl``: the camera benchmark's lines
+    beside the sweeps' are left out, with a note; only those is an error."""
+    f = tmp_path / "results.jsonl"
+    f.write_text("".join(json.dumps(r) + "\n" for r in _synthetic_records()))
+    other = tmp_path / "perception.jsonl"
+    other.write_text(json.dumps(dict(set="set", object="sphere", truth="held")) + "\n")
+    proc = run_cli("report", str(f), str(other), "--out", str(tmp_path / "rep"))
+    assert proc.returncode == 0, proc.stderr
+    assert "skipped" in proc.stderr and "perception.jsonl" in proc.stderr
+    assert (tmp_path / "rep" / "summary.md").is_file()
+    proc = run_cli("report", str(other), "--out", str(tmp_path / "rep2"))
+    assert proc.returncode == 2 and "drake-vmc sweep" in proc.stderr
+
+
 def test_cli_rejects_bad_sweep_input(tmp_path):
     proc = run_cli("sweep", "e9_nothing", "--out", str(tmp_path / "r.jsonl"))
     assert proc.returncode == 2 and "e1_size" in proc.stderr

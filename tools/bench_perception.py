@@ -6,8 +6,9 @@
 On the 27-object set of the published experiments (9 sizes per kind, each
 where its grasp places it) and, when ``--mesh-dir`` holds meshes (default:
 ../shared/objects/meshes beside the repository, skipped when absent), on
-E5's everyday objects presented as E5 presents them (``mesh_grasp.present_mesh``:
-the right way up, with the primitive fitted to the whole mesh, on its support):
+E5's everyday objects presented as E5 presents them (``mesh_grasp.present_object``:
+the right way up, with the primitive fitted to the whole mesh or to its rim,
+on its support):
 
 - ground truth: the grasp planned on the true primitive (for a mesh: the
   primitive fitted to its whole surface) and validated;
@@ -48,7 +49,7 @@ def _run(case) -> dict:
 
     from drake_vmc.experiments import make_object
     from drake_vmc.fitting import FitError
-    from drake_vmc.mesh_grasp import fit_mesh, present_mesh
+    from drake_vmc.mesh_grasp import present_object
     from drake_vmc.objects import ObjectError
     from drake_vmc.perception import PerceptionError, grasp_unknown_object
     from drake_vmc.planner import PlanningError, plan_grasp
@@ -64,11 +65,13 @@ def _run(case) -> dict:
             mesh_as_planned = False
         else:
             # As E5 presents a mesh: the right way up, with its whole-surface
-            # fit where the grasp places a primitive (mesh_grasp.present_mesh).
-            shown = present_mesh(kind, fit_mesh(kind))
+            # fit (or its rim's) where the grasp places a primitive
+            # (mesh_grasp.present_object).
+            shown = present_object(kind)
             scenario = ValidationScenario(
                 primitive=PrimitiveSpec.of(shown.primitive),
                 object=ObjectSpec(kind="mesh", mesh=kind, X_PO=Transform(shown.X_PO)),
+                primitive_pose=None if shown.X_WP is None else Transform(shown.X_WP),
                 support=shown.support,
             )
             mesh_as_planned = True
