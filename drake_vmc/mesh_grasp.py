@@ -14,7 +14,8 @@ where its centre of mass projects on the fitted axis;
 one that stands, standing on its table; a large box on edge, pinched at its
 top edge from above (``_present_box``); others (a box, which the pinch
 takes on edge, or a cylinder resting at 30-60 degrees) as the grasp places
-its primitive, on its support.
+its primitive, on its support. An open container that no primitive fits as
+a whole (a bowl) is pinched by its rim (``rim``, ``present_object``).
 """
 
 from __future__ import annotations
@@ -495,7 +496,8 @@ def grasp_mesh(
     """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
     None: the validation's density x its volume; ``kind`` forces the
     primitive; ``collision`` "hull" validates on its convex hull instead of
-    the mesh itself). Raises FitError when no graspable primitive fits it."""
+    the mesh itself). Raises FitError when no graspable primitive fits it
+    and it has no rim to pinch (``present_object``)."""
     shown = present_object(path, kind=kind, seed=seed)
     plan = shown.plan or plan_grasp(shown.primitive)
     outcome = validate_grasp(
