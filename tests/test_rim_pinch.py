@@ -11,10 +11,13 @@ import numpy as np
 import pytest
 import trimesh
 from conftest import run_cli
+from pydrake.math import RigidTransform
 
 from drake_vmc.fitting import FitError, sample_surface
 from drake_vmc.mesh_grasp import fit_mesh, grasp_mesh, present_object
+from drake_vmc.objects import MeshObject
 from drake_vmc.rim import fit_rim
+from drake_vmc.trial import validate_grasp
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 UP = np.array([0.0, 0.0, 1.0])
@@ -99,6 +102,28 @@ def test_a_bowl_is_pinched_by_its_rim_and_held(tmp_path, shape):
     assert out.success, out.reason
     assert out.slip < 0.008
     assert out.contacts["th"] > 0 and out.contacts["ff"] > 0
+
+
+@pytest.mark.parametrize("offset", [(0.01, 0.0), (-0.01, 0.0), (0.0, 0.01)])
+def test_the_rim_pinch_holds_a_bowl_a_centimetre_off(tmp_path, offset):
+    """The plan of the rim pinch, the bowl 1 cm off where it was planned,
+    across the wall (x, both signs) or along the rim (y): held (measured
+    slips 0.9-1.5 mm here, 0.8-1.1 mm on E5's 14.7 cm bowl; 2 cm across
+    the wall, that bowl was lost)."""
+    path = str(tmp_path / "bowl.obj")
+    bowl().export(path)
+    shown = present_object(path)
+    X_WO = shown.X_WP @ shown.X_PO
+    X_WO_off = RigidTransform(X_WO.rotation(), X_WO.translation() + [*offset, 0.0])
+    out = validate_grasp(
+        shown.plan,
+        MeshObject(path=path),
+        X_PO=shown.X_WP.inverse() @ X_WO_off,
+        X_WP=shown.X_WP,
+        support=shown.support,
+    )
+    print(f"\n{offset}: {out.reason} slip {out.slip * 1e3:.1f} mm")
+    assert out.success, out.reason
 
 
 def test_the_thumb_goes_inside_the_bowl(tmp_path):
