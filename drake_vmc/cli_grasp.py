@@ -348,7 +348,8 @@ def add_subcommands(sub) -> None:
     g.add_argument(
         "--object-mesh",
         help="an .obj/.stl mesh (collision: the mesh itself, non-convex); without "
-        "a primitive, one is fitted to it",
+        "a primitive, one is fitted to it (an open container that none fits "
+        "whole: its rim)",
     )
     g.add_argument("--object-mass", type=number("--object-mass"), help="kg")
     add_pose_error_args(
