@@ -155,7 +155,7 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
     axis, for a standing one along it, for a ball exactly. A cylinder that
     would lie outside the top wrap's range (``LYING_MAX_RADIUS``,
     ``LYING_MIN_LENGTH``) is presented as its sphere fit when that is
-    graspable."""
+    graspable, else stood on its end when it stands so (``_stood_up``)."""
     shown = _present(path, fit)
     prim = fit.primitive
     if shown.how == "lying" and (
@@ -172,7 +172,49 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
                 "of the top wrap's range)",
             )
             return _present(path, alt)
+        standing = _stood_up(path, fit)
+        if standing is not None:
+            return standing
     return shown
+
+
+def _stands(path: str, m: MeshPresentation, grasp_type: GraspType) -> bool:
+    """Whether the mesh presented as ``m`` stays put on its support, no
+    robot near (it turns less than TOPPLE_TURN_DEG in TOPPLE_CHECK_TIME)."""
+    scenario = ValidationScenario(
+        primitive=PrimitiveSpec.of(m.primitive),
+        grasp_type=grasp_type.value,
+        object=object_spec(MeshObject(path=str(path)), m.X_PO),
+        support=m.support,
+    )
+    return resting_turn(scenario, m.primitive, TOPPLE_CHECK_TIME) < TOPPLE_TURN_DEG
+
+
+def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
+    """A cylinder that lies out of the top wrap's range, stood on its end:
+    in the most probable of its stable poses with the fitted axis within
+    LYING_WITHIN_DEG of vertical in which it stands (``_stands``), wrapped
+    from the side on its table; None when it stands in none. Hexagonal
+    bars 15 cm long, fitted r 3.1 and 3.3 cm, slipped 13 and 17 mm lying
+    and were held standing (3.9 and 3.0 mm); of E5's random pieces, a
+    thick one pushed along its cradles is held standing, and a short one
+    whose cradles were in the hand's way stands, is knocked over by the
+    approaching hand and is wrapped where it fell."""
+    X_MP = fit.primitive.X_WP
+    primitive = planning_primitive(
+        dataclasses.replace(fit.primitive, X_WP=RigidTransform())
+    )
+    axis_M = X_MP.rotation().col(2)
+    flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
+    for up in resting_ups(path):
+        along = float(up @ axis_M)
+        if abs(along) < np.cos(np.radians(LYING_WITHIN_DEG)):
+            continue
+        X_MP2 = X_MP if along > 0 else X_MP @ flip
+        m = MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "standing", fit)
+        if _stands(path, m, GraspType.MEDIUM_WRAP):
+            return m
+    return None
 
 
 # m; the wrap's fingers span about 9 cm along a cylinder: a grasp moved
@@ -275,9 +317,13 @@ def _long_side_along_fingers(
 
 
 # deg; a presentation whose object turns more than this on its support in
-# TOPPLE_CHECK_TIME s, with no robot near, does not stand.
-TOPPLE_TURN_DEG = 5.0
-TOPPLE_CHECK_TIME = 0.3
+# TOPPLE_CHECK_TIME s, with no robot near, does not stand. (A mesh settles
+# a few degrees from its computed resting pose: a random piece stood on
+# end came to rest at 5.7 degrees and was held standing; what topples, as
+# the paddle on its long side, turns 30 degrees and more. At 5 degrees in
+# 0.3 s, the first choice, the same E5 boxes stood and fell.)
+TOPPLE_TURN_DEG = 10.0
+TOPPLE_CHECK_TIME = 0.6
 
 
 def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
@@ -313,14 +359,7 @@ def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
         )
 
     def stands(m: MeshPresentation) -> bool:
-        scenario = ValidationScenario(
-            primitive=PrimitiveSpec.of(m.primitive),
-            grasp_type=GraspType.LATERAL_PINCH.value,
-            object=object_spec(MeshObject(path=str(path)), m.X_PO),
-            support=m.support,
-        )
-        turn = resting_turn(scenario, m.primitive, TOPPLE_CHECK_TIME)
-        return turn < TOPPLE_TURN_DEG
+        return _stands(path, m, GraspType.LATERAL_PINCH)
 
     X_MP, size = fit.primitive.X_WP, fit.primitive.size
     quarter = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3))

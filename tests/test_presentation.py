@@ -17,6 +17,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from drake_vmc.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
 from drake_vmc.grasps import GraspType
 from drake_vmc.mesh_grasp import (
+    LYING_MAX_RADIUS,
     _axial_shift_to_com,
     fit_mesh,
     grasp_mesh,
@@ -475,3 +476,25 @@ def test_a_square_sectioned_ball_fit_points_its_diagonal_along_the_fingers(
     print(f"\nrounded cube: diagonal {diagonal.reason}, square {square.reason}")
     assert diagonal.success, diagonal.reason
     assert not square.success
+
+
+@pytest.mark.parametrize("radius", [0.034, 0.036])
+def test_a_thick_lying_bar_is_stood_on_its_end_and_held(tmp_path, radius):
+    """Hexagonal bars 15 cm long rest lying; fitted r 3.1 and 3.3 cm, they
+    are out of the top wrap's range (lying they slipped 13 and 17 mm) and
+    their ball fits are too large to grasp: stood on end they are held
+    (measured 3.9 and 3.0 mm)."""
+    path = str(tmp_path / "bar.obj")
+    trimesh.creation.cylinder(radius, 0.15, sections=6).export(path)
+    fit = fit_mesh(path)
+    assert fit.kind == "cylinder" and fit.primitive.radius > LYING_MAX_RADIUS
+    assert not fit.fits["sphere"].graspable
+    got = grasp_mesh(path)
+    assert got.presentation.how == "standing"
+    # The bar's axis (its mesh's z) along the primitive's, which the wrap
+    # stands up.
+    R_PO = got.presentation.X_PO.rotation().matrix()
+    assert abs(R_PO[2, 2]) > np.cos(np.radians(1.0))  # within the fit's error
+    print(f"\nr {fit.primitive.radius * 100:.1f} cm: {got.outcome.reason}")
+    assert got.outcome.success, got.outcome.reason
+    assert got.outcome.slip < 0.008
