@@ -195,6 +195,13 @@ def estimate_normals(
     return n
 
 
+# Residual evaluations of the sphere's robust refinement at most: a ball
+# converges in a few, while on an elongated object (a pen, a bottle) the
+# sphere, which no such object fits, crept on for 150 (0.18 s of a 5000
+# point fit).
+SPHERE_MAX_NFEV = 40
+
+
 def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
     from scipy.optimize import least_squares
 
@@ -220,6 +227,7 @@ def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
         np.r_[best[0], best[1]],
         loss="soft_l1",
         f_scale=tau,
+        max_nfev=SPHERE_MAX_NFEV,
     )
     c, r = sol.x[:3], abs(sol.x[3])
     res = np.linalg.norm(p - c, axis=1) - r
