@@ -54,6 +54,7 @@ from drake_vmc.station import (
     primitive_orientation,
     resting_turn,
     takes_top_pinch,
+    thumb_pad,
     thumb_pad_y,
 )
 from drake_vmc.trial import object_spec, validate_grasp
@@ -205,16 +206,25 @@ def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
         dataclasses.replace(fit.primitive, X_WP=RigidTransform())
     )
     axis_M = X_MP.rotation().col(2)
-    flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
     for up in resting_ups(path):
         along = float(up @ axis_M)
         if abs(along) < np.cos(np.radians(LYING_WITHIN_DEG)):
             continue
-        X_MP2 = X_MP if along > 0 else X_MP @ flip
-        m = MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "standing", fit)
+        m = _standing(primitive, X_MP, along, fit)
         if _stands(path, m, GraspType.MEDIUM_WRAP):
             return m
     return None
+
+
+def _standing(
+    primitive: Primitive, X_MP: RigidTransform, along: float, fit: PrimitiveFit
+) -> MeshPresentation:
+    """The cylinder standing on its table, the primitive's axis up along the
+    rest's up (``along``: the up's component on the fitted axis; flipped
+    when negative)."""
+    flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
+    X_MP2 = X_MP if along > 0 else X_MP @ flip
+    return MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "standing", fit)
 
 
 # m; the wrap's fingers span about 9 cm along a cylinder: a grasp moved
@@ -403,12 +413,7 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
         return MeshPresentation(primitive, X_PO, SupportSpec(), "upright", fit)
     along = float(up_P[2])
     if abs(along) > np.cos(np.radians(LYING_WITHIN_DEG)):
-        # Standing: the primitive's axis up is the rest's up (flipped).
-        flip = RigidTransform(RotationMatrix.MakeXRotation(np.pi), np.zeros(3))
-        X_MP2 = X_MP if along > 0 else X_MP @ flip
-        return MeshPresentation(
-            primitive, X_MP2.inverse(), SupportSpec(), "standing", fit
-        )
+        return _standing(primitive, X_MP, along, fit)
     if abs(along) > np.sin(np.radians(LYING_WITHIN_DEG)):
         return plain
     # Lying: turn the primitive's frame about its axis so that the up of
@@ -458,9 +463,9 @@ def _present_rim(path: str, whole: FitError) -> MeshPresentation | None:
     plan = plan_grasp(box, g)
     R_WP = primitive_orientation(g, plan.X_PH, False, TOP_PINCH_SUPPORT)
     up_z = 1.0 if R_WP.matrix()[2, 2] > 0 else -1.0  # P's z up or down
-    p_PQ = np.array([0.0, thumb_pad_y(plan), 0.5 * up_z * box.size[2]])
-    k = plan.terminal_points.index("th_distal")
-    thumb_side = float(plan.terminal_positions[k][0])
+    pad = thumb_pad(plan)
+    p_PQ = np.array([0.0, pad[1], 0.5 * up_z * box.size[2]])
+    thumb_side = float(pad[0])
     support = SupportSpec(kind=TOP_PINCH_SUPPORT)
     xy = support.primitive_position
     # The rim's top at the height that puts the object's bottom on the

@@ -202,8 +202,15 @@ def thumb_pad_y(plan: GraspPlan) -> float:
     mass hangs. 1-2 cm from it a 0.56 kg chopping board swung 9 degrees and
     slipped 19 mm; under it, it was held (4.6 mm), and 1 cm past it slipped
     11 mm."""
-    k = plan.terminal_points.index("th_distal")
-    return float(plan.terminal_positions[k][1])
+    return float(thumb_pad(plan)[1])
+
+
+def thumb_pad(plan: GraspPlan) -> np.ndarray:
+    """The planned position (in P, m) of the thumb's pad: its distal
+    terminal."""
+    return np.asarray(
+        plan.terminal_positions[plan.terminal_points.index("th_distal")], dtype=float
+    )
 
 
 # A cylinder whose axis is within this many degrees of horizontal lies.
@@ -525,6 +532,12 @@ def place_object(
             kind = "lying"
     # A mesh's cradles meet its hull's underside (objects.hull_underside).
     is_mesh = isinstance(shape, (Mesh, Convex))
+    # A top pinch's pedestal is narrow across the box's thin axis.
+    thin_W = (
+        X_WP.rotation().col(primitive.thin_axis)
+        if kind == TOP_PINCH_SUPPORT and isinstance(primitive, FlatBox)
+        else None
+    )
     if kind == "lying" and isinstance(primitive, Cylinder):
         if isinstance(shape, CylinderShape):
             pieces = end_cradles(shape.radius(), shape.length(), X_rest)
@@ -564,9 +577,7 @@ def place_object(
             centre,
             support_top,
             kind,
-            thin_W=X_WP.rotation().col(primitive.thin_axis)
-            if isinstance(primitive, FlatBox)
-            else None,
+            thin_W=thin_W,
         )
     else:
         pieces = support_pieces(
@@ -575,11 +586,7 @@ def place_object(
             support_top,
             kind,
             hull_underside(shape, X_rest) if is_mesh and kind == "post" else None,
-            thin_W=(
-                X_WP.rotation().col(primitive.thin_axis)
-                if kind == TOP_PINCH_SUPPORT and isinstance(primitive, FlatBox)
-                else None
-            ),
+            thin_W=thin_W,
         )
     return ObjectPlacement(X_WP, X_WO, support_top, kind, pieces)
 
