@@ -10,7 +10,8 @@ the fitted one coincide), the right way up (``present_mesh``): in the
 orientation of its most probable stable resting pose on a plane (trimesh's
 ``compute_stable_poses``), turned about the vertical. A cylinder that lies
 in that pose is presented lying, on end cradles, and wrapped from the top
-where its centre of mass projects on the fitted axis;
+where its centre of mass projects on the fitted axis, the side the fingers
+wrap the one with less protruding from it (``_fingers_side_worse``);
 one that stands, standing on its table; a large box on edge, pinched at its
 top edge from above (``_present_box``); others (a box, which the pinch
 takes on edge, or a cylinder resting at 30-60 degrees) as the grasp places
@@ -429,9 +430,70 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
     primitive = dataclasses.replace(
         primitive, length=fit.primitive.length - 2.0 * abs(shift)
     )
+    if _fingers_side_worse(path, X_MP2, primitive):
+        X_MP2 = X_MP2 @ RigidTransform(RotationMatrix(AngleAxis(np.pi, u)), [0, 0, 0])
     return MeshPresentation(
         primitive, X_MP2.inverse(), SupportSpec(kind="lying"), "lying", fit
     )
+
+
+# A lying cylinder's top wrap is not symmetric about the vertical: the
+# fingers come down over one side of it from the top (their middle
+# phalanges 120-140 degrees round the axis from the top, their tips under
+# it), the thumb up the other from below. Material standing off the fitted
+# cylinder by more than PROTRUSION_DEPTH (m), above the axis and within
+# WRAP_HALF_SPAN of the wrap, on the fingers' side is what they land on
+# instead of the cylinder; a side counts as having more of it when it has
+# PROTRUSION_IMBALANCE more of the surface (a fraction of the whole; the
+# random pieces' near-symmetric flanges are 0.2 % apart).
+PROTRUSION_DEPTH = 0.01
+PROTRUSION_IMBALANCE = 0.01
+PROTRUSION_SAMPLES = 20000
+
+
+def fingers_side(primitive: Cylinder) -> np.ndarray:
+    """The level direction across a lying cylinder's axis, in its frame P,
+    towards the side its top wrap's fingers come down (the hand's
+    wrist-to-fingertips direction; the thumb comes up the other side)."""
+    g = GraspType.MEDIUM_WRAP
+    up = _up_in_P(primitive, g, lying=True)
+    d = default_X_PH(primitive, g, GraspParams.default(g)).rotation().col(2)
+    side = d - d[2] * np.array([0.0, 0.0, 1.0]) - (d @ up) * up
+    return side / np.linalg.norm(side)
+
+
+def _fingers_side_worse(path: str, X_MP: RigidTransform, primitive: Cylinder) -> bool:
+    """Whether the lying presentation X_MP (the planning cylinder's frame P
+    in the mesh's frame M) is better turned half round the vertical: when
+    more material protrudes above the axis on the fingers' side than on
+    the thumb's (PROTRUSION_DEPTH), or, the sides even, when the centre of
+    mass is off the axis towards the thumb.
+
+    Measured (a choice the published method leaves open; strict verdict):
+    two random E5 pieces of a rod between slabs as tall as it: with more
+    slab on the fingers' side one slipped 15 mm (turned: held, 8.3 mm;
+    7.9 mm at a 4x finer step) and the other was pushed off its cradles
+    (turned: held, 2.0 mm). The even case: a hammer, its centre of mass
+    5.9 mm off its fitted handle, was held (3.1 mm) with it on the
+    fingers' side and slipped 10.8 mm on the thumb's; a rod with a 3 cm
+    flange along its foot (below the axis, where the thumb comes up) was
+    held (0.6 mm) with the flange, and its centre of mass, on the fingers'
+    side and was pushed away with them on the thumb's. The other five
+    lying E5 objects are held either way."""
+    up = _up_in_P(primitive, GraspType.MEDIUM_WRAP, lying=True)
+    side = fingers_side(primitive)
+    pts, _ = sample_surface(_mesh(path), PROTRUSION_SAMPLES, seed=0)
+    p_P = (X_MP.inverse().GetAsMatrix4() @ np.c_[pts, np.ones(len(pts))].T)[:3].T
+    off = (
+        (np.hypot(p_P[:, 0], p_P[:, 1]) > primitive.radius + PROTRUSION_DEPTH)
+        & (np.abs(p_P[:, 2]) < WRAP_HALF_SPAN)
+        & (p_P @ up > 0.0)
+    )
+    y = p_P @ side
+    imbalance = np.mean(off & (y > 0)) - np.mean(off & (y < 0))
+    if abs(imbalance) >= PROTRUSION_IMBALANCE:
+        return bool(imbalance > 0)
+    return bool((X_MP.inverse() @ _com(path)) @ side < 0)
 
 
 # Surface samples for the rim (its top band is a few millimetres).

@@ -14,6 +14,7 @@ from pydrake.geometry import Convex
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RollPitchYaw
 
+import drake_vmc.mesh_grasp as mesh_grasp
 from drake_vmc.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
 from drake_vmc.grasps import GraspType
 from drake_vmc.mesh_grasp import (
@@ -314,8 +315,6 @@ def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand(
     its fitted cylinder: wrapped at the middle it turned about 16 degrees
     and slipped 11 mm as it was lifted; wrapped at its centre of mass it is
     held."""
-    import drake_vmc.mesh_grasp as mesh_grasp
-
     path = str(SHARED / "gr_adroit_hammer.obj")
     at_com = grasp_mesh(path).outcome
     monkeypatch.setattr(mesh_grasp, "_axial_shift_to_com", lambda *a: 0.0)
@@ -498,3 +497,103 @@ def test_a_thick_lying_bar_is_stood_on_its_end_and_held(tmp_path, radius):
     print(f"\nr {fit.primitive.radius * 100:.1f} cm: {got.outcome.reason}")
     assert got.outcome.success, got.outcome.reason
     assert got.outcome.slip < 0.008
+
+
+def _rod_with(tmp_path, name: str, slabs) -> str:
+    """A rod (r 2 cm, 14 cm, its axis the mesh's z) with boxes beside it:
+    ``slabs`` are (centre, size) in the mesh's frame."""
+    rod = trimesh.creation.cylinder(radius=0.02, height=0.14, sections=32)
+    parts = [rod]
+    for centre, size in slabs:
+        box = trimesh.creation.box(size)
+        box.apply_translation(centre)
+        parts.append(box)
+    path = tmp_path / f"{name}.obj"
+    trimesh.util.concatenate(parts).export(path)
+    return str(path)
+
+
+def test_the_side_the_fingers_wrap_is_the_one_with_less_above_the_axis(tmp_path):
+    """Presented lying, a piece is turned half round the vertical when more
+    of it stands off the cylinder above the axis on the fingers' side than
+    on the thumb's; below the axis it does not count, and with the sides
+    even its centre of mass goes to the fingers' side."""
+    prim = Cylinder(radius=0.02, length=0.14)
+    up = mesh_grasp._up_in_P(prim, GraspType.MEDIUM_WRAP, lying=True)
+    side = mesh_grasp.fingers_side(prim)
+    assert abs(side @ up) < 1e-12 and abs(side[2]) < 1e-12
+    # The plan's finger middles are on that side, the thumb's on the other.
+    plan = plan_grasp(prim)
+    middles = dict(zip(plan.terminal_points, plan.terminal_positions, strict=True))
+    for f in ("ff", "mf", "rf", "lf"):
+        assert middles[f"{f}_middle"] @ side > 0.005
+    assert middles["th_middle"] @ side < -0.01
+    slab = np.array([0.012, 0.03, 0.05])  # across, out, along (before turning)
+
+    def worse(name, out_sign, height):
+        # The slab's out direction along ±side, its height along up.
+        centre = out_sign * (0.02 + 0.015 - 0.002) * side + height * up
+        R = np.column_stack([up, side, [0, 0, 1.0]])
+        size = np.abs(R @ slab)
+        path = _rod_with(tmp_path, name, [(centre, size)])
+        return mesh_grasp._fingers_side_worse(path, RigidTransform(), prim)
+
+    assert worse("fingers_top", +1, 0.012)
+    assert not worse("thumb_top", -1, 0.012)
+    # Below the axis: even, so the centre of mass (the slab's side) decides.
+    assert not worse("fingers_foot", +1, -0.012)
+    assert worse("thumb_foot", -1, -0.012)
+
+
+def _footed_rod(tmp_path, sign: int) -> str:
+    """A rod (r 2 cm, 14 cm) lying along the mesh's x, up z, with a flange
+    3 cm wide and 1 cm thick along its foot on its ±y side."""
+    rod = trimesh.creation.cylinder(radius=0.02, height=0.14, sections=32)
+    rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    flange = trimesh.creation.box([0.06, 0.03, 0.01])
+    flange.apply_translation([0.0, sign * 0.033, -0.015])
+    path = tmp_path / f"footed_{sign}.obj"
+    trimesh.util.concatenate([rod, flange]).export(path)
+    return str(path)
+
+
+def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path, monkeypatch):
+    """A rod with a flange along its foot, lying: the flange is presented
+    on the fingers' side whichever way the mesh is given, and held
+    (measured 0.6 mm); turned half round, the thumb comes up onto the
+    flange and the hand pushes the rod over (pushed_away)."""
+    for sign in (1, -1):
+        path = _footed_rod(tmp_path, sign)
+        shown = mesh_grasp.present_object(path)
+        assert shown.how == "lying"
+        p_P = shown.X_PO @ np.array([0.0, sign * 0.033, -0.015])
+        assert p_P @ mesh_grasp.fingers_side(shown.primitive) > 0.02
+    held = grasp_mesh(path).outcome
+    rule = mesh_grasp._fingers_side_worse
+    monkeypatch.setattr(mesh_grasp, "_fingers_side_worse", lambda *a: not rule(*a))
+    turned = grasp_mesh(path).outcome
+    print(
+        f"\nfoot to the fingers: {held.reason} {held.slip * 1e3:.1f} mm; "
+        f"to the thumb: {turned.reason}"
+    )
+    assert held.success, held.reason
+    assert held.slip < 0.005
+    assert not turned.success
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
+def test_a_random_piece_is_held_with_its_taller_slab_to_the_thumb(monkeypatch):
+    """pb_random_002, a rod between slabs as tall as it, more of them on
+    one side: with that side to the fingers it slipped 15 mm; presented
+    turned, as the rule has it, it is held."""
+    path = str(SHARED / "pb_random_002.obj")
+    held = grasp_mesh(path).outcome
+    rule = mesh_grasp._fingers_side_worse
+    monkeypatch.setattr(mesh_grasp, "_fingers_side_worse", lambda *a: not rule(*a))
+    turned = grasp_mesh(path).outcome
+    print(
+        f"\nrandom_002: {held.reason} {held.slip * 1e3:.1f} mm; turned "
+        f"{turned.reason} {turned.slip * 1e3:.1f} mm"
+    )
+    assert held.success, held.reason
+    assert not turned.success
