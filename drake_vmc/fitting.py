@@ -207,24 +207,44 @@ def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
 
     A = np.column_stack([2 * p, np.ones(len(p))])
     b = (p * p).sum(axis=1)
-    best, best_n = None, -1
-    for _ in range(200):
-        s = rng.choice(len(p), 4, replace=False)
-        try:
-            x = np.linalg.solve(A[s], b[s])
-        except np.linalg.LinAlgError:
-            continue
-        c, r2 = x[:3], x[3] + x[:3] @ x[:3]
-        if r2 <= 0:
-            continue
-        n_in = int((np.abs(np.linalg.norm(p - c, axis=1) - np.sqrt(r2)) < tau).sum())
-        if n_in > best_n:
-            best, best_n = (c, np.sqrt(r2)), n_in
-    if best is None:
+    # 200 four-point hypotheses, scored together (the first with the most
+    # inliers wins).
+    S = np.array([rng.choice(len(p), 4, replace=False) for _ in range(200)])
+    A_s, b_s = A[S], b[S]
+    ok = np.abs(np.linalg.det(A_s)) > 1e-300
+    x = np.zeros((len(S), 4))
+    if ok.any():
+        x[ok] = np.linalg.solve(A_s[ok], b_s[ok][:, :, None])[:, :, 0]
+    c_all = x[:, :3]
+    r2 = x[:, 3] + np.einsum("ij,ij->i", c_all, c_all)
+    ok &= r2 > 0
+    if not ok.any():
         raise FitError("sphere fit: degenerate points")
+    c_ok, r_ok = c_all[ok], np.sqrt(r2[ok])
+    # |p − c|² expanded, about the points' mean (well conditioned in any
+    # frame): a fifth of the time of forming every p − c.
+    m = p.mean(axis=0)
+    q, cq = p - m, c_ok - m
+    d2 = (q * q).sum(axis=1)[None, :] - 2.0 * cq @ q.T + (cq * cq).sum(axis=1)[:, None]
+    dist = np.sqrt(np.maximum(d2, 0.0))
+    k = int(np.argmax((np.abs(dist - r_ok[:, None]) < tau).sum(axis=1)))
+    best = (c_ok[k], r_ok[k])
+
+    def jac(x):
+        # d(|p − c| − r)/d(c, r): the unit vectors from the points to c,
+        # and −1.
+        d = p - x[:3]
+        return np.column_stack(
+            [
+                -d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None],
+                -np.ones(len(p)),
+            ]
+        )
+
     sol = least_squares(
         lambda x: np.linalg.norm(p - x[:3], axis=1) - x[3],
         np.r_[best[0], best[1]],
+        jac=jac,
         loss="soft_l1",
         f_scale=tau,
         max_nfev=SPHERE_MAX_NFEV,
@@ -253,18 +273,15 @@ def _axis_from_normals(n: np.ndarray, rng) -> np.ndarray:
     products of normal pairs, refined by the least eigenvector of the
     inliers' normal covariance)."""
     sin10 = np.sin(np.radians(10.0))
-    best, best_n = None, -1
-    for _ in range(300):
-        i, j = rng.choice(len(n), 2, replace=False)
-        a = np.cross(n[i], n[j])
-        if np.linalg.norm(a) < 0.3:
-            continue
-        a /= np.linalg.norm(a)
-        n_in = int((np.abs(n @ a) < sin10).sum())
-        if n_in > best_n:
-            best, best_n = a, n_in
-    if best is None:
+    # 300 hypotheses from normal pairs at least 17 degrees apart, scored
+    # together (the first with the most inliers wins).
+    ij = np.array([rng.choice(len(n), 2, replace=False) for _ in range(300)])
+    a = np.cross(n[ij[:, 0]], n[ij[:, 1]])
+    norm = np.linalg.norm(a, axis=1)
+    a = a[norm >= 0.3] / norm[norm >= 0.3, None]
+    if len(a) == 0:
         return np.linalg.eigh(n.T @ n)[1][:, 0]
+    best = a[int(np.argmax((np.abs(n @ a.T) < sin10).sum(axis=0)))]
     inl = np.abs(n @ best) < sin10
     a = np.linalg.eigh(n[inl].T @ n[inl])[1][:, 0]
     return a if a @ best >= 0 else -a
@@ -292,13 +309,32 @@ def _cylinder(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
         d = q - c
         return np.linalg.norm(d - np.outer(d @ a, a), axis=1) - r
 
+    def jac(x):
+        # With d = q − c, t = d·a and w = d − t a (w ⊥ a, ρ = |w|):
+        # dρ/dc = −w/ρ and dρ/da = −t w/ρ, and a = b/|b| with
+        # b = R0 (x1, −x0, 1), so that dρ/dx0 = t w·R0y/(ρ|b|) and
+        # dρ/dx1 = −t w·R0x/(ρ|b|).
+        b = R0 @ np.array([x[1], -x[0], 1.0])
+        nb = np.linalg.norm(b)
+        a, c, _ = unpack(x)
+        d = q - c
+        t = d @ a
+        w = d - np.outer(t, a)
+        rho = np.maximum(np.linalg.norm(w, axis=1), 1e-12)
+        wx, wy = (w @ R0[:, 0]) / rho, (w @ R0[:, 1]) / rho
+        return np.column_stack([t * wy / nb, -t * wx / nb, -wx, -wy, -np.ones(len(q))])
+
     # Initial centre and radius: an algebraic circle fit across the axis.
     uv = (q - o) @ R0[:, :2]
     A = np.column_stack([2 * uv, np.ones(len(uv))])
     sol0, *_ = np.linalg.lstsq(A, (uv * uv).sum(axis=1), rcond=None)
     r0 = np.sqrt(max(sol0[2] + sol0[:2] @ sol0[:2], 1e-8))
     sol = least_squares(
-        radial, np.r_[0.0, 0.0, sol0[0], sol0[1], r0], loss="soft_l1", f_scale=tau
+        radial,
+        np.r_[0.0, 0.0, sol0[0], sol0[1], r0],
+        jac=jac,
+        loss="soft_l1",
+        f_scale=tau,
     )
     a, c, r = unpack(sol.x)
     t = (p - c) @ a
@@ -338,16 +374,12 @@ def _dominant_direction(n: np.ndarray, within: float, rng, perp_to=None):
         cand = n[np.abs(n @ perp_to) < np.sin(np.radians(within))]
         if len(cand) < 3:
             return None
-    best, best_n = None, -1
-    for k in rng.choice(len(cand), min(len(cand), 200), replace=False):
-        d = cand[k]
-        if perp_to is not None:
-            d = d - (d @ perp_to) * perp_to
-            d /= np.linalg.norm(d)
-        n_in = int((np.abs(n @ d) > cos).sum())
-        if n_in > best_n:
-            best, best_n = d, n_in
-    return best
+    d = cand[rng.choice(len(cand), min(len(cand), 200), replace=False)]
+    if perp_to is not None:
+        d = d - np.outer(d @ perp_to, perp_to)
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+    # Scored together: the first with the most normals within ``within``.
+    return d[int(np.argmax((np.abs(n @ d.T) > cos).sum(axis=0)))]
 
 
 def _box(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
