@@ -8,8 +8,11 @@ chosen size and pose.
 
 Estimation (robust, no assumption that the object is axis aligned):
 
+- points off the surface (stray returns) dropped by a statistical outlier
+  filter (``surface_points``);
 - normals, when not given, from the principal axes of each point's 16
-  nearest neighbours (scipy's cKDTree), turned away from the centroid;
+  nearest neighbours (scipy's cKDTree), more when the points are noisy
+  (``NORMAL_FLATNESS``), turned away from the centroid;
 - sphere: RANSAC on four-point algebraic fits, then scipy's
   ``least_squares`` with a soft-L1 loss on the geometric residual
   ``|p - c| - R``;
@@ -19,8 +22,9 @@ Estimation (robust, no assumption that the object is axis aligned):
   soft-L1 ``least_squares`` of axis, centre and radius on those points; the
   length from the 1-99 % span along the axis;
 - box: the orientation from the dominant normal directions (the most
-  populated one, then the most populated perpendicular to it), the extents
-  from the 1-99 % spans along them.
+  populated one, refined to its normals' principal direction, then the
+  most populated perpendicular to it), each face at the median of the
+  points whose normal is along its axis, or, unseen, at the 1-99 % span.
 
 The soft-L1 scale and the RANSAC inlier bound are ``max(2 mm, 2 % of the
 object's extent)``: a depth camera's 2 mm noise stays an inlier, a handle
@@ -174,21 +178,80 @@ def _frame_with_z(z: np.ndarray) -> RotationMatrix:
     return RotationMatrix.MakeFromOneVector(z / np.linalg.norm(z), 2)
 
 
+# A point is off the surface (a stray depth return, a speck) when its
+# OUTLIER_NEIGHBOURS nearest neighbours are on average more than
+# OUTLIER_FACTOR times as far as they are for the median point: a surface
+# sampled at any density keeps all its points (none of E5's meshes, sampled
+# at 3,000 points, loses one), while points scattered through the volume
+# around it, ten times sparser, go.
+OUTLIER_NEIGHBOURS = 8
+OUTLIER_FACTOR = 3.0
+
+
+def surface_points(points: np.ndarray) -> np.ndarray:
+    """Boolean mask of the points that lie on a surface (a statistical
+    outlier filter on the mean distance to the nearest neighbours; see
+    OUTLIER_FACTOR)."""
+    from scipy.spatial import cKDTree
+
+    if len(points) <= OUTLIER_NEIGHBOURS:
+        return np.ones(len(points), dtype=bool)
+    d, _ = cKDTree(points).query(points, k=OUTLIER_NEIGHBOURS + 1)
+    mean = d[:, 1:].mean(axis=1)
+    return mean <= OUTLIER_FACTOR * np.median(mean)
+
+
+# Normals from noisy points: a point's k nearest neighbours are a patch
+# whose thickness (the square root of its least principal variance) is
+# noise; when the median patch of NORMAL_PROBES points is thicker than
+# NORMAL_FLATNESS times its width (the middle principal axis), k doubles,
+# up to NORMAL_MAX_NEIGHBOURS. Sampled surfaces stay at 16 (flatness
+# 0.00-0.09); with 1-3 mm of noise the 16 nearest of 2,500 points on a
+# 7.5 cm box are a patch as thick as wide (0.45-0.75), and its estimated
+# normals tilted the box's thin axis by 12 degrees and moved its centre by
+# 8 mm (at 64: within 1 degree and 1 mm; at 32 a centre was 3.2 mm off).
+NORMAL_NEIGHBOURS = 16
+NORMAL_MAX_NEIGHBOURS = 64
+NORMAL_FLATNESS = 0.3
+NORMAL_PROBES = 256
+
+
+def _patch_axes(points, tree, query, k):
+    """Eigenvalues and eigenvectors of the k-nearest-neighbour covariance
+    of each query point."""
+    _, idx = tree.query(query, k=k)
+    nb = points[idx]
+    nb = nb - nb.mean(axis=1, keepdims=True)
+    return np.linalg.eigh(np.matmul(nb.transpose(0, 2, 1), nb))
+
+
 def estimate_normals(
-    points: np.ndarray, k: int = 16, at: np.ndarray | None = None
+    points: np.ndarray,
+    k: int | None = None,
+    at: np.ndarray | None = None,
+    max_k: int = NORMAL_MAX_NEIGHBOURS,
 ) -> np.ndarray:
     """Unit normals from the smallest principal axis of each point's k
     nearest neighbours, turned away from the centroid; of the points
     ``points[at]`` only when ``at`` (indices) is given, their neighbours
-    still taken from all the points."""
+    still taken from all the points. ``k`` None: NORMAL_NEIGHBOURS, more
+    for noisy points, up to ``max_k`` (see NORMAL_FLATNESS)."""
     from scipy.spatial import cKDTree
 
-    k = min(k, len(points))
+    tree = cKDTree(points)
     query = points if at is None else points[at]
-    _, idx = cKDTree(points).query(query, k=k)
-    nb = points[idx] - points[idx].mean(axis=1, keepdims=True)
-    cov = np.einsum("nki,nkj->nij", nb, nb)
-    _, vecs = np.linalg.eigh(cov)
+    if k is None:
+        k = NORMAL_NEIGHBOURS
+        probe = query[
+            np.linspace(0, len(query) - 1, min(NORMAL_PROBES, len(query))).astype(int)
+        ]
+        while k < max_k and k < len(points):
+            w, _ = _patch_axes(points, tree, probe, k)
+            flat = np.sqrt(np.maximum(w[:, 0], 0) / np.maximum(w[:, 1], 1e-30))
+            if np.median(flat) <= NORMAL_FLATNESS:
+                break
+            k *= 2
+    _, vecs = _patch_axes(points, tree, query, min(k, len(points)))
     n = vecs[:, :, 0]
     out = query - points.mean(axis=0)
     n *= np.where(np.einsum("ni,ni->n", n, out) < 0, -1.0, 1.0)[:, None]
@@ -378,8 +441,16 @@ def _dominant_direction(n: np.ndarray, within: float, rng, perp_to=None):
     if perp_to is not None:
         d = d - np.outer(d @ perp_to, perp_to)
         d /= np.linalg.norm(d, axis=1, keepdims=True)
-    # Scored together: the first with the most normals within ``within``.
-    return d[int(np.argmax((np.abs(n @ d.T) > cos).sum(axis=0)))]
+    # Scored together: the first with the most normals within ``within``,
+    # then refined to the principal direction of those normals (a stray
+    # point's normal a few degrees off a face's gathers the same face and
+    # may win the count: seen 7 degrees off with 10 % outliers).
+    best = d[int(np.argmax((np.abs(n @ d.T) > cos).sum(axis=0)))]
+    if perp_to is not None:
+        return best
+    inl = n[np.abs(n @ best) > cos]
+    refined = np.linalg.eigh(inl.T @ inl)[1][:, -1]
+    return refined if refined @ best >= 0 else -refined
 
 
 def _box(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
@@ -471,6 +542,23 @@ def fit_primitive(
         )
     if kind is not None and kind not in SIMPLER_FIRST:
         raise FitError(f"kind must be None or one of {SIMPLER_FIRST}, got {kind!r}")
+    if normals is not None:
+        n_all = np.asarray(normals, dtype=float)
+        if n_all.shape != finite.shape + (3,):
+            raise FitError(
+                f"normals must be an (N, 3) array like the points, got shape "
+                f"{n_all.shape}"
+            )
+        n_all = n_all[finite]
+    on_surface = surface_points(p)
+    p = p[on_surface]
+    if normals is not None:
+        n_all = n_all[on_surface]
+    if len(p) < MIN_POINTS:
+        raise FitError(
+            f"points: {len(p)} on a surface (of {int(finite.sum())} finite), a "
+            f"fit needs at least {MIN_POINTS}"
+        )
     extent = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
     if extent < 5e-3:
         raise FitError(f"points span {extent * 1e3:.1f} mm: too small to fit")
@@ -484,12 +572,7 @@ def fit_primitive(
         else np.arange(len(p))
     )
     if normals is not None:
-        n = np.asarray(normals, dtype=float)
-        if n.shape != finite.shape + (3,):
-            raise FitError(
-                f"normals must be an (N, 3) array like the points, got shape {n.shape}"
-            )
-        n = n[finite][sel]
+        n = n_all[sel]
     else:
         n = estimate_normals(p, at=sel)
     p = p[sel]
