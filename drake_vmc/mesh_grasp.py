@@ -472,7 +472,9 @@ def _fingers_side_worse(path: str, X_MP: RigidTransform, primitive: Cylinder) ->
     Measured (a choice the published method leaves open; strict verdict):
     two random E5 pieces of a rod between slabs as tall as it: with more
     slab on the fingers' side one slipped 15 mm (turned: held, 8.3 mm;
-    7.9 mm at a 4x finer step) and the other was pushed off its cradles
+    7.9 mm at a 4x finer step; over six seeds of the surface sampling, so
+    six slightly different fits, held in 5 as the rule turns it and in
+    none turned the other way) and the other was pushed off its cradles
     (turned: held, 2.0 mm). The even case: a hammer, its centre of mass
     5.9 mm off its fitted handle, was held (3.1 mm) with it on the
     fingers' side and slipped 10.8 mm on the thumb's; a rod with a 3 cm
