@@ -293,19 +293,25 @@ def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
     k = int(np.argmax((np.abs(dist - r_ok[:, None]) < tau).sum(axis=1)))
     best = (c_ok[k], r_ok[k])
 
+    # (x, p − c, |p − c|) of the last residual, which the Jacobian reuses.
+    last = [None]
+
+    def parts(x):
+        if last[0] is None or not np.array_equal(last[0][0], x):
+            d = p - x[:3]
+            last[0] = (x.copy(), d, np.linalg.norm(d, axis=1))
+        return last[0][1:]
+
     def jac(x):
         # d(|p − c| − r)/d(c, r): the unit vectors from the points to c,
         # and −1.
-        d = p - x[:3]
+        d, norm_d = parts(x)
         return np.column_stack(
-            [
-                -d / np.maximum(np.linalg.norm(d, axis=1), 1e-12)[:, None],
-                -np.ones(len(p)),
-            ]
+            [-d / np.maximum(norm_d, 1e-12)[:, None], -np.ones(len(p))]
         )
 
     sol = least_squares(
-        lambda x: np.linalg.norm(p - x[:3], axis=1) - x[3],
+        lambda x: parts(x)[1] - x[3],
         np.r_[best[0], best[1]],
         jac=jac,
         loss="soft_l1",
@@ -367,10 +373,21 @@ def _cylinder(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
         c = o + R0[:, 0] * x[2] + R0[:, 1] * x[3]
         return a, c, x[4]
 
+    # (x, t, w, |w|) of the last residual: the solver asks for the
+    # Jacobian at the point whose residual it has just taken.
+    last = [None]
+
+    def parts(x):
+        if last[0] is None or not np.array_equal(last[0][0], x):
+            a, c, _ = unpack(x)
+            d = q - c
+            t = d @ a
+            w = d - np.outer(t, a)
+            last[0] = (x.copy(), t, w, np.linalg.norm(w, axis=1))
+        return last[0][1:]
+
     def radial(x):
-        a, c, r = unpack(x)
-        d = q - c
-        return np.linalg.norm(d - np.outer(d @ a, a), axis=1) - r
+        return parts(x)[2] - x[4]
 
     def jac(x):
         # With d = q − c, t = d·a and w = d − t a (w ⊥ a, ρ = |w|):
@@ -379,11 +396,8 @@ def _cylinder(p: np.ndarray, n: np.ndarray, tau: float, rng) -> tuple:
         # dρ/dx1 = −t w·R0x/(ρ|b|).
         b = R0 @ np.array([x[1], -x[0], 1.0])
         nb = np.linalg.norm(b)
-        a, c, _ = unpack(x)
-        d = q - c
-        t = d @ a
-        w = d - np.outer(t, a)
-        rho = np.maximum(np.linalg.norm(w, axis=1), 1e-12)
+        t, w, norm_w = parts(x)
+        rho = np.maximum(norm_w, 1e-12)
         wx, wy = (w @ R0[:, 0]) / rho, (w @ R0[:, 1]) / rho
         return np.column_stack([t * wy / nb, -t * wx / nb, -wx, -wy, -np.ones(len(q))])
 
