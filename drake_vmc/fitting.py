@@ -188,17 +188,26 @@ OUTLIER_NEIGHBOURS = 8
 OUTLIER_FACTOR = 3.0
 
 
-def surface_points(points: np.ndarray) -> np.ndarray:
-    """Boolean mask of the points that lie on a surface (a statistical
-    outlier filter on the mean distance to the nearest neighbours; see
-    OUTLIER_FACTOR)."""
+def surface_points(points: np.ndarray, at: np.ndarray | None = None) -> np.ndarray:
+    """Boolean mask of the points (of ``points[at]`` when ``at``, indices,
+    is given; their neighbours taken from all) that lie on a surface (a
+    statistical outlier filter on the mean distance to the nearest
+    neighbours; see OUTLIER_FACTOR)."""
+    return _surface_points(points, at)[0]
+
+
+def _surface_points(points: np.ndarray, at: np.ndarray | None = None):
+    """(``surface_points``, the distance beyond which a point is off the
+    surface: OUTLIER_FACTOR times the median neighbour distance.)"""
     from scipy.spatial import cKDTree
 
+    query = points if at is None else points[at]
     if len(points) <= OUTLIER_NEIGHBOURS:
-        return np.ones(len(points), dtype=bool)
-    d, _ = cKDTree(points).query(points, k=OUTLIER_NEIGHBOURS + 1)
+        return np.ones(len(query), dtype=bool), np.inf
+    d, _ = cKDTree(points).query(query, k=OUTLIER_NEIGHBOURS + 1)
     mean = d[:, 1:].mean(axis=1)
-    return mean <= OUTLIER_FACTOR * np.median(mean)
+    bound = OUTLIER_FACTOR * float(np.median(mean))
+    return mean <= bound, bound
 
 
 # Normals from noisy points: a point's k nearest neighbours are a patch
@@ -564,27 +573,32 @@ def fit_primitive(
                 f"{n_all.shape}"
             )
         n_all = n_all[finite]
-    on_surface = surface_points(p)
-    p = p[on_surface]
-    if normals is not None:
-        n_all = n_all[on_surface]
-    if len(p) < MIN_POINTS:
-        raise FitError(
-            f"points: {len(p)} on a surface (of {int(finite.sum())} finite), a "
-            f"fit needs at least {MIN_POINTS}"
-        )
-    extent = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
-    if extent < 5e-3:
-        raise FitError(f"points span {extent * 1e3:.1f} mm: too small to fit")
     rng = np.random.default_rng(seed)
     # The fits run on at most FIT_SAMPLE of the points (a random subset):
     # 1500 surface points fix a primitive's few parameters to a fraction of
-    # the noise, and the cost grows with every point.
+    # the noise, and the cost grows with every point. Of those, the points
+    # off the surface are dropped (their neighbours taken from all).
     sel = (
         np.sort(rng.choice(len(p), FIT_SAMPLE, replace=False))
         if len(p) > FIT_SAMPLE
         else np.arange(len(p))
     )
+    on_surface, bound = _surface_points(p, at=sel)
+    sel = sel[on_surface]
+    if len(sel) < MIN_POINTS:
+        raise FitError(
+            f"points: {len(sel)} on a surface of the {min(len(p), FIT_SAMPLE)} "
+            f"fitted (of {int(finite.sum())} finite), a fit needs at least "
+            f"{MIN_POINTS}"
+        )
+    # The object's extent: of all the points within the off-surface
+    # distance of the kept sample's bounds (a stray point outside the
+    # sample is as far from it as from the surface).
+    lo, hi = p[sel].min(axis=0) - bound, p[sel].max(axis=0) + bound
+    near = p[np.all((p >= lo) & (p <= hi), axis=1)]
+    extent = float(np.linalg.norm(near.max(axis=0) - near.min(axis=0)))
+    if extent < 5e-3:
+        raise FitError(f"points span {extent * 1e3:.1f} mm: too small to fit")
     if normals is not None:
         n = n_all[sel]
     else:
