@@ -484,8 +484,9 @@ def _fingers_side_worse(path: str, X_MP: RigidTransform, primitive: Cylinder) ->
     lying E5 objects are held either way."""
     up = _up_in_P(primitive, GraspType.MEDIUM_WRAP, lying=True)
     side = fingers_side(primitive)
+    X_PM = X_MP.inverse()
     pts, _ = sample_surface(_mesh(path), PROTRUSION_SAMPLES, seed=0)
-    p_P = (X_MP.inverse().GetAsMatrix4() @ np.c_[pts, np.ones(len(pts))].T)[:3].T
+    p_P = X_PM.multiply(pts.T).T
     off = (
         (np.hypot(p_P[:, 0], p_P[:, 1]) > primitive.radius + PROTRUSION_DEPTH)
         & (np.abs(p_P[:, 2]) < WRAP_HALF_SPAN)
@@ -495,7 +496,7 @@ def _fingers_side_worse(path: str, X_MP: RigidTransform, primitive: Cylinder) ->
     imbalance = np.mean(off & (y > 0)) - np.mean(off & (y < 0))
     if abs(imbalance) >= PROTRUSION_IMBALANCE:
         return bool(imbalance > 0)
-    return bool((X_MP.inverse() @ _com(path)) @ side < 0)
+    return bool((X_PM @ _com(path)) @ side < 0)
 
 
 # Surface samples for the rim (its top band is a few millimetres).

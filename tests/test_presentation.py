@@ -557,6 +557,20 @@ def _footed_rod(tmp_path, sign: int) -> str:
     return str(path)
 
 
+def _as_the_rule_and_turned(path: str, monkeypatch, name: str):
+    """The outcomes of the mesh at ``path`` presented as the lying-side
+    rule turns it and turned half round the other way."""
+    held = grasp_mesh(path).outcome
+    rule = mesh_grasp._fingers_side_worse
+    monkeypatch.setattr(mesh_grasp, "_fingers_side_worse", lambda *a: not rule(*a))
+    turned = grasp_mesh(path).outcome
+    print(
+        f"\n{name}: {held.reason} {held.slip * 1e3:.1f} mm; turned "
+        f"{turned.reason} {turned.slip * 1e3:.1f} mm"
+    )
+    return held, turned
+
+
 def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path, monkeypatch):
     """A rod with a flange along its foot, lying: the flange is presented
     on the fingers' side whichever way the mesh is given, and held
@@ -568,14 +582,7 @@ def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path, monkey
         assert shown.how == "lying"
         p_P = shown.X_PO @ np.array([0.0, sign * 0.033, -0.015])
         assert p_P @ mesh_grasp.fingers_side(shown.primitive) > 0.02
-    held = grasp_mesh(path).outcome
-    rule = mesh_grasp._fingers_side_worse
-    monkeypatch.setattr(mesh_grasp, "_fingers_side_worse", lambda *a: not rule(*a))
-    turned = grasp_mesh(path).outcome
-    print(
-        f"\nfoot to the fingers: {held.reason} {held.slip * 1e3:.1f} mm; "
-        f"to the thumb: {turned.reason}"
-    )
+    held, turned = _as_the_rule_and_turned(path, monkeypatch, "foot to the fingers")
     assert held.success, held.reason
     assert held.slip < 0.005
     assert not turned.success
@@ -587,13 +594,6 @@ def test_a_random_piece_is_held_with_its_taller_slab_to_the_thumb(monkeypatch):
     one side: with that side to the fingers it slipped 15 mm; presented
     turned, as the rule has it, it is held."""
     path = str(SHARED / "pb_random_002.obj")
-    held = grasp_mesh(path).outcome
-    rule = mesh_grasp._fingers_side_worse
-    monkeypatch.setattr(mesh_grasp, "_fingers_side_worse", lambda *a: not rule(*a))
-    turned = grasp_mesh(path).outcome
-    print(
-        f"\nrandom_002: {held.reason} {held.slip * 1e3:.1f} mm; turned "
-        f"{turned.reason} {turned.slip * 1e3:.1f} mm"
-    )
+    held, turned = _as_the_rule_and_turned(path, monkeypatch, "random_002")
     assert held.success, held.reason
     assert not turned.success

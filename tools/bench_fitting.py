@@ -27,9 +27,10 @@ DEFAULT_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "m
 def _synthetic():
     import trimesh
 
-    yield "sphere R 3.75 cm", trimesh.creation.icosphere(4, 0.0375)
-    yield "cylinder r 2.5 x 12 cm", trimesh.creation.cylinder(0.025, 0.12, 48)
-    yield "box 2.5 x 7.5 x 7.5 cm", trimesh.creation.box([0.025, 0.075, 0.075])
+    # (name, mesh, file): no file, so no contact-geometry timing.
+    yield "sphere R 3.75 cm", trimesh.creation.icosphere(4, 0.0375), None
+    yield "cylinder r 2.5 x 12 cm", trimesh.creation.cylinder(0.025, 0.12, 48), None
+    yield "box 2.5 x 7.5 x 7.5 cm", trimesh.creation.box([0.025, 0.075, 0.075]), None
 
 
 def _meshes(mesh_dir: Path | None):
@@ -75,8 +76,7 @@ def main(argv=None) -> int:
     from drake_vmc.fitting import FitError, fit_primitive, sample_surface
 
     rows = []
-    for item in _meshes(args.mesh_dir):
-        name, mesh = item[0], item[1]
+    for name, mesh, path in _meshes(args.mesh_dir):
         points, normals = sample_surface(mesh, args.points, seed=0)
         times, kind = [], ""
         for _ in range(args.repeats):
@@ -86,7 +86,7 @@ def main(argv=None) -> int:
             except FitError:
                 kind = "none graspable"
             times.append(time.perf_counter() - t0)
-        reg = _registration_time(item[2]) if len(item) > 2 else float("nan")
+        reg = _registration_time(path) if path else float("nan")
         rows.append((name, kind, statistics.median(times), reg))
     print(
         f"\nfit_primitive on {args.points} points with normals, median of "
