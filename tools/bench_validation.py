@@ -11,6 +11,12 @@ time split into station build and phases; then the same trial at a 4x finer
 time step, to show the verdict is the same. ``--all-sizes`` runs that
 comparison on all nine planning sizes (~2 min). ``--time-step`` overrides
 the default step.
+
+This machine's speed varies by up to ~1.7x from one hour to the next (a
+shared virtual machine; no steal time shows): a fixed reference workload
+(``machine_probe``: a box resting on a compliant slab, hydroelastic and
+SAP as in a trial, 400 steps) is timed before and after the trials, so
+that a slow run can be told from a slow machine.
 """
 
 import argparse
@@ -43,6 +49,74 @@ CASES = {
 }
 
 
+def machine_probe(repeats: int = 3) -> float:
+    """Wall time (s, the best of ``repeats``) of a fixed reference
+    simulation: a rigid 5 cm box on a compliant slab, hydroelastic contact,
+    SAP at 8.5 ms steps, 400 steps."""
+    import time
+
+    from pydrake.geometry import (
+        AddCompliantHydroelasticProperties,
+        AddContactMaterial,
+        AddRigidHydroelasticProperties,
+        Box,
+        ProximityProperties,
+    )
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import (
+        AddMultibodyPlant,
+        CoulombFriction,
+        MultibodyPlantConfig,
+    )
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(
+        MultibodyPlantConfig(
+            time_step=0.0085,
+            discrete_contact_approximation="sap",
+            contact_model="hydroelastic_with_fallback",
+        ),
+        builder,
+    )
+    slab = ProximityProperties()
+    AddCompliantHydroelasticProperties(0.02, 3e6, slab)
+    AddContactMaterial(5.0, None, CoulombFriction(0.5, 0.5), slab)
+    plant.RegisterCollisionGeometry(
+        plant.world_body(),
+        RigidTransform([0, 0, -0.05]),
+        Box(0.4, 0.4, 0.1),
+        "slab",
+        slab,
+    )
+    body = plant.AddRigidBody(
+        "box", SpatialInertia.SolidBoxWithMass(0.1, 0.05, 0.05, 0.05)
+    )
+    rigid = ProximityProperties()
+    AddRigidHydroelasticProperties(0.01, rigid)
+    AddContactMaterial(5.0, None, CoulombFriction(0.6, 0.6), rigid)
+    plant.RegisterCollisionGeometry(
+        body, RigidTransform(), Box(0.05, 0.05, 0.05), "box", rigid
+    )
+    plant.Finalize()
+    diagram = builder.Build()
+    best = float("inf")
+    for _ in range(repeats):
+        sim = Simulator(diagram)
+        plant.SetFreeBodyPose(
+            plant.GetMyMutableContextFromRoot(sim.get_mutable_context()),
+            body,
+            RigidTransform([0, 0, 0.0245]),
+        )
+        sim.Initialize()
+        t0 = time.perf_counter()
+        sim.AdvanceTo(400 * 0.0085)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -57,6 +131,7 @@ def main(argv=None) -> int:
     if args.time_step:
         cfg = dataclasses.replace(cfg, time_step=args.time_step)
     fine = dataclasses.replace(cfg, time_step=cfg.time_step / 4)
+    probe_before = machine_probe()
     rows = []
     cases = planning_primitives() if args.all_sizes else CASES
     for g, prim in cases.items():
@@ -94,6 +169,12 @@ def main(argv=None) -> int:
             f"{o.slip * 1e3:8.2f} {ref.slip * 1e3:6.2f} {dslip:10.2f} "
             f"{abs(o.tilt_deg - ref.tilt_deg):8.1f} {ref.wall_time:8.2f}s"
         )
+    probe_after = machine_probe()
+    print(
+        f"\nmachine probe (machine_probe, reference simulation): "
+        f"{probe_before * 1e3:.1f} ms before the trials, "
+        f"{probe_after * 1e3:.1f} ms after"
+    )
     return 0
 
 
