@@ -23,6 +23,7 @@ import argparse
 import dataclasses
 import statistics
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -52,9 +53,9 @@ CASES = {
 def machine_probe(repeats: int = 3) -> float:
     """Wall time (s, the best of ``repeats``) of a fixed reference
     simulation: a rigid 5 cm box on a compliant slab, hydroelastic contact,
-    SAP at 8.5 ms steps, 400 steps."""
-    import time
-
+    SAP at 8.5 ms steps, 400 steps. Its settings are its own, not read
+    from ValidationConfig, so that its time stays comparable across
+    changes to the trial."""
     from pydrake.geometry import (
         AddCompliantHydroelasticProperties,
         AddContactMaterial,
@@ -108,6 +109,8 @@ def machine_probe(repeats: int = 3) -> float:
         plant.SetFreeBodyPose(
             plant.GetMyMutableContextFromRoot(sim.get_mutable_context()),
             body,
+            # 0.5 mm into the slab: a rigid face exactly on a compliant
+            # surface at t = 0 aborts Drake's mesh intersection.
             RigidTransform([0, 0, 0.0245]),
         )
         sim.Initialize()
@@ -180,8 +183,6 @@ def main(argv=None) -> int:
 
 def _phases(plan, cfg) -> list[float]:
     """Wall time (s) of building the station and of each trial phase."""
-    import time
-
     from pydrake.systems.analysis import Simulator
 
     scenario = ValidationScenario(
