@@ -20,17 +20,78 @@ the pose of frame B in frame A, ``p_AQ`` the position of point Q in A):
 - **D** a depth camera (``perception``; +z forward, +x right, +y down, as
   Drake's ``RgbdSensor`` names it).
 
-Modules: ``primitives``, ``grasps`` (grasp types, Table I parameters, the
-primitive-grasp pairing), ``robots`` (models, joint order, the J1/J2
-coupling rule), ``hand_points``, ``forces``, ``virtual_object``,
-``virtual_interface``, ``hand_dynamics``, ``placement``, ``planner``,
-``settling`` (the settling as an energy minimum), ``plan`` (the plan
-record), ``plan_diagnostics``, ``visualization``, ``plots``, ``objects``
-(real objects), ``station`` (``MakeValidationStation``), ``scenario``,
-``arm_ik``, ``arm_motion``, ``object_contact``, ``verdict`` (``judge``),
-``trial`` (``validate_grasp``), ``fitting`` (``fit_primitive``),
-``mesh_grasp``, ``perception`` (depth cameras, ``grasp_unknown_object``),
-``baseline``, ``experiments``, ``sweep``, ``report``, ``cli``.
+Packages by layer, each importing only from those before it:
+
+- ``common``: shape primitives, grasp types and Table I parameters, the
+  robot models and the J1/J2 coupling, Meshcat helpers.
+- ``vmc``: the virtual mechanism (``virtual_object``, ``virtual_interface``,
+  ``hand_dynamics`` LeafSystems), hand placement, ``MakeGraspPlanner``,
+  ``plan_grasp``, the settling and the ``GraspPlan`` record.
+- ``station``: scenarios, fixtures, object placement, the arm's IK and
+  guarded motion, ``MakeValidationStation``, the contact sensor, the trial
+  and its verdict.
+- ``objects``: meshes, primitive fitting, rims, presentation of an object.
+- ``perception``: depth cameras, the cloud they see, ``grasp_unknown_object``.
+- ``experiments``: experiment specs, the sweep, the baseline, the report.
+- ``cli``: the ``drake-vmc`` command.
+
+The public API is importable from here (``from drake_vmc import
+plan_grasp``), each name loaded on first use.
 """
 
 __version__ = "0.1.0"
+
+# Public name -> the module that defines it (loaded on first use, so that
+# ``import drake_vmc`` stays cheap).
+_PUBLIC = {
+    "Cylinder": "drake_vmc.common.primitives",
+    "Sphere": "drake_vmc.common.primitives",
+    "FlatBox": "drake_vmc.common.primitives",
+    "GraspType": "drake_vmc.common.grasps",
+    "GraspParams": "drake_vmc.common.grasps",
+    "MakeGraspPlanner": "drake_vmc.vmc.planner",
+    "PlanningError": "drake_vmc.vmc.planner",
+    "PlannerConfig": "drake_vmc.vmc.planner_config",
+    "plan_grasp": "drake_vmc.vmc.planning",
+    "GraspPlan": "drake_vmc.vmc.plan",
+    "ValidationScenario": "drake_vmc.station.scenario",
+    "ValidationConfig": "drake_vmc.station.scenario",
+    "SupportSpec": "drake_vmc.station.scenario",
+    "ObjectSpec": "drake_vmc.station.scenario",
+    "PrimitiveSpec": "drake_vmc.station.scenario",
+    "load_scenario": "drake_vmc.station.scenario",
+    "default_scenario": "drake_vmc.station.scenario",
+    "MeshObject": "drake_vmc.station.real_objects",
+    "resolve_station": "drake_vmc.station.setup",
+    "MakeValidationStation": "drake_vmc.station.station",
+    "run_trial": "drake_vmc.station.trial",
+    "validate_grasp": "drake_vmc.station.trial",
+    "GraspOutcome": "drake_vmc.station.verdict",
+    "Reason": "drake_vmc.station.verdict",
+    "judge": "drake_vmc.station.verdict",
+    "fit_primitive": "drake_vmc.objects.fitting",
+    "fit_mesh": "drake_vmc.objects.meshes",
+    "present_object": "drake_vmc.objects.presentation",
+    "grasp_mesh": "drake_vmc.objects.mesh_grasp",
+    "CameraConfig": "drake_vmc.perception.cameras",
+    "grasp_unknown_object": "drake_vmc.perception.unknown_object",
+    "plan_static_grasp": "drake_vmc.experiments.baseline",
+    "run_sweep": "drake_vmc.experiments.sweep",
+    "write_report": "drake_vmc.experiments.report",
+}
+
+__all__ = sorted(_PUBLIC)
+
+
+def __getattr__(name: str):
+    if name in _PUBLIC:
+        import importlib
+
+        value = getattr(importlib.import_module(_PUBLIC[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'drake_vmc' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_PUBLIC))

@@ -2,5 +2,5 @@
 
 This folder is installed as the package ``drake_vmc.models`` (see
 pyproject.toml), so the URLs resolve from an installed wheel as from the
-source tree; ``drake_vmc.robots.ConfigureParser`` registers it.
+source tree; ``drake_vmc.common.robots.ConfigureParser`` registers it.
 """

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from drake_vmc.primitives import planning_primitives
+from drake_vmc.common.primitives import planning_primitives
 
 SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 
@@ -15,7 +15,9 @@ SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "me
 def run_cli(*args: str) -> subprocess.CompletedProcess:
     """``drake-vmc ARGS`` in a subprocess, output captured as text."""
     return subprocess.run(
-        [sys.executable, "-m", "drake_vmc.cli", *args], capture_output=True, text=True
+        [sys.executable, "-m", "drake_vmc.cli.main", *args],
+        capture_output=True,
+        text=True,
     )
 
 
@@ -30,7 +32,7 @@ MIDDLE_NAMES = {
 @pytest.fixture(scope="session")
 def planning_plans():
     """plan_grasp of each of the nine planning sizes, by name."""
-    from drake_vmc.planner import plan_grasp
+    from drake_vmc.vmc.planning import plan_grasp
 
     return {name: plan_grasp(prim) for name, prim in planning_primitives().items()}
 
@@ -44,7 +46,7 @@ def middle_plans(planning_plans):
 @pytest.fixture(scope="session")
 def middle_outcomes(middle_plans):
     """validate_grasp of each middle-size plan on its own primitive."""
-    from drake_vmc.trial import validate_grasp
+    from drake_vmc.station.trial import validate_grasp
 
     return {g: validate_grasp(plan) for g, plan in middle_plans.items()}
 
@@ -52,7 +54,7 @@ def middle_outcomes(middle_plans):
 @pytest.fixture(scope="session")
 def planning_outcomes(planning_plans, middle_outcomes):
     """validate_grasp of each planning-size plan on its own primitive."""
-    from drake_vmc.trial import validate_grasp
+    from drake_vmc.station.trial import validate_grasp
 
     middle = {name: middle_outcomes[g] for g, name in MIDDLE_NAMES.items()}
     return {

@@ -6,17 +6,22 @@ import dataclasses
 import numpy as np
 import pytest
 
-from drake_vmc.arm_ik import UnreachableError
-from drake_vmc.arm_motion import GuardedArmTrajectory, TrialPhases, smooth_fraction
-from drake_vmc.primitives import Sphere, planning_primitives
-from drake_vmc.scenario import (
+from drake_vmc.common.primitives import Sphere, planning_primitives
+from drake_vmc.station.arm_ik import UnreachableError
+from drake_vmc.station.arm_motion import (
+    GuardedArmTrajectory,
+    TrialPhases,
+    smooth_fraction,
+)
+from drake_vmc.station.object_placement import approach_direction_H
+from drake_vmc.station.scenario import (
     ObjectSpec,
     PrimitiveSpec,
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station import approach_direction_H, build_station
-from drake_vmc.trial import run_trial
+from drake_vmc.station.station import build_station
+from drake_vmc.station.trial import run_trial
 
 PLANNING = planning_primitives()
 

@@ -4,10 +4,14 @@ its squeeze, and a trial of it in the same station as VMC."""
 import numpy as np
 import pytest
 
-from drake_vmc.baseline import BaselineError, anchor_distances, plan_static_grasp
-from drake_vmc.placement import preshape_vector
-from drake_vmc.primitives import Cylinder, planning_primitives
-from drake_vmc.trial import validate_grasp
+from drake_vmc.common.primitives import Cylinder, planning_primitives
+from drake_vmc.experiments.baseline import (
+    BaselineError,
+    anchor_distances,
+    plan_static_grasp,
+)
+from drake_vmc.station.trial import validate_grasp
+from drake_vmc.vmc.placement import preshape_vector
 
 
 @pytest.fixture(scope="module")

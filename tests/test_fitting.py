@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from drake_vmc.fitting import FitError, fit_primitive
+from drake_vmc.objects.fitting import FitError, fit_primitive
 
 RNG = np.random.default_rng(7)
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
@@ -127,7 +127,7 @@ def test_noise_and_outliers(noise, with_normals):
 def test_points_off_the_surface_are_dropped():
     """The statistical filter keeps every point of a sampled surface and
     drops points scattered through the volume around it."""
-    from drake_vmc.fitting import surface_points
+    from drake_vmc.objects.point_clouds import surface_points
 
     mesh = _mesh("cylinder", 0.025)
     p, _ = trimesh.sample.sample_surface(mesh, 3000, seed=1)

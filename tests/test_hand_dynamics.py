@@ -7,12 +7,16 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
-from drake_vmc.forces import GeneralizedForce
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.hand_dynamics import HandDynamics, joint_springs, make_virtual_hand_plant
-from drake_vmc.placement import preshape_vector
-from drake_vmc.primitives import Cylinder
-from drake_vmc.robots import HAND_JOINT_NAMES
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder
+from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.vmc.forces import GeneralizedForce
+from drake_vmc.vmc.hand_dynamics import (
+    HandDynamics,
+    joint_springs,
+    make_virtual_hand_plant,
+)
+from drake_vmc.vmc.placement import preshape_vector
 
 G = GraspType.MEDIUM_WRAP
 # Joint damping raised from 2e-5 so that the test motion is overdamped.

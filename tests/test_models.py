@@ -19,7 +19,7 @@ from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_vmc.robots import (
+from drake_vmc.common.robots import (
     COUPLED_JOINTS,
     HAND_COUPLED_URL,
     HAND_JOINT_NAMES,

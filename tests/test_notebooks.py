@@ -39,7 +39,7 @@ def test_every_notebook_has_expectations():
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_notebook_runs_and_is_committed_clean(name, monkeypatch):
     if name in NEEDS_RENDERING:
-        from drake_vmc.perception import PerceptionError, check_rendering
+        from drake_vmc.perception.cameras import PerceptionError, check_rendering
 
         try:
             check_rendering()

@@ -58,7 +58,7 @@ def test_wheel_installed_elsewhere_grasps(tmp_path):
     r = _run(
         py,
         "-c",
-        "from drake_vmc.robots import MODELS_DIR; print(MODELS_DIR)",
+        "from drake_vmc.common.robots import MODELS_DIR; print(MODELS_DIR)",
         cwd=elsewhere,
     )
     assert str(venv) in r.stdout and str(ROOT / "models") not in r.stdout

@@ -9,18 +9,18 @@ from conftest import SHARED_MESHES, run_cli
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RollPitchYaw
 
-import drake_vmc.perception as perception
-from drake_vmc.fitting import fit_primitive
-from drake_vmc.perception import (
-    CameraConfig,
-    PerceptionError,
+import drake_vmc.perception.cameras as cameras
+import drake_vmc.perception.cloud as cloud
+from drake_vmc.common.primitives import FlatBox, planning_primitives
+from drake_vmc.objects.fitting import fit_primitive
+from drake_vmc.perception.cameras import CameraConfig, PerceptionError
+from drake_vmc.perception.unknown_object import (
     fit_error,
     grasp_unknown_object,
     rest_on_support,
     true_placement,
 )
-from drake_vmc.primitives import FlatBox, planning_primitives
-from drake_vmc.scenario import (
+from drake_vmc.station.scenario import (
     ObjectSpec,
     PrimitiveSpec,
     SupportSpec,
@@ -32,7 +32,7 @@ PLANNING = planning_primitives()
 # Rendering needs EGL: these tests skip, naming the packages, where it is
 # missing (tests/test_perception_config.py checks that message).
 try:
-    perception.check_rendering()
+    cameras.check_rendering()
     RENDER_MISSING = ""
 except PerceptionError as e:
     RENDER_MISSING = str(e)
@@ -207,15 +207,15 @@ def test_depth_cameras_in_the_validation_station():
     """AddDepthCameras through the station's ``extend`` hook: the station's
     own plant is rendered (its visual geometry has the perception role), and
     the camera sees the object on its support before the trial starts."""
-    from drake_vmc.station import build_station
+    from drake_vmc.station.station import build_station
 
     prim = PLANNING["sphere_3.75"]
     truth = true_placement(_scenario(prim))
-    poses = perception.camera_poses(truth.X_WO.translation(), CameraConfig())
+    poses = cameras.camera_poses(truth.X_WO.translation(), CameraConfig())
     added = {}
 
     def extend(builder, plant, scene_graph):
-        added["clouds"] = perception.AddDepthCameras(
+        added["clouds"] = cloud.AddDepthCameras(
             builder, scene_graph, poses, CameraConfig(noise=0.0, dropout=0.0)
         )
 

@@ -8,17 +8,13 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-import drake_vmc.perception as perception
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.perception import (
-    CameraConfig,
-    PerceptionError,
-    present_for_grasp,
-    rest_on_support,
-)
-from drake_vmc.placement import default_X_PH
-from drake_vmc.primitives import Cylinder, FlatBox
-from drake_vmc.station import hand_orientation
+import drake_vmc.perception.cameras as cameras
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder, FlatBox
+from drake_vmc.perception.cameras import CameraConfig, PerceptionError
+from drake_vmc.perception.unknown_object import present_for_grasp, rest_on_support
+from drake_vmc.station.object_placement import hand_orientation
+from drake_vmc.vmc.placement import default_X_PH
 
 
 def _hand_angle(prim, g) -> float:
@@ -65,10 +61,10 @@ def test_present_for_grasp_picks_the_canonical_frame_of_a_fit():
 
 def test_missing_render_libraries_are_named(monkeypatch):
     monkeypatch.setattr(
-        perception, "RENDER_LIBRARIES", {"libdoes_not_exist.so.9": "libfake0"}
+        cameras, "RENDER_LIBRARIES", {"libdoes_not_exist.so.9": "libfake0"}
     )
     with pytest.raises(PerceptionError, match="apt-get install libfake0"):
-        perception.check_rendering()
+        cameras.check_rendering()
 
 
 def test_camera_config_rejects_bad_values():

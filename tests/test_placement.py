@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from pydrake.geometry import Role
 
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.placement import (
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.vmc.placement import (
     CYLINDER_CLEARANCE,
     KNUCKLE_DROP,
     SPHERE_PALM_OFFSET,
@@ -14,8 +15,7 @@ from drake_vmc.placement import (
     default_X_PH,
     preshape_vector,
 )
-from drake_vmc.planner import MakeGraspPlanner
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.vmc.planner import MakeGraspPlanner
 
 
 def _dist_to_line(p, a, b) -> float:

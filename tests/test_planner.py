@@ -8,18 +8,15 @@ import pytest
 from conftest import run_cli
 from pydrake.systems.analysis import Simulator
 
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.hand_points import HAND_POINTS
-from drake_vmc.plan_diagnostics import attractor_arrival_times
-from drake_vmc.planner import (
-    MakeGraspPlanner,
-    PlannerConfig,
-    PlanningError,
-    plan_grasp,
-)
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
-from drake_vmc.robots import HAND_JOINT_NAMES
-from drake_vmc.virtual_object import rest_lengths, surface_offset
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.vmc.hand_points import HAND_POINTS
+from drake_vmc.vmc.plan_diagnostics import attractor_arrival_times
+from drake_vmc.vmc.planner import MakeGraspPlanner, PlanningError
+from drake_vmc.vmc.planner_config import PlannerConfig
+from drake_vmc.vmc.planning import plan_grasp
+from drake_vmc.vmc.virtual_object import rest_lengths, surface_offset
 
 FINGERS = ("ff", "mf", "rf", "lf")
 
@@ -84,7 +81,7 @@ def _limits():
     from pydrake.math import RigidTransform
     from pydrake.multibody.plant import MultibodyPlant
 
-    from drake_vmc.robots import AddShadowHand
+    from drake_vmc.common.robots import AddShadowHand
 
     plant = MultibodyPlant(0.0)
     AddShadowHand(plant, coupled=False, X_WH=RigidTransform(), hydroelastic=False)
@@ -334,7 +331,7 @@ def test_cli_plan_bad_input_exits_2(args, message):
 def test_clearance_choice(radius, monkeypatch):
     """The placement's tangent-circle clearance (ours 1.5 cm, the reference's
     1 cm) does not change the grasp's contacts from r = 2.5 cm on."""
-    from drake_vmc import placement
+    from drake_vmc.vmc import placement
 
     errors = []
     for clearance in (0.01, 0.015):

@@ -14,38 +14,33 @@ from pydrake.geometry import Convex
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RollPitchYaw
 
-import drake_vmc.mesh_grasp as mesh_grasp
-from drake_vmc.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
-from drake_vmc.grasps import GraspType
-from drake_vmc.mesh_grasp import (
-    LYING_MAX_RADIUS,
-    _axial_shift_to_com,
-    fit_mesh,
-    grasp_mesh,
-    present_mesh,
-    resting_up,
+import drake_vmc.objects.orientation as orientation
+import drake_vmc.objects.presentation as presentation
+from drake_vmc.common.grasps import GraspType
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, primitive_shape
+from drake_vmc.objects.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
+from drake_vmc.objects.mesh_grasp import grasp_mesh
+from drake_vmc.objects.meshes import fit_mesh, resting_up
+from drake_vmc.objects.orientation import axial_shift_to_com
+from drake_vmc.objects.presentation import LYING_MAX_RADIUS, present_mesh
+from drake_vmc.station.fixtures import CradlePost, EndCradles
+from drake_vmc.station.object_placement import (
+    hand_orientation,
+    is_lying,
+    place_object,
+    primitive_orientation,
 )
-from drake_vmc.objects import half_extents_W, hull_underside, primitive_shape
-from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere
-from drake_vmc.scenario import (
+from drake_vmc.station.real_objects import half_extents_W, hull_underside
+from drake_vmc.station.scenario import (
     ObjectSpec,
     PrimitiveSpec,
     SupportSpec,
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station import (
-    end_cradles,
-    hand_orientation,
-    is_lying,
-    place_object,
-    primitive_orientation,
-    resting_turn,
-    support_pieces,
-)
-from drake_vmc.trial import validate_grasp
-from drake_vmc.verdict import Reason
+from drake_vmc.station.standing import resting_turn
+from drake_vmc.station.trial import validate_grasp
+from drake_vmc.vmc.planning import plan_grasp
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 
@@ -125,7 +120,7 @@ def test_end_cradles_meet_a_given_underside():
     def underside(xy):
         return 0.27 + 0.01 * (xy[1] > 0)
 
-    pieces = end_cradles(0.02, 0.12, X, underside)
+    pieces = EndCradles(0.02, 0.12, X, underside).pieces()
     for s, X_WS in pieces:
         if isinstance(s, SphereShape):
             top = X_WS.translation()[2] + s.radius()
@@ -158,12 +153,12 @@ def test_post_cradle_meets_a_flat_underside(tmp_path):
     p = X_WO.translation()
     half = half_extents_W(shape, X_WO.rotation())
     under = hull_underside(shape, X_WO)
-    pieces = support_pieces(half, p, 0.2, "post", under)
+    pieces = CradlePost(half, p, 0.2, under).pieces()
     tops = [X.translation()[2] + s.radius() for s, X in pieces[1:]]
     assert len(tops) == 3
     np.testing.assert_allclose(tops, 0.2 + 5e-4, atol=1e-9)
     # Without it, the ball formula: the tops 1 cm above the bottom.
-    plain = support_pieces(half, p, 0.2, "post")
+    plain = CradlePost(half, p, 0.2).pieces()
     assert min(X.translation()[2] + s.radius() for s, X in plain[1:]) > 0.205
 
 
@@ -209,8 +204,9 @@ def test_a_mug_is_held_by_its_real_geometry_and_compared_with_its_hull():
     hull = grasp_mesh(path, collision="hull")
     print(f"\nmug: mesh {mesh.outcome.reason}, hull {hull.outcome.reason}")
     assert mesh.outcome.success, mesh.outcome.reason
-    assert hull.outcome.object_mass > 1.5 * mesh.outcome.object_mass
-    assert hull.outcome.reason in {r.value for r in Reason}
+    # The hull fills the mug's hollow: same density, 2.8 times the mass.
+    ratio = hull.outcome.object_mass / mesh.outcome.object_mass
+    assert 2.5 < ratio < 3.1
 
 
 def test_a_small_ball_is_planned_on_the_smallest_planning_sphere():
@@ -298,7 +294,7 @@ def test_a_lying_cylinder_is_wrapped_at_its_centre_of_mass(tmp_path):
     assert shift == pytest.approx(want, abs=1e-9)
     # On a shorter fit the clamp holds the fingers 5 cm inside its ends.
     X_fit = fit.primitive.X_WP
-    assert _axial_shift_to_com(path, X_fit, 0.15) == pytest.approx(
+    assert axial_shift_to_com(path, X_fit, 0.15) == pytest.approx(
         np.sign(want) * 0.025, abs=1e-12
     )
     # Shortened by twice the shift: the far end is the fitted one.
@@ -317,7 +313,7 @@ def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand(
     held."""
     path = str(SHARED / "gr_adroit_hammer.obj")
     at_com = grasp_mesh(path).outcome
-    monkeypatch.setattr(mesh_grasp, "_axial_shift_to_com", lambda *a: 0.0)
+    monkeypatch.setattr(presentation, "axial_shift_to_com", lambda *a: 0.0)
     middle = grasp_mesh(path).outcome
     print(
         f"\nhammer: at com {at_com.reason} slip {at_com.slip * 1e3:.1f} mm; "
@@ -397,7 +393,7 @@ def test_an_elongated_ball_is_presented_along_the_fingers_and_held(tmp_path):
     from pydrake.common.eigen_geometry import AngleAxis
     from pydrake.math import RotationMatrix
 
-    from drake_vmc.objects import MeshObject
+    from drake_vmc.station.real_objects import MeshObject
 
     mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
     mesh.apply_scale([0.034, 0.02, 0.02])
@@ -447,7 +443,7 @@ def test_a_square_sectioned_ball_fit_points_its_diagonal_along_the_fingers(
     from pydrake.common.eigen_geometry import AngleAxis
     from pydrake.math import RotationMatrix
 
-    from drake_vmc.objects import MeshObject
+    from drake_vmc.station.real_objects import MeshObject
 
     small = _rounded_box(tmp_path / "small_cube.obj", 0.025, 0.025, 0.008)
     shown = present_mesh(small, fit_mesh(small))
@@ -519,8 +515,8 @@ def test_the_side_the_fingers_wrap_is_the_one_with_less_above_the_axis(tmp_path)
     on the thumb's; below the axis it does not count, and with the sides
     even its centre of mass goes to the fingers' side."""
     prim = Cylinder(radius=0.02, length=0.14)
-    up = mesh_grasp._up_in_P(prim, GraspType.MEDIUM_WRAP, lying=True)
-    side = mesh_grasp.fingers_side(prim)
+    up = orientation.up_in_P(prim, GraspType.MEDIUM_WRAP, lying=True)
+    side = orientation.fingers_side(prim)
     assert abs(side @ up) < 1e-12 and abs(side[2]) < 1e-12
     # The plan's finger middles are on that side, the thumb's on the other.
     plan = plan_grasp(prim)
@@ -536,7 +532,7 @@ def test_the_side_the_fingers_wrap_is_the_one_with_less_above_the_axis(tmp_path)
         R = np.column_stack([up, side, [0, 0, 1.0]])
         size = np.abs(R @ slab)
         path = _rod_with(tmp_path, name, [(centre, size)])
-        return mesh_grasp._fingers_side_worse(path, RigidTransform(), prim)
+        return orientation.fingers_side_worse(path, RigidTransform(), prim)
 
     assert worse("fingers_top", +1, 0.012)
     assert not worse("thumb_top", -1, 0.012)
@@ -561,8 +557,8 @@ def _as_the_rule_and_turned(path: str, monkeypatch, name: str):
     """The outcomes of the mesh at ``path`` presented as the lying-side
     rule turns it and turned half round the other way."""
     held = grasp_mesh(path).outcome
-    rule = mesh_grasp._fingers_side_worse
-    monkeypatch.setattr(mesh_grasp, "_fingers_side_worse", lambda *a: not rule(*a))
+    rule = orientation.fingers_side_worse
+    monkeypatch.setattr(presentation, "fingers_side_worse", lambda *a: not rule(*a))
     turned = grasp_mesh(path).outcome
     print(
         f"\n{name}: {held.reason} {held.slip * 1e3:.1f} mm; turned "
@@ -578,10 +574,10 @@ def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path, monkey
     flange and the hand pushes the rod over (pushed_away)."""
     for sign in (1, -1):
         path = _footed_rod(tmp_path, sign)
-        shown = mesh_grasp.present_object(path)
+        shown = presentation.present_object(path)
         assert shown.how == "lying"
         p_P = shown.X_PO @ np.array([0.0, sign * 0.033, -0.015])
-        assert p_P @ mesh_grasp.fingers_side(shown.primitive) > 0.02
+        assert p_P @ orientation.fingers_side(shown.primitive) > 0.02
     held, turned = _as_the_rule_and_turned(path, monkeypatch, "foot to the fingers")
     assert held.success, held.reason
     assert held.slip < 0.005

@@ -7,8 +7,8 @@ import pytest
 from conftest import run_cli
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_vmc.grasps import GRASP_FOR_PRIMITIVE, GraspParams, GraspType
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, make_primitive
+from drake_vmc.common.grasps import GRASP_FOR_PRIMITIVE, GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, make_primitive
 
 
 @pytest.mark.parametrize(
@@ -89,8 +89,8 @@ def test_params_validation_and_yaml(tmp_path):
 
 
 def test_config_validation_names_the_field():
-    from drake_vmc.planner import PlannerConfig
-    from drake_vmc.scenario import SupportSpec, ValidationConfig
+    from drake_vmc.station.scenario import SupportSpec, ValidationConfig
+    from drake_vmc.vmc.planner_config import PlannerConfig
 
     with pytest.raises(ValueError, match="PlannerConfig.log_period must be > 0"):
         PlannerConfig(log_period=-1.0)
@@ -129,8 +129,8 @@ BAD_YAML = [
 
 @pytest.mark.parametrize("text, cls, message", BAD_YAML)
 def test_bad_config_files_name_the_field(tmp_path, text, cls, message):
-    from drake_vmc.planner import PlannerConfig
-    from drake_vmc.scenario import ValidationConfig
+    from drake_vmc.station.scenario import ValidationConfig
+    from drake_vmc.vmc.planner_config import PlannerConfig
 
     schema = {
         "GraspParams": GraspParams,
@@ -162,7 +162,7 @@ BAD_SCENARIOS = [
 
 @pytest.mark.parametrize("text, message", BAD_SCENARIOS)
 def test_bad_scenario_files_name_the_field(tmp_path, text, message):
-    from drake_vmc.scenario import load_scenario
+    from drake_vmc.station.scenario import load_scenario
 
     path = tmp_path / "scenario.yaml"
     path.write_text(text)

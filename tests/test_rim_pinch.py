@@ -13,11 +13,13 @@ import trimesh
 from conftest import run_cli
 from pydrake.math import RigidTransform
 
-from drake_vmc.fitting import FitError, sample_surface
-from drake_vmc.mesh_grasp import fit_mesh, grasp_mesh, present_object
-from drake_vmc.objects import MeshObject
-from drake_vmc.rim import fit_rim
-from drake_vmc.trial import validate_grasp
+from drake_vmc.objects.fitting import FitError
+from drake_vmc.objects.mesh_grasp import grasp_mesh
+from drake_vmc.objects.meshes import fit_mesh, sample_surface
+from drake_vmc.objects.presentation import present_object
+from drake_vmc.objects.rim import fit_rim
+from drake_vmc.station.real_objects import MeshObject
+from drake_vmc.station.trial import validate_grasp
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 UP = np.array([0.0, 0.0, 1.0])

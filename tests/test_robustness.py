@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
-from drake_vmc.scenario import SupportSpec, ValidationConfig
-from drake_vmc.trial import validate_grasp
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.station.scenario import SupportSpec, ValidationConfig
+from drake_vmc.station.trial import validate_grasp
 
 PLANNING = list(planning_primitives())
 

@@ -5,11 +5,13 @@ settling on the nine planning sizes."""
 import numpy as np
 import pytest
 
-from drake_vmc.grasps import GraspParams, resolve_grasp_type
-from drake_vmc.planner import MakeGraspPlanner, PlannerConfig, plan_grasp
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
-from drake_vmc.robots import HAND_JOINT_NAMES
-from drake_vmc.virtual_interface import VirtualInterface
+from drake_vmc.common.grasps import GraspParams, resolve_grasp_type
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.vmc.planner import MakeGraspPlanner
+from drake_vmc.vmc.planner_config import PlannerConfig
+from drake_vmc.vmc.planning import plan_grasp
+from drake_vmc.vmc.virtual_interface import VirtualInterface
 
 PLANNING = planning_primitives()
 

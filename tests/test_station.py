@@ -8,19 +8,19 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.plan import GraspPlan, primitive_to_dict
-from drake_vmc.planner import MakeGraspPlanner
-from drake_vmc.primitives import Cylinder
-from drake_vmc.scenario import (
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder
+from drake_vmc.station.scenario import (
     PrimitiveSpec,
     ValidationScenario,
     default_scenario,
     default_scenario_path,
     load_scenario,
 )
-from drake_vmc.station import MakeValidationStation
-from drake_vmc.trial import run_trial
+from drake_vmc.station.station import MakeValidationStation
+from drake_vmc.station.trial import run_trial
+from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
+from drake_vmc.vmc.planner import MakeGraspPlanner
 
 
 def _object_height(diagram, context) -> float:
@@ -132,8 +132,8 @@ def test_online_planner_divergence_is_a_diverged_outcome():
 def test_online_hand_holds_its_preshape_until_the_approach_ends():
     """Streamed references: the fingers stay in the preshape while the arm
     approaches, and close after."""
-    from drake_vmc.placement import preshape_vector
-    from drake_vmc.station import build_station
+    from drake_vmc.station.station import build_station
+    from drake_vmc.vmc.placement import preshape_vector
 
     scenario = ValidationScenario(hand_reference="online")
     station = build_station(scenario)

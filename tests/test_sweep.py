@@ -9,7 +9,8 @@ from pathlib import Path
 import pytest
 from conftest import run_cli
 
-from drake_vmc.experiments import (
+from drake_vmc.experiments.report import write_report
+from drake_vmc.experiments.specs import (
     SHIPPED,
     ExperimentSpec,
     TrialSpec,
@@ -17,8 +18,7 @@ from drake_vmc.experiments import (
     shipped_spec,
     trials,
 )
-from drake_vmc.report import write_report
-from drake_vmc.sweep import TIMING_FIELDS, read_records, run_sweep
+from drake_vmc.experiments.sweep import TIMING_FIELDS, read_records, run_sweep
 
 # Two trials on one plan, and one whose object cannot be built (a negative
 # radius): it raises inside the worker.
@@ -281,7 +281,7 @@ def test_e5_picture_grid_draws_each_mesh_with_its_fit(tmp_path):
     figure (False) when a mesh file is gone."""
     import trimesh
 
-    from drake_vmc.report import fig_meshes
+    from drake_vmc.experiments.report import fig_meshes
 
     records = []
     for name, mesh in (

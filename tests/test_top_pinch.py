@@ -9,14 +9,16 @@ import pytest
 from conftest import run_cli
 from pydrake.geometry import Box
 
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.mesh_grasp import _com, fit_mesh, grasp_mesh, present_mesh
-from drake_vmc.placement import default_X_PH
-from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import FlatBox
-from drake_vmc.scenario import PrimitiveSpec, SupportSpec, ValidationScenario
-from drake_vmc.station import hand_orientation, place_object
-from drake_vmc.trial import validate_grasp
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import FlatBox
+from drake_vmc.objects.mesh_grasp import grasp_mesh
+from drake_vmc.objects.meshes import fit_mesh, mesh_com
+from drake_vmc.objects.presentation import present_mesh
+from drake_vmc.station.object_placement import hand_orientation, place_object
+from drake_vmc.station.scenario import PrimitiveSpec, SupportSpec, ValidationScenario
+from drake_vmc.station.trial import validate_grasp
+from drake_vmc.vmc.placement import default_X_PH
+from drake_vmc.vmc.planning import plan_grasp
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 
@@ -97,7 +99,7 @@ def test_large_everyday_boxes_are_pinched_from_the_top_and_held(name):
     assert size[1] >= size[2] >= 0.10
     plan = plan_grasp(shown.primitive)
     th = plan.terminal_positions[plan.terminal_points.index("th_distal")]
-    com_P = shown.X_PO @ _com(path)
+    com_P = shown.X_PO @ mesh_com(path)
     assert com_P[1] == pytest.approx(th[1], abs=1e-9)
     out = grasp_mesh(path).outcome
     print(f"\n{name}: {out.reason}, slip {out.slip * 1e3:.1f} mm")
@@ -108,7 +110,7 @@ def test_the_camera_pipeline_pinches_a_large_box_from_the_top():
     """Seen by the camera (one view, 2 mm noise), the 15 x 10 cm box on
     its pedestal is fitted 9.8 cm tall, taken from the top with the
     thumb's pad over the fitted centre, and held."""
-    from drake_vmc.perception import grasp_unknown_object
+    from drake_vmc.perception.unknown_object import grasp_unknown_object
 
     box = FlatBox(size=(0.03, 0.15, 0.10))
     scenario = ValidationScenario(

@@ -9,20 +9,20 @@ from conftest import MIDDLE_NAMES, SHARED_MESHES, run_cli
 from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.arm_ik import UnreachableError
-from drake_vmc.objects import MeshObject, ObjectError
-from drake_vmc.planner import plan_grasp
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
-from drake_vmc.robots import HAND_JOINT_NAMES
-from drake_vmc.scenario import (
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.station.arm_ik import UnreachableError
+from drake_vmc.station.real_objects import MeshObject, ObjectError
+from drake_vmc.station.scenario import (
     ObjectSpec,
     PrimitiveSpec,
     SupportSpec,
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station import build_station
-from drake_vmc.trial import validate_grasp
+from drake_vmc.station.station import build_station
+from drake_vmc.station.trial import validate_grasp
+from drake_vmc.vmc.planning import plan_grasp
 
 _CFG = ValidationConfig()
 # When the lift starts and when the trial ends (s).
@@ -216,7 +216,7 @@ def test_mesh_object_is_non_convex_and_weighs_its_volume(tmp_path):
     hull), and without a mass weighs density x its own volume."""
     import trimesh
 
-    from drake_vmc.objects import make_object_model
+    from drake_vmc.station.real_objects import make_object_model
 
     # A base and two uprights, touching, not overlapping.
     mesh = trimesh.util.concatenate(

@@ -4,7 +4,7 @@ its thresholds, and the classification of failures."""
 import numpy as np
 import pytest
 
-from drake_vmc.verdict import (
+from drake_vmc.station.verdict import (
     Criterion,
     Reason,
     TrialSignals,

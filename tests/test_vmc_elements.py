@@ -7,22 +7,22 @@ import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_vmc.grasps import GraspParams, GraspType
-from drake_vmc.hand_points import (
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.common.robots import AddShadowHand
+from drake_vmc.vmc.hand_points import (
     HAND_POINTS,
     DrakePointKinematics,
     HandPointKinematics,
     PointKinematics,
 )
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere, planning_primitives
-from drake_vmc.robots import AddShadowHand
-from drake_vmc.virtual_interface import (
+from drake_vmc.vmc.virtual_interface import (
     VirtualInterface,
     active_attractors,
     interface_damping,
     interface_stiffness,
 )
-from drake_vmc.virtual_object import (
+from drake_vmc.vmc.virtual_object import (
     MIN_REST_LENGTH,
     VirtualObject,
     core_vector,
@@ -264,8 +264,8 @@ def test_terminals_stay_on_their_surfaces(name):
     face (to 1e-12 m), while sliding centimetres over it."""
     from pydrake.systems.analysis import Simulator
 
-    from drake_vmc.planner import MakeGraspPlanner
-    from drake_vmc.primitives import planning_primitives
+    from drake_vmc.common.primitives import planning_primitives
+    from drake_vmc.vmc.planner import MakeGraspPlanner
 
     prim = planning_primitives()[name]
     dut = MakeGraspPlanner(prim)

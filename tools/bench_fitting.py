@@ -73,7 +73,8 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh-dir", type=Path, default=DEFAULT_MESHES)
     args = ap.parse_args(argv)
 
-    from drake_vmc.fitting import FitError, fit_primitive, sample_surface
+    from drake_vmc.objects.fitting import FitError, fit_primitive
+    from drake_vmc.objects.meshes import sample_surface
 
     rows = []
     for name, mesh, path in _meshes(args.mesh_dir):

@@ -34,7 +34,7 @@ DEFAULT_MESHES = Path(__file__).resolve().parents[2] / "shared" / "objects" / "m
 
 
 def _cases(mesh_dir: Path | None) -> list[tuple]:
-    from drake_vmc.experiments import OBJECT_SET
+    from drake_vmc.experiments.specs import OBJECT_SET
 
     cases = [
         ("set", kind, size) for kind, sizes in OBJECT_SET.items() for size in sizes
@@ -47,14 +47,16 @@ def _cases(mesh_dir: Path | None) -> list[tuple]:
 def _run(case) -> dict:
     from pydrake.common.schema import Transform
 
-    from drake_vmc.experiments import make_object
-    from drake_vmc.fitting import FitError
-    from drake_vmc.mesh_grasp import present_object
-    from drake_vmc.objects import ObjectError
-    from drake_vmc.perception import PerceptionError, grasp_unknown_object
-    from drake_vmc.planner import PlanningError, plan_grasp
-    from drake_vmc.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
-    from drake_vmc.trial import run_trial
+    from drake_vmc.experiments.specs import make_object
+    from drake_vmc.objects.fitting import FitError
+    from drake_vmc.objects.presentation import present_object
+    from drake_vmc.perception.cameras import PerceptionError
+    from drake_vmc.perception.unknown_object import grasp_unknown_object
+    from drake_vmc.station.real_objects import ObjectError
+    from drake_vmc.station.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+    from drake_vmc.station.trial import run_trial
+    from drake_vmc.vmc.planner import PlanningError
+    from drake_vmc.vmc.planning import plan_grasp
 
     where, kind, size = case
     row = dict(set=where, object=Path(kind).stem if where == "e5" else kind, size=size)
@@ -108,9 +110,10 @@ def _run(case) -> dict:
 
 def _warm(_):
     # Start the renderer's EGL context once per worker, off the clock.
-    from drake_vmc.experiments import make_object
-    from drake_vmc.perception import CameraConfig, true_placement
-    from drake_vmc.scenario import PrimitiveSpec, ValidationScenario
+    from drake_vmc.experiments.specs import make_object
+    from drake_vmc.perception.cameras import CameraConfig
+    from drake_vmc.perception.unknown_object import true_placement
+    from drake_vmc.station.scenario import PrimitiveSpec, ValidationScenario
 
     t = true_placement(
         ValidationScenario(primitive=PrimitiveSpec.of(make_object("sphere", 0.03)))
@@ -119,10 +122,11 @@ def _warm(_):
 
 
 def _alone_timing() -> str:
-    from drake_vmc.experiments import OBJECT_SET, make_object
-    from drake_vmc.fitting import FitError, fit_primitive
-    from drake_vmc.perception import CameraConfig, true_placement
-    from drake_vmc.scenario import PrimitiveSpec, ValidationScenario
+    from drake_vmc.experiments.specs import OBJECT_SET, make_object
+    from drake_vmc.objects.fitting import FitError, fit_primitive
+    from drake_vmc.perception.cameras import CameraConfig
+    from drake_vmc.perception.unknown_object import true_placement
+    from drake_vmc.station.scenario import PrimitiveSpec, ValidationScenario
 
     _warm(None)
     walls = []

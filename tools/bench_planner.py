@@ -21,8 +21,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 from pydrake.systems.analysis import Simulator  # noqa: E402
 
-from drake_vmc.planner import MakeGraspPlanner, PlannerConfig, plan_grasp  # noqa: E402
-from drake_vmc.primitives import Cylinder, FlatBox, Sphere  # noqa: E402
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere  # noqa: E402
+from drake_vmc.vmc.planner import MakeGraspPlanner  # noqa: E402
+from drake_vmc.vmc.planner_config import PlannerConfig  # noqa: E402
+from drake_vmc.vmc.planning import plan_grasp  # noqa: E402
 
 CASES = {
     "medium_wrap": Cylinder(radius=0.025, length=0.12),

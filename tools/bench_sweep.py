@@ -14,8 +14,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from drake_vmc.experiments import ExperimentSpec, shipped_spec, trials  # noqa: E402
-from drake_vmc.sweep import run_sweep  # noqa: E402
+from drake_vmc.experiments.specs import ExperimentSpec, shipped_spec, trials  # noqa: E402
+from drake_vmc.experiments.sweep import run_sweep  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -28,20 +28,20 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from drake_vmc.planner import plan_grasp  # noqa: E402
-from drake_vmc.primitives import (  # noqa: E402
+from drake_vmc.common.primitives import (  # noqa: E402
     Cylinder,
     FlatBox,
     Sphere,
     planning_primitives,
 )
-from drake_vmc.scenario import (  # noqa: E402
+from drake_vmc.station.scenario import (  # noqa: E402
     PrimitiveSpec,
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station import build_station  # noqa: E402
-from drake_vmc.trial import validate_grasp  # noqa: E402
+from drake_vmc.station.station import build_station  # noqa: E402
+from drake_vmc.station.trial import validate_grasp  # noqa: E402
+from drake_vmc.vmc.planning import plan_grasp  # noqa: E402
 
 CASES = {
     "medium_wrap": Cylinder(radius=0.025, length=0.12),

@@ -75,9 +75,13 @@ def _file_offsets(lib: Path) -> dict[str, int]:
 def _child(grasp: str, lift_time: float, marks: str) -> None:
     from pydrake.systems.analysis import Simulator
 
-    from drake_vmc.planner import plan_grasp
-    from drake_vmc.scenario import PrimitiveSpec, ValidationConfig, ValidationScenario
-    from drake_vmc.station import build_station
+    from drake_vmc.station.scenario import (
+        PrimitiveSpec,
+        ValidationConfig,
+        ValidationScenario,
+    )
+    from drake_vmc.station.station import build_station
+    from drake_vmc.vmc.planning import plan_grasp
     from tools.bench_validation import CASES
 
     plan = plan_grasp(CASES[grasp])

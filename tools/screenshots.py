@@ -65,11 +65,11 @@ def main(argv=None) -> int:
     from pydrake.geometry import StartMeshcat
     from pydrake.math import RigidTransform
 
-    from drake_vmc.planner import plan_grasp
-    from drake_vmc.primitives import Cylinder, FlatBox
-    from drake_vmc.scenario import load_scenario
-    from drake_vmc.trial import run_trial, validate_grasp
-    from drake_vmc.visualization import write_static_html
+    from drake_vmc.common.meshcat_view import write_static_html
+    from drake_vmc.common.primitives import Cylinder, FlatBox
+    from drake_vmc.station.scenario import load_scenario
+    from drake_vmc.station.trial import run_trial, validate_grasp
+    from drake_vmc.vmc.planning import plan_grasp
 
     tmp = Path(tempfile.mkdtemp(prefix="drake_vmc_shots_"))
     meshcat = StartMeshcat()
@@ -103,8 +103,8 @@ def main(argv=None) -> int:
     scene("03_interactive")
     # 04 compose: the station's diagram, drawn by Graphviz.
     if shutil.which("dot"):
-        from drake_vmc.scenario import default_scenario
-        from drake_vmc.station import MakeValidationStation
+        from drake_vmc.station.scenario import default_scenario
+        from drake_vmc.station.station import MakeValidationStation
 
         dot = MakeValidationStation(default_scenario()).GetGraphvizString(max_depth=1)
         png = out / "04_compose_your_diagram.png"
@@ -137,15 +137,12 @@ def shot_unknown_object(png: Path) -> None:
     from pydrake.common.schema import Transform
     from pydrake.math import RigidTransform, RollPitchYaw
 
-    from drake_vmc.fitting import fit_primitive
-    from drake_vmc.perception import (
-        CameraConfig,
-        rest_on_support,
-        true_placement,
-    )
-    from drake_vmc.plots import plot_sensed
-    from drake_vmc.primitives import Cylinder
-    from drake_vmc.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+    from drake_vmc.common.primitives import Cylinder
+    from drake_vmc.experiments.plots import plot_sensed
+    from drake_vmc.objects.fitting import fit_primitive
+    from drake_vmc.perception.cameras import CameraConfig
+    from drake_vmc.perception.unknown_object import rest_on_support, true_placement
+    from drake_vmc.station.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
 
     X_PO = RigidTransform(RollPitchYaw(0, 0, np.radians(25)), [0.03, -0.02, 0.0])
     truth = true_placement(

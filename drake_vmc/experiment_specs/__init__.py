@@ -1,1 +1,1 @@
-"""Experiment specs shipped with drake_vmc (``drake_vmc.experiments``)."""
+"""Experiment specs shipped with drake_vmc (``drake_vmc.experiments.specs``)."""

@@ -1,5 +1,5 @@
 # E5 everyday objects: every mesh in mesh_dir, its primitive fitted
-# (drake_vmc.fitting), planned on it and validated on the mesh itself
+# (drake_vmc.objects.fitting), planned on it and validated on the mesh itself
 # (non-convex, rigid), and again on its convex hull (mesh_collision: both)
 # to measure what the non-convex contact changes. Point mesh_dir at your
 # object meshes (metres); the path is relative to the working directory.

@@ -1,1 +1,1 @@
-"""Scenario YAML files shipped with drake_vmc (``drake_vmc.scenario``)."""
+"""Scenario YAML files shipped with drake_vmc (``drake_vmc.station.scenario``)."""

@@ -3,7 +3,7 @@
 # table; the UR10e brings the Shadow Hand from a pre-grasp 12 cm back to
 # the grasp along a guarded straight path, the hand closes on it, the arm
 # lifts it 10 cm and holds it for 5 s. Every field not given keeps its default
-# (drake_vmc.scenario.ValidationScenario).
+# (drake_vmc.station.scenario.ValidationScenario).
 primitive:
   kind: cylinder
   radius: 0.025

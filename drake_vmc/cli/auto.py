@@ -1,0 +1,148 @@
+"""``drake-vmc auto``: grasp an object the system has never seen, from a
+simulated depth camera (``perception.grasp_unknown_object``)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+
+from drake_vmc.cli.grasp import (
+    add_pose_error_args,
+    add_size_args,
+    number,
+    pose_error,
+    primitive_from_args,
+)
+
+
+def _positive_int(name: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be an integer, got {text!r}"
+            ) from None
+        if v <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
+        return v
+
+    return parse
+
+
+def _scenario_from_args(args: argparse.Namespace):
+    from pydrake.common.schema import Transform
+
+    from drake_vmc.station.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+
+    if args.object_mesh:
+        if args.shape is not None:
+            raise ValueError("give either --object-mesh or --object, not both")
+        return ValidationScenario(
+            object=ObjectSpec(kind="mesh", mesh=args.object_mesh, mass=args.object_mass)
+        )
+    if args.shape is None:
+        raise ValueError(
+            "give the object: --object-mesh FILE, or --object cylinder|sphere|box "
+            "with its sizes"
+        )
+    return ValidationScenario(
+        primitive=PrimitiveSpec.of(primitive_from_args(args)),
+        object=ObjectSpec(
+            kind="primitive", mass=args.object_mass, X_PO=Transform(pose_error(args))
+        ),
+    )
+
+
+def _cmd_auto(args: argparse.Namespace) -> int:
+    from drake_vmc.common.meshcat_view import get_meshcat, write_static_html
+    from drake_vmc.perception.cameras import CameraConfig
+    from drake_vmc.perception.unknown_object import grasp_unknown_object
+
+    scenario = _scenario_from_args(args)
+    camera = CameraConfig.load(args.camera_config) if args.camera_config else None
+    given = {
+        k: getattr(args, k)
+        for k in ("views", "noise", "dropout", "seed")
+        if getattr(args, k) is not None
+    }
+    camera = dataclasses.replace(camera or CameraConfig(), **given)
+    meshcat = get_meshcat() if args.html else None
+    got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
+    if args.html:
+        write_static_html(meshcat, args.html)
+    d = got.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    o = got.outcome
+    f = d["fitted_primitive"]
+    e = got.error
+    verdict = "HELD" if o.success else f"FAILED ({o.reason})"
+    sizes = {
+        k: round(v, 4) if isinstance(v, float) else v
+        for k, v in f.items()
+        if k not in ("kind", "X_WP")
+    }
+    print(
+        f"saw {got.cloud.num_points} points in {len(got.cloud.X_WD)} view(s) "
+        f"({got.sense_wall_time:.2f} s); fitted a {f['kind']} "
+        f"{sizes} "
+        f"({got.fit_wall_time:.2f} s): {got.fit.reason}"
+    )
+    print(
+        f"against the truth ({e['truth_kind']}): size "
+        f"{e['size_m'] * 1e3:.1f} mm, centre {e['centre_m'] * 1e3:.1f} mm off"
+    )
+    if o.reason in ("diverged", "unreachable"):
+        print(f"{got.grasp_type.value}: {verdict} {o.detail}")
+    else:
+        print(
+            f"{got.grasp_type.value}: {verdict}; slip {o.slip * 1e3:.1f} mm, rise "
+            f"{o.lift * 100:.1f} cm, grip {o.grip_force:.1f} N"
+        )
+    if args.html:
+        print(f"wrote Meshcat replay {args.html}")
+    return 0
+
+
+def add_subcommands(sub) -> None:
+    p = sub.add_parser(
+        "auto",
+        help="sense an unknown object with a depth camera, fit its primitive, "
+        "plan and validate a grasp",
+    )
+    p.add_argument("--object-mesh", help="the object as an .obj/.stl mesh (m)")
+    p.add_argument(
+        "--object",
+        dest="shape",
+        choices=["cylinder", "sphere", "box"],
+        help="a primitive object, with its sizes:",
+    )
+    add_size_args(p)
+    p.add_argument("--object-mass", type=number("--object-mass"), help="kg")
+    add_pose_error_args(
+        p,
+        "a primitive object's displacement from where its grasp places it (m)",
+        "and its rotation, roll pitch yaw (deg)",
+    )
+    p.add_argument(
+        "--camera-config",
+        help="YAML file of CameraConfig (the flags below override it)",
+    )
+    p.add_argument(
+        "--noise",
+        type=number("--noise", positive=False),
+        help="depth noise std (m, default 0.002)",
+    )
+    p.add_argument(
+        "--dropout",
+        type=number("--dropout", positive=False),
+        help="fraction of depth pixels lost (default 0.02)",
+    )
+    p.add_argument("--views", type=_positive_int("--views"), help="cameras (default 1)")
+    p.add_argument("--seed", type=int, help="noise seed (default 0)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_auto)

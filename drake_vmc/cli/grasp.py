@@ -1,0 +1,382 @@
+"""The ``drake-vmc`` subcommands that build and run diagrams."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from collections.abc import Callable
+
+
+def number(name: str, *, positive: bool = True) -> Callable[[str], float]:
+    """An argparse type: a finite float, and > 0 when ``positive``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a number, got {text!r}"
+            ) from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(
+                f"{name} must be {'> 0' if positive else 'finite'}, got {text}"
+            )
+        if positive and value <= 0:
+            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
+        return value
+
+    return parse
+
+
+def primitive_from_args(args: argparse.Namespace, prefix: str = ""):
+    """The primitive named by ``args.shape`` with sizes from the CLI flags."""
+    from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere
+
+    get = lambda name: getattr(args, prefix + name, None)  # noqa: E731
+    flag = "--" + prefix.replace("_", "-")
+    if args.shape == "cylinder":
+        if get("radius") is None or get("length") is None:
+            raise ValueError(f"cylinder needs {flag}radius and {flag}length (m)")
+        return Cylinder(radius=get("radius"), length=get("length"))
+    if args.shape == "sphere":
+        if get("radius") is None:
+            raise ValueError(f"sphere needs {flag}radius (m)")
+        return Sphere(radius=get("radius"))
+    if get("size") is None:
+        raise ValueError(f"box needs {flag}size X Y Z (full edge lengths, m)")
+    return FlatBox(size=tuple(get("size")))
+
+
+def add_size_args(p: argparse.ArgumentParser) -> None:
+    """--radius, --length, --size: a primitive's sizes (``primitive_from_args``)."""
+    p.add_argument("--radius", type=number("--radius"), help="m")
+    p.add_argument("--length", type=number("--length"), help="m (cylinder)")
+    p.add_argument(
+        "--size",
+        type=number("--size"),
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="full edge lengths of a box (m)",
+    )
+
+
+def add_pose_error_args(
+    p: argparse.ArgumentParser, offset_help: str, rotate_help: str
+) -> None:
+    """--offset DX DY DZ (m) and --rotate RX RY RZ (deg): an object's pose
+    error (``pose_error``)."""
+    for flag, metavar, text in (
+        ("--offset", ("DX", "DY", "DZ"), offset_help),
+        ("--rotate", ("RX", "RY", "RZ"), rotate_help),
+    ):
+        p.add_argument(
+            flag,
+            type=number(flag, positive=False),
+            nargs=3,
+            default=[0, 0, 0],
+            metavar=metavar,
+            help=text,
+        )
+
+
+def pose_error(args: argparse.Namespace):
+    """X_PO from --offset and --rotate (roll pitch yaw, degrees)."""
+    import numpy as np
+    from pydrake.math import RigidTransform, RollPitchYaw
+
+    return RigidTransform(
+        RollPitchYaw(np.radians(args.rotate)), np.asarray(args.offset, dtype=float)
+    )
+
+
+def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
+    p.add_argument(
+        "shape",
+        choices=["cylinder", "sphere", "box"],
+        nargs="?" if optional else None,
+        help="the primitive to plan on",
+    )
+    add_size_args(p)
+    p.add_argument(
+        "--grasp-type",
+        help="medium_wrap, power_sphere or lateral_pinch "
+        "(default: the primitive's pairing)",
+    )
+    p.add_argument(
+        "--params", help="YAML file of GraspParams (overrides the grasp's defaults)"
+    )
+
+
+def _grasp_params(args, primitive):
+    """GraspParams from --params: the fields given override the grasp's
+    Table I defaults."""
+    from drake_vmc.common.grasps import GraspParams, resolve_grasp_type
+
+    if not args.params:
+        return None
+    g = resolve_grasp_type(primitive, args.grasp_type)
+    return GraspParams.load(args.params, defaults=GraspParams.default(g))
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from drake_vmc.common.meshcat_view import get_meshcat, write_static_html
+    from drake_vmc.vmc.planner_config import PlannerConfig
+    from drake_vmc.vmc.planning import plan_grasp
+
+    primitive = primitive_from_args(args)
+    params = _grasp_params(args, primitive)
+    config = PlannerConfig.load(args.planner_config) if args.planner_config else None
+    meshcat = get_meshcat() if (args.meshcat or args.html) else None
+    plan = plan_grasp(
+        primitive, args.grasp_type, params, config=config, meshcat=meshcat
+    )
+    if args.out:
+        plan.save(args.out)
+    if args.html:
+        write_static_html(meshcat, args.html)
+    d = plan.to_dict()
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        print(
+            f"{d['grasp_type']}: {'converged' if plan.converged else 'NOT converged'} "
+            f"after {plan.closure_duration:.1f} s closure (virtual) and "
+            f"{plan.settle_iterations} Newton steps of settling, "
+            f"{plan.wall_time:.2f} s wall; squeeze {plan.squeeze_depth * 1e3:.1f} mm, "
+            f"deepest entry {plan.max_penetration * 1e3:.1f} mm"
+        )
+        for name, q in d["q_final"].items():
+            print(f"  {name:<8} {q:+.3f} rad")
+        if args.out:
+            print(f"wrote {args.out}")
+        if args.html:
+            print(f"wrote Meshcat replay {args.html}")
+    if args.meshcat and not args.html:
+        input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
+    return 0
+
+
+def _object_from_args(args: argparse.Namespace, primitive):
+    """The real object: a mesh, a primitive with the --object-* sizes (the
+    others the primitive's), or None (the primitive itself)."""
+    from drake_vmc.station.scenario import ObjectSpec
+
+    if args.object_mesh:
+        spec = ObjectSpec(kind="mesh", mesh=args.object_mesh, mass=args.object_mass)
+    elif any(
+        getattr(args, f"object_{k}") is not None for k in ("radius", "length", "size")
+    ):
+        spec = ObjectSpec(
+            kind="primitive",
+            radius=args.object_radius,
+            length=args.object_length,
+            size=args.object_size,
+        )
+    else:
+        return None
+    return spec.make(primitive)
+
+
+def _trial_from_args(args: argparse.Namespace, meshcat):
+    """(outcome, plan or None, grasp type, shape) of the trial the flags or
+    the --scenario file describe."""
+
+    from drake_vmc.common.primitives import Cylinder
+    from drake_vmc.station.scenario import SupportSpec, ValidationConfig, load_scenario
+    from drake_vmc.station.trial import run_trial, validate_grasp
+    from drake_vmc.vmc.planning import plan_grasp
+
+    if args.scenario:
+        scenario = load_scenario(args.scenario)
+        outcome = run_trial(scenario, meshcat=meshcat)
+        g = scenario.grasp_type or scenario.primitive.kind
+        return outcome, None, g, scenario.primitive.kind
+    if args.shape is None and args.object_mesh:
+        # No primitive: fit one to the mesh.
+        from drake_vmc.objects.mesh_grasp import grasp_mesh
+
+        config = (
+            ValidationConfig.load(args.validation_config)
+            if args.validation_config
+            else None
+        )
+        got = grasp_mesh(
+            args.object_mesh, mass=args.object_mass, config=config, meshcat=meshcat
+        )
+        args.fit = got.fit
+        args.presented = got.presentation.how
+        return got.outcome, got.plan, got.plan.grasp_type.value, got.fit.kind
+    if args.shape is None:
+        raise ValueError(
+            "give a primitive (cylinder, sphere or box), --object-mesh or --scenario"
+        )
+    primitive = primitive_from_args(args)
+    obj = _object_from_args(args, primitive)
+    X_PO = pose_error(args)
+    config = (
+        ValidationConfig.load(args.validation_config)
+        if args.validation_config
+        else None
+    )
+    support = SupportSpec(kind=args.support)
+    if args.support == "lying" and not isinstance(primitive, Cylinder):
+        raise ValueError(
+            f"--support lying holds a lying cylinder; the primitive is a {args.shape}"
+        )
+    plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args, primitive))
+    outcome = validate_grasp(
+        plan,
+        obj,
+        X_PO=X_PO,
+        config=config,
+        support=support,
+        object_mass=None if args.object_mesh else args.object_mass,
+        meshcat=meshcat,
+        online=args.online,
+    )
+    return outcome, plan, plan.grasp_type.value, args.shape
+
+
+def _cmd_grasp(args: argparse.Namespace) -> int:
+    from drake_vmc.common.meshcat_view import get_meshcat, write_static_html
+
+    meshcat = get_meshcat() if (args.meshcat or args.html) else None
+    outcome, plan, grasp_type, shape = _trial_from_args(args, meshcat)
+    if args.html:
+        write_static_html(meshcat, args.html)
+    d = dict(grasp_type=grasp_type, **outcome.to_dict())
+    d["plan_wall_s"] = outcome.plan_wall_time
+    d["plan_converged"] = plan.converged if plan is not None else None
+    d["online"] = bool(args.online)
+    fit = getattr(args, "fit", None)
+    if fit is not None:
+        d["fitted_primitive"] = fit.to_dict()
+        d["presented"] = args.presented
+    if args.json:
+        print(json.dumps(d, indent=2))
+    else:
+        verdict = "HELD" if outcome.success else f"FAILED ({outcome.reason})"
+        if outcome.reason in ("diverged", "unreachable"):
+            print(f"{grasp_type} on {shape}: {verdict} {outcome.detail}")
+        else:
+            print(
+                f"{grasp_type} on {shape}: {verdict}; slip "
+                f"{outcome.slip * 1e3:.1f} mm, tilt {outcome.tilt_deg:.1f} deg, "
+                f"rise {outcome.lift * 100:.1f} cm, grip {outcome.grip_force:.1f} N, "
+                f"peak finger torque {outcome.max_finger_torque:.2f} N·m, "
+                f"approach moved it {outcome.approach_displacement * 1e3:.1f} mm, "
+                f"contacts {outcome.contacts}"
+            )
+        if fit is not None:
+            print(f"fitted primitive: {fit.reason}; presented {args.presented}")
+        print(
+            f"plan {outcome.plan_wall_time:.2f} s wall; validation "
+            f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s wall"
+        )
+        if args.html:
+            print(f"wrote Meshcat replay {args.html}")
+    if args.meshcat and not args.html:
+        input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    import numpy as np
+    from pydrake.geometry import MeshcatVisualizer
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_vmc.common.meshcat_view import get_meshcat, write_static_html
+    from drake_vmc.common.robots import AddUr10eWithHand
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=0.005, discrete_contact_approximation="sap"),
+        builder,
+    )
+    arm, hand = AddUr10eWithHand(plant)
+    plant.Finalize()
+    meshcat = get_meshcat()
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ctx = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    plant.SetPositions(ctx, arm, np.array([0, -1.2, 1.5, -1.9, -1.57, 0.0]))
+    meshcat.StartRecording()
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(args.duration)
+    wall = time.perf_counter() - t0
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    if not np.all(np.isfinite(plant.GetPositions(ctx))):
+        raise RuntimeError("simulation produced non-finite positions")
+    print(f"simulated {args.duration:.2f} s in {wall:.2f} s wall")
+    if args.html:
+        print(f"wrote Meshcat replay {write_static_html(meshcat, args.html)}")
+    return 0
+
+
+def add_subcommands(sub) -> None:
+    p = sub.add_parser("plan", help="plan a grasp on a primitive by VMC")
+    _add_primitive_args(p)
+    p.add_argument("--planner-config", help="YAML file of PlannerConfig")
+    p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.add_argument("--out", help="write the plan to this .npz file")
+    vis = p.add_mutually_exclusive_group()
+    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
+    vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_plan)
+    p = sub.add_parser("grasp", help="plan a grasp and validate it in simulation")
+    _add_primitive_args(p, optional=True)
+    p.add_argument(
+        "--scenario",
+        help="a ValidationScenario YAML file (instead of the primitive and flags)",
+    )
+    p.add_argument("--validation-config", help="YAML file of ValidationConfig")
+    g = p.add_argument_group("the real object (default: the primitive itself)")
+    g.add_argument("--object-radius", type=number("--object-radius"), help="m")
+    g.add_argument("--object-length", type=number("--object-length"), help="m")
+    g.add_argument(
+        "--object-size",
+        type=number("--object-size"),
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        help="m",
+    )
+    g.add_argument(
+        "--object-mesh",
+        help="an .obj/.stl mesh (collision: the mesh itself, non-convex); without "
+        "a primitive, one is fitted to it (an open container that none fits "
+        "whole: its rim)",
+    )
+    g.add_argument("--object-mass", type=number("--object-mass"), help="kg")
+    add_pose_error_args(
+        p,
+        "object position error in the primitive frame (m)",
+        "object rotation error, roll pitch yaw (deg)",
+    )
+    p.add_argument(
+        "--online",
+        action="store_true",
+        help="stream references from the planner while the hand moves",
+    )
+    p.add_argument(
+        "--support",
+        default="auto",
+        help="what the object rests on: auto (the grasp's), table, post, "
+        "pedestal, lying (a cylinder lying on end cradles, wrapped from the "
+        "top) or pedestal_top (a box on edge, pinched at its top edge from "
+        "above)",
+    )
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON")
+    vis = p.add_mutually_exclusive_group()
+    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
+    vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_grasp)
+    p = sub.add_parser("demo", help="load the UR10e + hand and step a short simulation")
+    p.add_argument("--duration", type=number("--duration"), default=0.5)
+    p.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.set_defaults(func=_cmd_demo)

@@ -1,0 +1,89 @@
+"""``drake-vmc sweep`` and ``drake-vmc report``: experiments at scale."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from drake_vmc.experiments.specs import ExperimentSpec, resolve_spec, trials
+    from drake_vmc.experiments.sweep import run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise ValueError("give --workers or --scheduler, not both")
+    spec = ExperimentSpec.load(resolve_spec(args.spec, quick=args.quick))
+    todo = trials(spec)
+    summary = run_sweep(
+        todo,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.no_progress,
+        desc=spec.name,
+    )
+    print(
+        json.dumps(
+            dict(
+                spec=spec.name,
+                results=str(args.out),
+                trials=summary.total,
+                already_done=summary.already_done,
+                ran=summary.ran,
+                errors=summary.errors,
+                wall_s=round(summary.wall_s, 1),
+                trials_per_minute=round(summary.trials_per_minute, 1),
+            )
+        )
+    )
+    return 0
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from drake_vmc.experiments.report import write_report
+    from drake_vmc.experiments.sweep import read_records
+
+    records = []
+    for f in args.results:
+        if not Path(f).is_file():
+            raise ValueError(f"results file {f} does not exist")
+        got = read_records(f)
+        if not got:
+            raise ValueError(f"results file {f} holds no records")
+        if not all("id" in r and "grasp_type" in r for r in got):
+            # Another tool's JSON lines (tools/bench_perception.py writes
+            # results/perception.jsonl beside the sweeps' files).
+            print(f"skipped {f}: not records of drake-vmc sweep", file=sys.stderr)
+            continue
+        records += got
+    if not records:
+        raise ValueError("no results file holds records of drake-vmc sweep")
+    write_report(records, args.out)
+    print(f"wrote {Path(args.out) / 'summary.md'} and its figures")
+    return 0
+
+
+def add_subcommands(sub) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="run an experiment spec's trials (resumable), appending JSON lines",
+    )
+    p.add_argument(
+        "spec",
+        help="an ExperimentSpec YAML file, or a shipped one: e1_size, e2_pose, "
+        "e3_params, e4_baseline",
+    )
+    p.add_argument("--out", required=True, help="results file (JSON lines)")
+    p.add_argument("--workers", type=int, help="local processes (default: CPUs)")
+    p.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
+    p.add_argument("--quick", action="store_true", help="the spec's quick variant")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+    p = sub.add_parser("report", help="figures and tables of sweep results")
+    p.add_argument("results", nargs="+", help="results files of drake-vmc sweep")
+    p.add_argument("--out", required=True, help="folder for the figures and summary")
+    p.set_defaults(func=_cmd_report)

@@ -1,0 +1,52 @@
+"""Grasp any object given as a mesh: fit its primitive, present it, plan on
+it, validate on the mesh itself (non-convex, rigid hydroelastic)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from drake_vmc.objects.fitting import PrimitiveFit
+from drake_vmc.objects.presentation import MeshPresentation, present_object
+from drake_vmc.station.real_objects import MeshObject
+from drake_vmc.station.scenario import ValidationConfig
+from drake_vmc.station.trial import validate_grasp
+from drake_vmc.station.verdict import GraspOutcome
+from drake_vmc.vmc.plan import GraspPlan
+from drake_vmc.vmc.planning import plan_grasp
+
+
+@dataclasses.dataclass
+class MeshGrasp:
+    fit: PrimitiveFit
+    plan: GraspPlan
+    outcome: GraspOutcome
+    presentation: MeshPresentation | None = None
+
+
+def grasp_mesh(
+    path: str,
+    *,
+    mass: float | None = None,
+    kind: str | None = None,
+    config: ValidationConfig | None = None,
+    meshcat=None,
+    seed: int = 0,
+    collision: str = "mesh",
+) -> MeshGrasp:
+    """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
+    None: the validation's density x its volume; ``kind`` forces the
+    primitive; ``collision`` "hull" validates on its convex hull instead of
+    the mesh itself). Raises FitError when no graspable primitive fits it
+    and it has no rim to pinch (``present_object``)."""
+    shown = present_object(path, kind=kind, seed=seed)
+    plan = shown.plan or plan_grasp(shown.primitive)
+    outcome = validate_grasp(
+        plan,
+        MeshObject(path=str(path), mass=mass, collision=collision),
+        X_PO=shown.X_PO,
+        X_WP=shown.X_WP,
+        config=config,
+        support=shown.support,
+        meshcat=meshcat,
+    )
+    return MeshGrasp(fit=shown.fit, plan=plan, outcome=outcome, presentation=shown)

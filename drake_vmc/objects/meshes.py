@@ -1,0 +1,72 @@
+"""Object meshes as the object pipeline reads them: the mesh (read once per
+process), its surface samples, its stable resting poses and its centre of
+mass.
+
+Frames (the package key): M the mesh's own frame (its file's).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from drake_vmc.objects.fitting import PrimitiveFit, fit_primitive
+from drake_vmc.station.real_objects import ObjectError
+
+# Surface samples for a mesh's fit (uniform by area, seeded).
+FIT_SAMPLES = 3000
+
+
+@functools.lru_cache(maxsize=64)
+def load_mesh(path: str):
+    """The mesh at ``path`` (trimesh), read once per process; not to be
+    modified. Raises ObjectError when it cannot be read or has no faces."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(str(path), force="mesh")
+    except Exception as e:  # noqa: BLE001 - trimesh raises many types
+        raise ObjectError(f"object mesh {path!r} could not be read: {e}") from None
+    if mesh.is_empty or len(mesh.faces) == 0:
+        raise ObjectError(f"object mesh {path!r} has no faces")
+    return mesh
+
+
+def sample_surface(mesh, n: int = 3000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points and their normals sampled uniformly on a trimesh mesh."""
+    import trimesh
+
+    pts, face = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    return np.asarray(pts), np.asarray(mesh.face_normals[face])
+
+
+@functools.lru_cache(maxsize=256)
+def resting_ups(path: str) -> tuple[np.ndarray, ...]:
+    """The world's up direction in the mesh's frame M in each stable pose
+    of the mesh on a plane, most probable first (trimesh's quasi-static
+    ``compute_stable_poses``, uniform density)."""
+    import trimesh
+
+    transforms, _ = trimesh.poses.compute_stable_poses(load_mesh(path))
+    return tuple(np.asarray(T[2, :3], dtype=float) for T in transforms)
+
+
+def resting_up(path: str) -> np.ndarray:
+    """The world's up direction in M in the mesh's most probable stable
+    pose (``resting_ups``)."""
+    return resting_ups(path)[0]
+
+
+@functools.lru_cache(maxsize=256)
+def mesh_com(path: str) -> np.ndarray:
+    """The mesh's centre of mass in its frame M (uniform density, as the
+    trial's inertia)."""
+    return np.asarray(load_mesh(path).center_mass, dtype=float)
+
+
+def fit_mesh(path: str, *, kind: str | None = None, seed: int = 0) -> PrimitiveFit:
+    """``fit_primitive`` of FIT_SAMPLES points sampled on the mesh at ``path``
+    (in its own frame M)."""
+    points, normals = sample_surface(load_mesh(str(path)), FIT_SAMPLES, seed=seed)
+    return fit_primitive(points, normals=normals, kind=kind, seed=seed)

@@ -1,0 +1,399 @@
+"""Perception: simulated depth cameras on the object on its support, the
+point cloud they see, and one call from an object the system has never
+seen to a validated grasp.
+
+The published method set the primitive's size by hand and hard-coded the
+approach; here both come from a camera. ``sense_object`` renders the object
+on its support with Drake ``RgbdSensor`` depth cameras (RenderEngineVtk,
+headless through EGL), adds a depth noise model (``DepthNoise``), turns
+each view into a world-frame cloud with Drake's ``DepthImageToPointCloud``
+and removes the support: the table and floor geometrically (the largest
+horizontal planes, RANSAC), the test stands under a ball or a box (post,
+cradle, pedestal: fixtures the scene knows) by their render label.
+``grasp_unknown_object`` then fits a primitive to the cloud
+(``fitting.fit_primitive``, which does not assume full coverage), chooses
+the grasp, plans it on the fitted primitive and validates it with the hand
+approaching the *fitted* pose (``ValidationScenario.primitive_pose``) while
+the real object stays where it is.
+
+Frames (the package key): W world, D a depth camera, O the real object,
+P the fitted primitive.
+"""
+
+# No `from __future__ import annotations`: CameraConfig is loaded from YAML
+# by yaml_load_typed, which reads its field types.
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+from pydrake.common.schema import Transform
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
+from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.objects.fitting import (
+    FitError,
+    PrimitiveFit,
+    fit_primitive,
+    planning_primitive,
+)
+from drake_vmc.objects.meshes import fit_mesh
+from drake_vmc.objects.orientation import nearest_symmetric_frame
+from drake_vmc.objects.presentation import takes_top_pinch, thumb_pad_shift
+from drake_vmc.perception.cameras import CameraConfig, PerceptionError
+from drake_vmc.perception.cloud import SensedCloud, sense_object
+from drake_vmc.station.object_placement import (
+    SUPPORT_SINK,
+    hand_orientation,
+    is_lying,
+    place_object,
+    support_fixture,
+)
+from drake_vmc.station.real_objects import (
+    MeshObject,
+    half_extents_W,
+    lowest_point,
+    make_object_model,
+)
+from drake_vmc.station.scenario import (
+    ObjectSpec,
+    PrimitiveSpec,
+    ValidationScenario,
+)
+from drake_vmc.station.trial import run_trial
+from drake_vmc.station.verdict import GraspOutcome
+from drake_vmc.vmc.placement import default_X_PH
+from drake_vmc.vmc.plan import GraspPlan
+from drake_vmc.vmc.planning import plan_grasp
+
+SNAP_TILT = 5.0
+
+
+def _rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector a onto unit vector b."""
+    v = np.cross(a, b)
+    s, c = np.linalg.norm(v), float(a @ b)
+    if s < 1e-12:
+        return np.eye(3)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]]) / s
+    return np.eye(3) + s * K + (1 - c) * K @ K
+
+
+def rest_on_support(prim: Primitive, z_support: float, max_gap: float = 0.02):
+    """``prim`` (in W) standing on the support plane at ``z_support``: a
+    cylinder's axis, when within SNAP_TILT of vertical, turned vertical,
+    and the primitive extended down to the plane along it (within 10 degrees of
+    vertical) when its lowest face ends less than ``max_gap`` above it: the
+    points nearest the support were removed with it, and an object rests
+    on its support."""
+    if math.isnan(z_support) or isinstance(prim, Sphere):
+        return prim
+    R = prim.X_WP.rotation().matrix()
+    c = prim.X_WP.translation()
+    if isinstance(prim, Cylinder):
+        k, half = 2, 0.5 * prim.length
+    else:
+        k = int(np.argmax(np.abs(R[2, :])))
+        half = prim.half_extents()[k]
+    a = R[:, k]
+    if abs(a[2]) < math.cos(math.radians(10.0)):
+        return prim
+    # A cylinder standing on a flat support stands square to it: its axis
+    # within SNAP_TILT of the plane's normal is turned onto it (a 0.4 degree
+    # tilt of a noisy axis tilts the wrap's hand with it and dips its little
+    # finger a millimetre towards the table; a box's faces are fitted from
+    # the normals of its visible faces, and left as fitted).
+    if isinstance(prim, Cylinder) and abs(a[2]) > math.cos(math.radians(SNAP_TILT)):
+        up = np.array([0.0, 0.0, math.copysign(1.0, a[2])])
+        R = _rotation_between(a, up) @ R
+        a = R[:, k]
+    down = -np.sign(a[2]) * a
+    gap = (c + half * down)[2] - z_support
+    R_WP = RotationMatrix(R)
+    if not 0 < gap < max_gap:
+        return dataclasses.replace(prim, X_WP=RigidTransform(R_WP, c))
+    extra = gap / abs(down[2])
+    X = RigidTransform(R_WP, c + 0.5 * extra * down)
+    if isinstance(prim, Cylinder):
+        return dataclasses.replace(prim, length=prim.length + extra, X_WP=X)
+    size = list(prim.size)
+    size[k] += extra
+    return dataclasses.replace(prim, size=tuple(size), X_WP=X)
+
+
+def present_for_grasp(prim: Primitive, grasp_type: GraspType, params: GraspParams):
+    """The fitted primitive ``prim`` (sizes and pose in W) in the frame of its
+    symmetries nearest the grasp's canonical hand orientation
+    (``orientation.nearest_symmetric_frame``; of a lying cylinder for a
+    cylinder that lies, from the top for a box that ``takes_top_pinch``):
+    the one the arm is known to reach."""
+    top = isinstance(prim, FlatBox) and takes_top_pinch(prim.size)
+    R_WH0 = hand_orientation(grasp_type, is_lying(prim, prim.X_WP), top).matrix()
+    return nearest_symmetric_frame(prim, grasp_type, params, R_WH0)
+
+
+@dataclasses.dataclass
+class TruePlacement:
+    """Where the unknown object really is (the simulation's truth)."""
+
+    shape: object
+    X_WO: RigidTransform
+    support_kind: str
+    support_pieces: list
+    # The object's spec for the trial (its pose is set there).
+    object: ObjectSpec
+    # The object itself when it is a primitive (None for a mesh).
+    primitive: Primitive | None
+
+    def sense(
+        self, camera: CameraConfig, *, look_at: np.ndarray | None = None
+    ) -> SensedCloud:
+        """``sense_object`` of this object on its support."""
+        return sense_object(
+            self.shape,
+            self.X_WO,
+            self.support_pieces,
+            self.support_kind,
+            camera,
+            look_at=look_at,
+        )
+
+
+def true_placement(
+    scenario: ValidationScenario, *, mesh_as_planned: bool = False
+) -> TruePlacement:
+    """The real object of ``scenario`` on its support, as the station puts
+    it. A primitive object (``object.kind`` "primitive": the scenario's
+    primitive, or a primitive kind with its sizes) stands where a grasp of
+    its kind places it, at ``object.X_PO``; a mesh stands in its file's
+    frame turned by ``object.X_PO``'s rotation at ``support.primitive_position``
+    (shifted by its translation) on a table (unless the support kind is
+    given), its lowest point on the support; with ``mesh_as_planned`` it
+    stands where the station puts it for the scenario's primitive (at
+    primitive · X_PO, on that grasp's support: how experiment E5 presents a
+    mesh with its fitted primitive)."""
+
+    config = scenario.validation
+    spec = scenario.object
+    if spec.kind == "mesh" and not mesh_as_planned:
+        obj = MeshObject(path=spec.mesh, mass=spec.mass, collision=spec.mesh_collision)
+        model = make_object_model(obj, density=config.object_density)
+        kind = scenario.support.kind if scenario.support.kind != "auto" else "table"
+        X = spec.get_X_PO()
+        xy = np.asarray(scenario.support.primitive_position) + X.translation()[:2]
+        R = X.rotation()
+        top = scenario.support.height + X.translation()[2]
+        p = np.array([xy[0], xy[1], top + lowest_point(model.shape, R) - SUPPORT_SINK])
+        X_WO = RigidTransform(R, p)
+        pieces = support_fixture(kind, half_extents_W(model.shape, R), p, top).pieces()
+        return TruePlacement(model.shape, X_WO, kind, pieces, spec, None)
+    primitive = scenario.make_primitive()
+    obj = spec.make(primitive)
+    if isinstance(obj, MeshObject):
+        g = scenario.make_grasp_type()
+        model = make_object_model(obj, density=config.object_density)
+        at = dataclasses.replace(primitive, X_WP=RigidTransform())
+        placed = place_object(
+            scenario, at, g, default_X_PH(at, g, GraspParams.default(g)), model.shape
+        )
+        return TruePlacement(
+            model.shape,
+            placed.X_WO,
+            placed.support_kind,
+            placed.support_pieces,
+            dataclasses.replace(spec, X_PO=Transform()),
+            None,
+        )
+    g = resolve_grasp_type(obj, None)
+    params = GraspParams.default(g)
+    model = make_object_model(obj, density=config.object_density, mass=spec.mass)
+    at = dataclasses.replace(obj, X_WP=RigidTransform())
+    placed = place_object(
+        dataclasses.replace(scenario, primitive=PrimitiveSpec.of(at), grasp_type=""),
+        at,
+        g,
+        default_X_PH(at, g, params),
+        model.shape,
+    )
+    ps = PrimitiveSpec.of(at)
+    truth_spec = ObjectSpec(
+        kind=ps.kind, radius=ps.radius, length=ps.length, size=ps.size, mass=spec.mass
+    )
+    return TruePlacement(
+        model.shape,
+        placed.X_WO,
+        placed.support_kind,
+        placed.support_pieces,
+        truth_spec,
+        dataclasses.replace(at, X_WP=placed.X_WO),
+    )
+
+
+@dataclasses.dataclass
+class UnknownObjectGrasp:
+    """Each stage of ``grasp_unknown_object``, inspectable."""
+
+    cloud: SensedCloud
+    fit: PrimitiveFit
+    # The fitted primitive in W, as the grasp is planned and approached (a
+    # box from the top: the hand then slid along its edge, thumb_pad_y).
+    primitive: Primitive
+    grasp_type: GraspType
+    plan: GraspPlan
+    outcome: GraspOutcome
+    truth: TruePlacement
+    # The fit against the truth: kind right, size (m), centre (m) and axis
+    # (rad) errors (NaN where the truth has none: a mesh's axis).
+    error: dict
+    # Wall time of sensing (render + cloud) and of the fit (s).
+    sense_wall_time: float
+    fit_wall_time: float
+
+    def to_dict(self) -> dict:
+        return dict(
+            success=self.outcome.success,
+            reason=self.outcome.reason,
+            grasp_type=self.grasp_type.value,
+            fitted_primitive=primitive_summary(self.primitive),
+            fit=self.fit.to_dict(),
+            error_against_truth={k: _json(v) for k, v in self.error.items()},
+            cloud_points=self.cloud.num_points,
+            views=len(self.cloud.X_WD),
+            sense_wall_s=self.sense_wall_time,
+            fit_wall_s=self.fit_wall_time,
+            outcome=self.outcome.to_dict(),
+        )
+
+
+def _json(v):
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, str):
+        return v
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def primitive_summary(prim: Primitive) -> dict:
+    """Kind, sizes (m) and pose (translation, rotation matrix) of ``prim``."""
+    d = dict(kind=prim.kind)
+    if isinstance(prim, Cylinder):
+        d.update(radius=prim.radius, length=prim.length)
+    elif isinstance(prim, Sphere):
+        d.update(radius=prim.radius)
+    else:
+        d.update(size=list(prim.size), half_thickness=prim.half_thickness)
+    d["X_WP"] = dict(
+        translation=prim.X_WP.translation().tolist(),
+        rotation=prim.X_WP.rotation().matrix().tolist(),
+    )
+    return d
+
+
+def fit_error(prim: Primitive, truth: TruePlacement) -> dict:
+    """The fitted primitive against the truth: for a primitive object its
+    kind, size (radius or half-thickness), centre and axis (cylinder axis,
+    box thin axis; sign-free); for a mesh the centre against the object
+    frame's origin is not meaningful, so the primitive fitted to the whole
+    mesh surface (``mesh_grasp.fit_mesh``) is the truth."""
+    t = truth.primitive
+    if t is None:
+        full = fit_mesh(truth.object.mesh).primitive
+        t = dataclasses.replace(full, X_WP=truth.X_WO @ full.X_WP)
+    out = dict(kind_right=t.kind == prim.kind, truth_kind=t.kind)
+    size = lambda p: p.half_thickness if isinstance(p, FlatBox) else p.radius  # noqa: E731
+    out["size_m"] = abs(size(prim) - size(t)) if t.kind == prim.kind else math.nan
+    out["centre_m"] = float(
+        np.linalg.norm(prim.X_WP.translation() - t.X_WP.translation())
+    )
+
+    def axis(p):
+        R = p.X_WP.rotation().matrix()
+        if isinstance(p, Cylinder):
+            return R[:, 2]
+        if isinstance(p, FlatBox):
+            return R[:, p.thin_axis]
+        return None
+
+    a, b = axis(prim), axis(t)
+    out["axis_rad"] = (
+        float(np.arccos(np.clip(abs(a @ b), 0.0, 1.0)))
+        if a is not None and b is not None and t.kind == prim.kind
+        else math.nan
+    )
+    return out
+
+
+def grasp_unknown_object(
+    scenario: ValidationScenario,
+    camera: CameraConfig | None = None,
+    *,
+    meshcat=None,
+    mesh_as_planned: bool = False,
+) -> UnknownObjectGrasp:
+    """Sense → fit → choose the grasp → plan (VMC) → approach → close →
+    lift → hold, for the real object of ``scenario`` (``true_placement``);
+    nothing of the object but the cameras' cloud reaches the planner.
+
+    The fitted primitive is rested on the support plane (``rest_on_support``)
+    and re-expressed in the frame of its symmetries nearest the grasp's
+    canonical hand orientation (``present_for_grasp``); the grasp is planned
+    on it, and the trial's hand approaches the fitted pose while the object
+    stays where it is (``ValidationScenario.primitive_pose``, the object at
+    X_PO = X_WP⁻¹·X_WO); an arm that cannot reach the fitted pose is an
+    ``unreachable`` outcome. Raises PerceptionError when the cameras see
+    nothing of it or nothing graspable fits what they saw.
+    ``mesh_as_planned``: see ``true_placement``.
+    """
+    camera = camera or CameraConfig()
+    truth = true_placement(scenario, mesh_as_planned=mesh_as_planned)
+    t0 = time.perf_counter()
+    cloud = truth.sense(camera)
+    t1 = time.perf_counter()
+    try:
+        fit = fit_primitive(cloud.points, normals=cloud.normals, seed=camera.seed)
+    except FitError as e:
+        lo, hi = cloud.points.min(axis=0), cloud.points.max(axis=0)
+        raise PerceptionError(
+            f"the cameras saw {cloud.num_points} points of the object, spanning "
+            f"{np.round((hi - lo) * 100, 1).tolist()} cm: {e}"
+        ) from None
+    t2 = time.perf_counter()
+    g = resolve_grasp_type(fit.primitive, None)
+    params = scenario.params or GraspParams.default(g)
+    prim = present_for_grasp(
+        rest_on_support(fit.primitive, cloud.support_plane_z), g, params
+    )
+    X_WP = prim.X_WP
+    planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
+    plan = plan_grasp(planned, g, params, config=scenario.planner)
+    if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):
+        # From the top, the thumb's pad over the fitted centre (the object's
+        # centre of mass as far as the cameras can tell).
+        X_WP = X_WP @ RigidTransform(-thumb_pad_shift(plan, np.zeros(3)))
+    X_PO = X_WP.inverse() @ truth.X_WO
+    trial = dataclasses.replace(
+        scenario,
+        primitive=PrimitiveSpec.of(planned),
+        grasp_type=g.value,
+        params=params,
+        primitive_pose=Transform(X_WP),
+        object=dataclasses.replace(truth.object, X_PO=Transform(X_PO)),
+        support=dataclasses.replace(scenario.support, kind=truth.support_kind),
+        hand_reference="plan",
+    )
+    outcome = run_trial(trial, plan=plan, meshcat=meshcat)
+    return UnknownObjectGrasp(
+        cloud=cloud,
+        fit=fit,
+        primitive=prim,
+        grasp_type=g,
+        plan=plan,
+        outcome=outcome,
+        truth=truth,
+        error=fit_error(prim, truth),
+        sense_wall_time=t1 - t0,
+        fit_wall_time=t2 - t1,
+    )

@@ -1,0 +1,49 @@
+"""Whether a presentation stands: the object on its fixture, no robot near,
+simulated for a moment on the trial's own plant step."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.plant import AddMultibodyPlant
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_vmc.common.primitives import Primitive
+from drake_vmc.station.object_placement import place_object
+from drake_vmc.station.plant_parts import (
+    add_object,
+    add_support,
+    object_model,
+    plant_config,
+)
+from drake_vmc.station.scenario import ValidationScenario
+from drake_vmc.vmc.placement import default_X_PH
+
+
+def resting_turn(
+    scenario: ValidationScenario, primitive: Primitive, duration: float = 0.3
+) -> float:
+    """How far (deg) the scenario's object turns in ``duration`` s on its
+    support with no robot near it: whether the presentation stands (an
+    object on edge on a narrow pedestal may topple before the hand
+    arrives). The object and the support are those ``build_station``
+    makes for ``primitive`` planned with the scenario's grasp and
+    parameters, on the same plant step."""
+    config = scenario.validation
+    g = scenario.make_grasp_type()
+    X_PH = default_X_PH(primitive, g, scenario.make_params())
+    model = object_model(scenario, primitive)
+    placed = place_object(scenario, primitive, g, X_PH, model.shape)
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(plant_config(config), builder)
+    body = add_object(plant, model, config)
+    add_support(plant, placed.support_pieces, config)
+    plant.Finalize()
+    plant.SetDefaultFloatingBaseBodyPose(body, placed.X_WO)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(duration)
+    X_WO = plant.EvalBodyPoseInWorld(
+        plant.GetMyContextFromRoot(simulator.get_context()), body
+    )
+    R = placed.X_WO.rotation().inverse() @ X_WO.rotation()
+    return float(np.degrees(R.ToAngleAxis().angle()))
