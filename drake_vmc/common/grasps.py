@@ -196,27 +196,13 @@ class GraspParams(YamlLoadable):
     def default(cls, grasp_type: GraspType | str) -> "GraspParams":
         """Table I of the published work plus the reference's extras.
 
-        Squeeze depths (our choice, the grip margin of a position-controlled
-        hand; measured with each middle plan on the published object sizes
-        within 1 cm of it, 7.5 ms steps, finger kp 2 N·m/rad, limit 0.9):
-
-        - medium wrap, 15 mm: holds every cylinder of r = 1.5-3.5 cm with a
-          2.5 cm plan; at 9 and 12 mm the 1.5 cm one is missed or dropped,
-          18 mm holds all too but presses harder; peak finger torque at
-          exact size 0.48 N·m.
-        - power sphere, 15 mm: holds R = 3.0-4.25 cm with a 3.75 cm plan,
-          the 4.5 cm ball slips 10.4 mm; at 12 mm the 3 cm ball drops and
-          4.25-4.5 cm slip; at 18 mm the 4.5 cm ball holds but a 3.5 cm one
-          drops. Its fingers reach the 0.9 N·m limit already at exact size.
-        - lateral pinch, 22 mm: on boxes up to 2.5 cm thick the rest-length
-          floor (``virtual_object.rest_lengths``) caps it, 18, 22 and 26 mm
-          give the same trials (t = 0.75-1.5 cm held, 1.75 cm slips 11.6
-          mm); on the 4 cm box it halves the slip against 18 mm (4.4 mm vs
-          9.9 mm).
-
-        Our first default, 6 mm, was all the margin there was: a 2.5 cm
-        wrap plan dropped the 2.0 and 1.5 cm cylinders (the fingers stopped
-        short of them).
+        Squeeze depths (our choice): the grip margin of a position-controlled
+        hand, which has only the plan's squeeze as margin for an object
+        smaller than planned, chosen as the smallest depth at which each
+        middle plan holds the published object sizes within 1 cm of it
+        (deeper presses harder for no more objects held): 15 mm for the
+        wrap and the sphere, 22 mm for the pinch (on thin boxes the
+        rest-length floor, ``virtual_object.rest_lengths``, caps it).
         """
         g = GraspType.parse(grasp_type)
         if g is GraspType.MEDIUM_WRAP:

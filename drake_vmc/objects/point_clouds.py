@@ -42,11 +42,8 @@ def _surface_points(points: np.ndarray, at: np.ndarray | None = None):
 # whose thickness (the square root of its least principal variance) is
 # noise; when the median patch of NORMAL_PROBES points is thicker than
 # NORMAL_FLATNESS times its width (the middle principal axis), k doubles,
-# up to NORMAL_MAX_NEIGHBOURS. Sampled surfaces stay at 16 (flatness
-# 0.00-0.09); with 1-3 mm of noise the 16 nearest of 2,500 points on a
-# 7.5 cm box are a patch as thick as wide (0.45-0.75), and its estimated
-# normals tilted the box's thin axis by 12 degrees and moved its centre by
-# 8 mm (at 64: within 1 degree and 1 mm; at 32 a centre was 3.2 mm off).
+# up to NORMAL_MAX_NEIGHBOURS: a sampled surface stays at 16, a camera's
+# noisy cloud gets a patch wide enough to be flat.
 NORMAL_NEIGHBOURS = 16
 NORMAL_MAX_NEIGHBOURS = 64
 NORMAL_FLATNESS = 0.3

@@ -3,13 +3,10 @@ pose (Drake ``InverseKinematics``).
 
 The IK runs on a kinematic twin of the arm alone (the UR10e, base at its
 origin; built once per process), not on the station's plant: its program
-has the arm's six joints as its only variables, where the station's has all
-37 of arm, hand and object with 31 of them bound to their defaults. The
-constraints and the cost are the same; a trial's 11 solves cost ~0.02 s
-against ~0.06 s. On the nine planning sizes' paths the hand poses are the
-same; the postures agree to 1e-3 rad up to whole turns of a joint, except
-where the wrap's grasp puts the wrist near its singularity, where either
-program may land on the other wrist branch (it did between sizes before).
+has the arm's six joints as its only variables, with the same constraints
+and cost. Where the arm stands and carries the hand is read once from a
+plant of the robot alone (``station_arm_mount``), so the IK runs before any
+station is built.
 
 Frames (the package key): W world, B the arm base, F the flange, H the hand
 base.

@@ -44,20 +44,14 @@ SUPPORT_FOR_GRASP = {
 
 # The direction in which the hand moves to its grasp pose, in the hand base
 # frame H (a choice; the published setup approached the wrap and the pinch
-# from the side and the sphere from the top). Medium wrap and lateral pinch:
-# forwards along the fingers (H's z), so that the object enters the open
-# hand between the finger plane and the abducted thumb, turned away from
-# the object's side so that the gap closes only at the grasp (straight
-# along the fingers the clearance stays at 6 mm for the cylinder and the
-# index rubs along the box's face all the way, which topples a 1 cm box
-# off its pedestal). The pinch turns 11°; the wrap 27° (the palm comes
-# down on the object as much as it slides along it): at 11° a cylinder
-# 1.6-2.4 cm towards the palm was held in 3 of 7 trials, pushed and
-# tilted by the sliding hand, at 27° in 6 of 7. Along the palm normal the
-# abducted thumb (THJ4 = 1.2) sweeps through the cylinder (12 mm deep) and
-# the box. Power sphere: down the palm normal (-H's y), 11° towards the
-# fingers: the ball clears the hand by 1.5 mm at the grasp, by 11 mm 1 cm
-# above it.
+# from the side and the sphere from the top). Wrap and pinch: forwards along
+# the fingers (H's z), so that the object enters the open hand between the
+# finger plane and the abducted thumb, turned away from the object's side
+# so that the gap closes only at the grasp (straight along the fingers the
+# index rubs along a box's face all the way; along the palm normal the
+# abducted thumb sweeps through the object). Power sphere: down the palm
+# normal, tilted towards the fingers so that the ball clears the hand
+# until the grasp.
 APPROACH_H = {
     GraspType.MEDIUM_WRAP: np.array([0.0, -0.5, 1.0]),
     GraspType.POWER_SPHERE: np.array([0.0, -1.0, 0.2]),
@@ -139,10 +133,9 @@ def is_standing_axis(up_component: float) -> bool:
 def is_lying(primitive: Primitive, X_WP: RigidTransform) -> bool:
     """Whether ``primitive`` at X_WP is a cylinder that lies (its axis
     within 30 degrees of horizontal): the wrap then comes from the top, and
-    it rests on end cradles. (A flat box lying flat is not taken: pinched
-    by its near edge, thumb under it, a 19 cm plate, 1.7 cm thick, turned
-    40 degrees in the pinch and fell, measured; the pinch takes boxes on
-    edge.)"""
+    it rests on end cradles. (A flat box lying flat is not taken: the
+    pinch takes boxes on edge; pinched flat by its near edge, a plate
+    swings out of the grip.)"""
     if not isinstance(primitive, Cylinder):
         return False
     return is_lying_axis(X_WP.rotation().matrix()[2, 2])

@@ -207,26 +207,19 @@ class ValidationConfig(YamlLoadable):
     magnitude stiffer than the finger pads; a rigid mesh also needs no
     volume mesh, so any surface mesh works) and its supports and the floor
     are compliant (``support_modulus``). The finger pads are compliant at
-    3e6 Pa, meshed at 16 mm (tools/generate_models.py): with the grip
-    margin below, the first choice (3e5 Pa at 8 mm) pressed fingers into
-    each other and into the object over 500 contact polygons and a trial
-    cost 2.6 s, against ~1 s at 3e6 Pa with the same verdicts.
+    3e6 Pa, meshed at 16 mm (tools/generate_models.py): softer pads press
+    the fingers into each other and into the object over many more contact
+    polygons, at twice the cost, with the same verdicts.
 
     Hand control: joint PD (computed implicitly by SAP) as the reference's
     MuJoCo twin for the fingers, kp 2 N·m/rad (within its 1.2-2.5), kd 0.1,
-    torque limit 0.9 N·m (our capsule-hand calibration; the twin used 0.35;
-    lower limits, 0.5 and 0.65, made larger objects slip more, measured on
-    the size range below, and 1.2-1.6 changed nothing). The arm and the
-    hand carry their own links' weight, as the UR10e's controller and a
-    gravity-compensated hand controller do (gravity off for their bodies;
-    the object keeps it). The wrist, 30 N·m/rad, lies between the twin's
-    10-12 and the 200 we first used: at 200 the closing palm pressed the
-    ball into its cradle with ~4 N·m at the wrist, a preload that the lift
-    released as 7-10 mm of slip of every ball in the hand (and 15 mm for a
-    box 1 cm further out); at 30, with the hand's weight compensated, the
-    wrist yields to the object and 35 of our 38 size and pose cases are
-    held against 32 (10 gave 34: it sags under the 4.5 cm ball). The arm is
-    position controlled with stiff gains.
+    torque limit 0.9 N·m (our capsule-hand calibration: lower limits let
+    larger objects slip). The arm and the hand carry their own links'
+    weight, as the UR10e's controller and a gravity-compensated hand
+    controller do (gravity off for their bodies; the object keeps it). The
+    wrist, 30 N·m/rad, yields to the object: a stiff wrist lets the closing
+    palm preload the object into its support, a preload that the lift
+    releases as slip. The arm is position controlled with stiff gains.
 
     Grip margin (measured across the published object sizes, each middle
     plan on objects 1 cm smaller and larger): a position-controlled hand
@@ -236,13 +229,9 @@ class ValidationConfig(YamlLoadable):
     chosen from 9-26 mm sweeps: see there.
     """
 
-    # Plant step (s), in (0, 0.02]: 8.5 ms, the largest at which nothing
-    # measured changes. Against 7.5 ms: the nine planning sizes end as at a
-    # 4x finer step, the 43 robustness trials and the 39 E5 meshes end as at
-    # 7.5 ms, and of the 113 pose-grid trials one (the pinch's box 2 cm
-    # along its edge, at the grid's end) is dropped instead of held; at 9
-    # and 10 ms two and three E5 meshes change verdict (a duck pushed away,
-    # the mug slips). 12 % fewer steps than 7.5 ms.
+    # Plant step (s), in (0, 0.02]: 8.5 ms, the largest at which the
+    # planning sizes end as at a 4x finer step (larger steps change
+    # verdicts of marginal objects).
     time_step: float = 0.0085
     # Finger / thumb joint PD gains (N·m/rad, N·m·s/rad), > 0.
     finger_kp: float = 2.0
@@ -260,28 +249,17 @@ class ValidationConfig(YamlLoadable):
     # Object Coulomb friction (-), > 0.
     object_friction: float = 0.6
     # Hydroelastic modulus of the support (Pa), > 0: a rubber mat's 3 MPa
-    # (a choice; the published setup does not say). On 10 MPa, the first
-    # choice, a cylinder the fingers draw towards the palm tipped on its
-    # rim instead of sliding (the table pushed it back with 10-12 N
-    # sideways), and when the lift took it off the table it turned 8
-    # degrees in the hand: the middle wrap's object 1.6-2.6 cm off along
-    # the fingers or the palm normal slipped 11-22 mm in 5 of 16 trials,
-    # and 0 of 16 at 3 MPa (at 100 MPa, 16 of 16). Over the pose grids
-    # (x, y and a turn about z at 5 mm / 5 degree steps) the wrap held
-    # 36 of 39 objects on 10 MPa and 39 of 39 on 3 MPa; the sphere's and
-    # the pinch's grids were unchanged or better.
+    # (a choice; the published setup does not say). On a stiffer support a
+    # cylinder that the fingers draw towards the palm tips on its rim
+    # instead of sliding, and turns in the hand as the lift takes it off.
     support_modulus: float = 3.0e6
     # Hunt-Crossley dissipation of the object (s/m), >= 0.
     object_dissipation: float = 5.0
     # Phases (s): the object settles on its support with the hand at its
     # pre-grasp pose, the arm moves the hand to the grasp pose, the fingers
-    # close, the arm lifts, and holds. Measured against 0.2 / 1.0 / 2.0 /
-    # 1.0 s (settle, approach, close, lift): the object is placed at rest,
-    # and 0.1 s of settling is enough; an approach of 0.8 s or a closure of
-    # 1.6 s kept every trial of tests/test_robustness.py and of the pose
-    # grids above, but dropped a 10 cm prism (approach) and let a Jenga
-    # block slip 14 mm (closure) among the E5 meshes; a lift of 0.8 s (10
-    # cm at up to 0.19 m/s) changed none of them.
+    # close, the arm lifts, and holds. The object is placed at rest, so a
+    # short settling is enough; a shorter approach or closure pushes light
+    # objects harder.
     settle_time: float = 0.1
     approach_time: float = 1.0
     close_time: float = 2.0
@@ -295,13 +273,8 @@ class ValidationConfig(YamlLoadable):
     synchronous_closure: bool = True
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:
-    # position controlled through contact (kp 2, kd 0.1) they lag their
-    # references and are still closing when these stop. Measured on the 43
-    # robustness trials (tests/test_robustness.py): 42 as expected lifting
-    # at once, 43 at 0.25 s and at 0.5 s; the box 1 cm thicker than its
-    # plan slipped 10.2 mm from the end of the references (the index still
-    # moving on by 0.19 rad as the lift began), 8.3 mm at 0.25 s, 8.0 mm at
-    # 0.5 s. The slip is measured from the lift on.
+    # position controlled through contact they lag their references and are
+    # still closing when these stop. The slip is measured from the lift on.
     grip_settle_time: float = 0.25
     lift_time: float = 0.8
     hold_time: float = 5.0

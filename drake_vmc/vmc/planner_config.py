@@ -23,24 +23,17 @@ class PlannerConfig(YamlLoadable):
     energy. By default (``settle_method="energy"``) that minimum is solved
     for directly from the end of the closure (``drake_vmc.vmc.settling``: a
     damped Newton method whose first step is the settling integrator's step
-    at ``settle_time_step``), in 13-81 Newton steps on the planning sizes
-    instead of 220-760 integrator steps; it equals the integrated settling,
-    run to a 100x tighter bound, within 0.007 rad and 0.04 mm
-    (tests/test_settling.py). ``settle_method="integrate"`` integrates the
-    settling with the closure's linearly implicit step at
+    at ``settle_time_step``); it equals the integrated settling run to a
+    tighter bound (tests/test_settling.py). ``settle_method="integrate"``
+    integrates the settling with the closure's linearly implicit step at
     ``settle_time_step`` until every joint is slower than
     ``max_joint_speed`` and every terminal slower than
-    ``max_terminal_speed``; at the default bounds that stops the creep
-    early (0.2-0.6 rad short on the spheres' flat directions). At 2-5 s
-    steps a box grasp fell into a period-2 cycle, hence the 5 s cap.
+    ``max_terminal_speed``.
     """
 
     # Closure-phase integration step (s), in (0, 0.05]. 20 ms (a choice):
-    # q_final agrees with 5 ms steps within 0.017 rad on the test cases at a
-    # 6 mm squeeze, as with 10 ms steps (what differs is where the settling
-    # ends, not the closure's integration error), and the closure runs twice
-    # as fast; at the 15 mm squeeze the sphere's 10 s closure differs from 5
-    # ms steps by 0.026 rad (tests/test_planner.py).
+    # the settled plan agrees with that of 5 ms steps to a few hundredths of
+    # a radian (tests/test_planner.py) at a quarter of the cost.
     time_step: float = 0.02
     # How the settling is reached: "energy" (the minimum of the potential
     # energy, solved from the end of the closure: drake_vmc.vmc.settling) or
