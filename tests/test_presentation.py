@@ -22,7 +22,11 @@ from drake_vmc.objects.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
 from drake_vmc.objects.mesh_grasp import grasp_mesh
 from drake_vmc.objects.meshes import fit_mesh, resting_up
 from drake_vmc.objects.orientation import axial_shift_to_com
-from drake_vmc.objects.presentation import LYING_MAX_RADIUS, present_mesh
+from drake_vmc.objects.presentation import (
+    LYING_MAX_RADIUS,
+    PresentationRules,
+    present_mesh,
+)
 from drake_vmc.station.fixtures import CradlePost, EndCradles
 from drake_vmc.station.object_placement import (
     hand_orientation,
@@ -304,17 +308,14 @@ def test_a_lying_cylinder_is_wrapped_at_its_centre_of_mass(tmp_path):
 
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
-def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand(
-    monkeypatch,
-):
+def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand():
     """The hammer's head puts its centre of mass 2.2 cm from the middle of
     its fitted cylinder: wrapped at the middle it turned about 16 degrees
     and slipped 11 mm as it was lifted; wrapped at its centre of mass it is
     held."""
     path = str(SHARED / "gr_adroit_hammer.obj")
     at_com = grasp_mesh(path).outcome
-    monkeypatch.setattr(presentation, "axial_shift_to_com", lambda *a: 0.0)
-    middle = grasp_mesh(path).outcome
+    middle = grasp_mesh(path, rules=PresentationRules(wrap_at_com=False)).outcome
     print(
         f"\nhammer: at com {at_com.reason} slip {at_com.slip * 1e3:.1f} mm; "
         f"middle {middle.reason} slip {middle.slip * 1e3:.1f} mm"
@@ -553,13 +554,11 @@ def _footed_rod(tmp_path, sign: int) -> str:
     return str(path)
 
 
-def _as_the_rule_and_turned(path: str, monkeypatch, name: str):
+def _as_the_rule_and_turned(path: str, name: str):
     """The outcomes of the mesh at ``path`` presented as the lying-side
     rule turns it and turned half round the other way."""
     held = grasp_mesh(path).outcome
-    rule = orientation.fingers_side_worse
-    monkeypatch.setattr(presentation, "fingers_side_worse", lambda *a: not rule(*a))
-    turned = grasp_mesh(path).outcome
+    turned = grasp_mesh(path, rules=PresentationRules(lying_side="reversed")).outcome
     print(
         f"\n{name}: {held.reason} {held.slip * 1e3:.1f} mm; turned "
         f"{turned.reason} {turned.slip * 1e3:.1f} mm"
@@ -567,7 +566,7 @@ def _as_the_rule_and_turned(path: str, monkeypatch, name: str):
     return held, turned
 
 
-def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path, monkeypatch):
+def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path):
     """A rod with a flange along its foot, lying: the flange is presented
     on the fingers' side whichever way the mesh is given, and held
     (measured 0.6 mm); turned half round, the thumb comes up onto the
@@ -578,18 +577,18 @@ def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path, monkey
         assert shown.how == "lying"
         p_P = shown.X_PO @ np.array([0.0, sign * 0.033, -0.015])
         assert p_P @ orientation.fingers_side(shown.primitive) > 0.02
-    held, turned = _as_the_rule_and_turned(path, monkeypatch, "foot to the fingers")
+    held, turned = _as_the_rule_and_turned(path, "foot to the fingers")
     assert held.success, held.reason
     assert held.slip < 0.005
     assert not turned.success
 
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
-def test_a_random_piece_is_held_with_its_taller_slab_to_the_thumb(monkeypatch):
+def test_a_random_piece_is_held_with_its_taller_slab_to_the_thumb():
     """pb_random_002, a rod between slabs as tall as it, more of them on
     one side: with that side to the fingers it slipped 15 mm; presented
     turned, as the rule has it, it is held."""
     path = str(SHARED / "pb_random_002.obj")
-    held, turned = _as_the_rule_and_turned(path, monkeypatch, "random_002")
+    held, turned = _as_the_rule_and_turned(path, "random_002")
     assert held.success, held.reason
     assert not turned.success

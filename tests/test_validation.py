@@ -124,15 +124,17 @@ def test_open_hand_does_not_lift_the_object(plans):
 def test_small_plan_on_large_cylinder_is_judged_by_physics():
     """A 4 cm cylinder where the hand expects 1.5 cm: the grasp pose cuts
     2 cm into it. There is no verdict before motion: the approach meets it
-    (the overlap stays a diagnostic), the guard stops the arm, and physics
-    decides."""
+    (the overlap stays a diagnostic), the guard stops the arm, and the
+    hand holds it."""
     plan = plan_grasp(Cylinder(radius=0.015, length=0.12))
     out = validate_grasp(plan, Cylinder(radius=0.04, length=0.12))
     print(f"\n1.5 cm plan on a 4 cm cylinder: {out.to_dict()}")
     assert out.approach_overlap > 0.01
     assert out.sim_time == pytest.approx(TRIAL_TIME)
     assert np.isfinite(out.slip) and np.max(out.grip_history) > 1.0
-    assert out.success == (out.lift >= 0.09 and out.slip <= 0.01), out.reason
+    # The guard stops the palm at the cylinder and the small plan's deep
+    # closure wraps it (E1: the 1.5 cm plan holds 1-4 cm cylinders).
+    assert out.success, out.reason
 
 
 def test_online_mode_holds(plans):

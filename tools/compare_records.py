@@ -6,8 +6,10 @@ times: whether a change of code left every outcome as it was.
 Each argument is a results file (JSON lines) or a folder of them (matched by
 file name). Records are matched by ``id``; a record is the same when every
 field but the wall times (``*wall_s``) is equal (numbers within
-``--tolerance``, relative). Prints one row per file and each difference,
-and exits 1 when any record differs or is missing on one side.
+``--tolerance``, relative), and its verdict the same when ``success``,
+``reason`` and ``error`` are. Prints one row per file, each changed verdict
+and the first differences, and exits 1 when any record differs (any verdict
+with ``--verdicts``) or is missing on one side.
 """
 
 from __future__ import annotations
@@ -19,6 +21,8 @@ import sys
 from pathlib import Path
 
 IGNORED_SUFFIXES = ("wall_s",)
+# The fields that make a record's verdict.
+VERDICT = ("success", "reason", "error")
 
 
 def _records(path: Path) -> dict[str, dict]:
@@ -86,10 +90,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("after", type=Path)
     ap.add_argument("--tolerance", type=float, default=0.0)
     ap.add_argument("--show", type=int, default=5, help="differences shown per file")
+    ap.add_argument(
+        "--verdicts", action="store_true", help="fail only on changed verdicts"
+    )
     args = ap.parse_args(argv)
     bad = 0
-    print("| file | records | same | differ | only before | only after |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| file | records | same | differ | verdict differs | only before "
+        "| only after |"
+    )
+    print("|---|---|---|---|---|---|---|")
     notes = []
     for name, fa, fb in _pairs(args.before, args.after):
         ra = _records(fa)
@@ -100,14 +110,22 @@ def main(argv: list[str] | None = None) -> int:
             d = differences(ra[i], rb[i], args.tolerance)
             if d:
                 differ[i] = d
+        verdict = [
+            i for i in differ if any(ra[i].get(k) != rb[i].get(k) for k in VERDICT)
+        ]
         only_a, only_b = set(ra) - set(rb), set(rb) - set(ra)
         print(
             f"| {name} | {len(ra)} | {len(common) - len(differ)} | {len(differ)} "
-            f"| {len(only_a)} | {len(only_b)} |"
+            f"| {len(verdict)} | {len(only_a)} | {len(only_b)} |"
         )
+        notes += [
+            f"{name} {i}: verdict {ra[i].get('reason')} against {rb[i].get('reason')}"
+            for i in verdict
+        ]
         for i, d in list(differ.items())[: args.show]:
             notes.append(f"{name} {i}: " + "; ".join(d[:4]))
-        bad += len(differ) + len(only_a) + len(only_b)
+        bad += (len(verdict) if args.verdicts else len(differ)) + len(only_a)
+        bad += len(only_b)
     for n in notes:
         print(n)
     return 1 if bad else 0

@@ -38,7 +38,9 @@ def _e1(m: dict) -> str:
         for name, p in m["plans"].items()
     ]
     covered = all(not c["uncovered"] for c in m["coverage"].values())
-    return "; ".join(parts) + (" cm; every object held by some plan" if covered else " cm")
+    return "; ".join(parts) + (
+        " cm; every object held by some plan" if covered else " cm"
+    )
 
 
 def _e2(m: dict) -> str:

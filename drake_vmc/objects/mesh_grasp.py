@@ -6,7 +6,12 @@ from __future__ import annotations
 import dataclasses
 
 from drake_vmc.objects.fitting import PrimitiveFit
-from drake_vmc.objects.presentation import MeshPresentation, present_object
+from drake_vmc.objects.presentation import (
+    DEFAULT_RULES,
+    MeshPresentation,
+    PresentationRules,
+    present_object,
+)
 from drake_vmc.station.real_objects import MeshObject
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.station.trial import validate_grasp
@@ -32,13 +37,15 @@ def grasp_mesh(
     meshcat=None,
     seed: int = 0,
     collision: str = "mesh",
+    rules: PresentationRules = DEFAULT_RULES,
 ) -> MeshGrasp:
     """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
     None: the validation's density x its volume; ``kind`` forces the
     primitive; ``collision`` "hull" validates on its convex hull instead of
-    the mesh itself). Raises FitError when no graspable primitive fits it
-    and it has no rim to pinch (``present_object``)."""
-    shown = present_object(path, kind=kind, seed=seed)
+    the mesh itself; ``rules``: the presentation's). Raises FitError when
+    no graspable primitive fits it and it has no rim to pinch
+    (``present_object``)."""
+    shown = present_object(path, kind=kind, seed=seed, rules=rules)
     plan = shown.plan or plan_grasp(shown.primitive)
     outcome = validate_grasp(
         plan,

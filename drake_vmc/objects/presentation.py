@@ -101,6 +101,30 @@ def thumb_pad_shift(plan: GraspPlan, com_P: np.ndarray) -> np.ndarray:
     return np.array([0.0, float(thumb_pad(plan)[1]) - float(com_P[1]), 0.0])
 
 
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PresentationRules:
+    """Which of the lying cylinder's rules apply (each on by default; off,
+    or reversed, to measure what it does)."""
+
+    # Slide the wrap along the axis to the centre of mass
+    # (``orientation.axial_shift_to_com``); False: wrap the fitted middle.
+    wrap_at_com: bool = True
+    # Which way round the lying cylinder is turned about the vertical:
+    # "rule" (``orientation.fingers_side_worse``), "reversed" (the other
+    # way) or "as_fitted" (never turned).
+    lying_side: str = "rule"
+
+    def __post_init__(self):
+        if self.lying_side not in ("rule", "reversed", "as_fitted"):
+            raise ValueError(
+                "PresentationRules.lying_side must be 'rule', 'reversed' or "
+                f"'as_fitted', got {self.lying_side!r}"
+            )
+
+
+DEFAULT_RULES = PresentationRules()
+
+
 @dataclasses.dataclass
 class MeshPresentation:
     """How a mesh is put before the hand: the primitive to plan on (at the
@@ -121,13 +145,15 @@ class MeshPresentation:
     X_WP: RigidTransform | None = None
 
 
-def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
+def present_mesh(
+    path: str, fit: PrimitiveFit, rules: PresentationRules = DEFAULT_RULES
+) -> MeshPresentation:
     """The presentation of the mesh at ``path`` with its fitted primitive
     (see the module docstring). A cylinder that would lie outside the top
     wrap's range (LYING_MAX_RADIUS, LYING_MIN_LENGTH) is presented as its
     sphere fit when that is graspable, else stood on its end when it stands
     so (``_stood_up``)."""
-    shown = _present(path, fit)
+    shown = _present(path, fit, rules)
     prim = fit.primitive
     if shown.how == "lying" and (
         prim.radius > LYING_MAX_RADIUS or prim.length < LYING_MIN_LENGTH
@@ -142,7 +168,7 @@ def present_mesh(path: str, fit: PrimitiveFit) -> MeshPresentation:
                 reason=f"{fit.reason}; presented as its sphere fit (lying out "
                 "of the top wrap's range)",
             )
-            return _present(path, alt)
+            return _present(path, alt, rules)
         standing = _stood_up(path, fit)
         if standing is not None:
             return standing
@@ -249,7 +275,7 @@ def _present_ball(path, fit, primitive, X_MP, up_P) -> MeshPresentation:
     return MeshPresentation(primitive, X_PO, SupportSpec(), "upright", fit)
 
 
-def _present_lying(path, fit, primitive, X_MP, up_P) -> MeshPresentation:
+def _present_lying(path, fit, primitive, X_MP, up_P, rules) -> MeshPresentation:
     """A lying cylinder on end cradles: its frame turned about its axis so
     that the lying presentation's up is the rest's, slid along the axis to
     the centre of mass (shortened by twice the shift, so that its far end
@@ -257,19 +283,28 @@ def _present_lying(path, fit, primitive, X_MP, up_P) -> MeshPresentation:
     vertical when its fingers' side is the worse (``fingers_side_worse``)."""
     u = up_in_P(primitive, GraspType.MEDIUM_WRAP, lying=True)
     theta = np.arctan2(up_P[1], up_P[0]) - np.arctan2(u[1], u[0])
-    shift = axial_shift_to_com(path, X_MP, fit.primitive.length)
+    shift = (
+        axial_shift_to_com(path, X_MP, fit.primitive.length)
+        if rules.wrap_at_com
+        else 0.0
+    )
     X_MP2 = X_MP @ about_z(theta) @ RigidTransform([0.0, 0.0, shift])
     primitive = dataclasses.replace(
         primitive, length=fit.primitive.length - 2.0 * abs(shift)
     )
-    if fingers_side_worse(path, X_MP2, primitive):
+    turn = rules.lying_side != "as_fitted" and fingers_side_worse(
+        path, X_MP2, primitive
+    ) == (rules.lying_side == "rule")
+    if turn:
         X_MP2 = X_MP2 @ RigidTransform(RotationMatrix(AngleAxis(np.pi, u)), [0, 0, 0])
     return MeshPresentation(
         primitive, X_MP2.inverse(), SupportSpec(kind="lying"), "lying", fit
     )
 
 
-def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
+def _present(
+    path: str, fit: PrimitiveFit, rules: PresentationRules
+) -> MeshPresentation:
     X_MP = fit.primitive.X_WP
     primitive = planning_primitive(
         dataclasses.replace(fit.primitive, X_WP=RigidTransform())
@@ -289,7 +324,7 @@ def _present(path: str, fit: PrimitiveFit) -> MeshPresentation:
         return _standing(primitive, X_MP, along, fit)
     if not is_lying_axis(along):
         return plain
-    return _present_lying(path, fit, primitive, X_MP, up_P)
+    return _present_lying(path, fit, primitive, X_MP, up_P, rules)
 
 
 def _rim_fit(
@@ -360,7 +395,11 @@ def _present_rim(path: str, whole: FitError) -> MeshPresentation | None:
 
 
 def present_object(
-    path: str, *, kind: str | None = None, seed: int = 0
+    path: str,
+    *,
+    kind: str | None = None,
+    seed: int = 0,
+    rules: PresentationRules = DEFAULT_RULES,
 ) -> MeshPresentation:
     """The mesh's fitted primitive and its presentation (``fit_mesh``,
     ``present_mesh``); an object that no graspable primitive fits as a
@@ -373,4 +412,4 @@ def present_object(
         if shown is None:
             raise
         return shown
-    return present_mesh(str(path), fit)
+    return present_mesh(str(path), fit, rules)
