@@ -149,7 +149,7 @@ BAD_SCENARIOS = [
     ("validation:\n  time_step: fast\n", "ValidationScenario.validation.time_step"),
     ("planner:\n  max_joint_speed: 0\n", "PlannerConfig.max_joint_speed"),
     ("params:\n  k0: -1\n", "GraspParams.k0 must be > 0"),
-    ("object:\n  mass: -2\n", "ObjectSpec.mass must be > 0"),
+    ("object:\n  mass: -2\n", "ObjectSpec.mass must be in (0, 8] kg"),
     ("object:\n  kind: teapot\n", "ObjectSpec.kind must be one of"),
     ("primitive:\n  kind: cone\n", "PrimitiveSpec.kind must be one of"),
     ("primitive:\n  kind: sphere\n  radius: 1.5\n", "Sphere.radius"),

@@ -7,13 +7,14 @@ import argparse
 import dataclasses
 import json
 
+from drake_vmc.cli.args import number, output_file, write_output
 from drake_vmc.cli.grasp import (
     add_pose_error_args,
     add_size_args,
-    number,
     pose_error,
     primitive_from_args,
 )
+from drake_vmc.common.limits import MAX_DEPTH_NOISE, MAX_OBJECT_MASS
 
 
 def _positive_int(name: str):
@@ -56,7 +57,7 @@ def _scenario_from_args(args: argparse.Namespace):
 
 
 def _cmd_auto(args: argparse.Namespace) -> int:
-    from drake_vmc.common.meshcat_view import get_meshcat, write_static_html
+    from drake_vmc.common.meshcat_view import get_meshcat
     from drake_vmc.perception.cameras import CameraConfig
     from drake_vmc.perception.unknown_object import grasp_unknown_object
 
@@ -70,12 +71,10 @@ def _cmd_auto(args: argparse.Namespace) -> int:
     camera = dataclasses.replace(camera or CameraConfig(), **given)
     meshcat = get_meshcat() if args.html else None
     got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
-    if args.html:
-        write_static_html(meshcat, args.html)
     d = got.to_dict()
     if args.json:
         print(json.dumps(d, indent=2))
-        return 0
+        return _write_replay(args, meshcat)
     o = got.outcome
     f = d["fitted_primitive"]
     e = got.error
@@ -102,7 +101,21 @@ def _cmd_auto(args: argparse.Namespace) -> int:
             f"{got.grasp_type.value}: {verdict}; slip {o.slip * 1e3:.1f} mm, rise "
             f"{o.lift * 100:.1f} cm, grip {o.grip_force:.1f} N"
         )
-    if args.html:
+    for w in o.warnings:
+        print(f"warning: {w}")
+    return _write_replay(args, meshcat)
+
+
+def _write_replay(args: argparse.Namespace, meshcat) -> int:
+    from drake_vmc.common.meshcat_view import write_static_html
+
+    if not args.html:
+        return 0
+    if not write_output(
+        "--html", args.html, lambda: write_static_html(meshcat, args.html)
+    ):
+        return 2
+    if not args.json:
         print(f"wrote Meshcat replay {args.html}")
     return 0
 
@@ -121,7 +134,11 @@ def add_subcommands(sub) -> None:
         help="a primitive object, with its sizes:",
     )
     add_size_args(p)
-    p.add_argument("--object-mass", type=number("--object-mass"), help="kg")
+    p.add_argument(
+        "--object-mass",
+        type=number("--object-mass", lo=0.0, hi=MAX_OBJECT_MASS, unit="kg"),
+        help="kg",
+    )
     add_pose_error_args(
         p,
         "a primitive object's displacement from where its grasp places it (m)",
@@ -133,16 +150,20 @@ def add_subcommands(sub) -> None:
     )
     p.add_argument(
         "--noise",
-        type=number("--noise", positive=False),
+        type=number("--noise", positive=False, lo=0.0, hi=MAX_DEPTH_NOISE, unit="m"),
         help="depth noise std (m, default 0.002)",
     )
     p.add_argument(
         "--dropout",
-        type=number("--dropout", positive=False),
+        type=number("--dropout", positive=False, lo=0.0, hi=0.9),
         help="fraction of depth pixels lost (default 0.02)",
     )
     p.add_argument("--views", type=_positive_int("--views"), help="cameras (default 1)")
     p.add_argument("--seed", type=int, help="noise seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.add_argument(
+        "--html",
+        type=output_file("--html"),
+        help="write a Meshcat HTML replay to this file",
+    )
     p.set_defaults(func=_cmd_auto)

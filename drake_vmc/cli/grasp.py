@@ -4,30 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
-from collections.abc import Callable
 
-
-def number(name: str, *, positive: bool = True) -> Callable[[str], float]:
-    """An argparse type: a finite float, and > 0 when ``positive``."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be a number, got {text!r}"
-            ) from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(
-                f"{name} must be {'> 0' if positive else 'finite'}, got {text}"
-            )
-        if positive and value <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be > 0, got {text}")
-        return value
-
-    return parse
+from drake_vmc.cli.args import number, output_file, write_output
+from drake_vmc.common.limits import MAX_OBJECT_MASS, MAX_OFFSET, MAX_ROTATION_DEG
 
 
 def primitive_from_args(args: argparse.Namespace, prefix: str = ""):
@@ -67,13 +47,13 @@ def add_pose_error_args(
 ) -> None:
     """--offset DX DY DZ (m) and --rotate RX RY RZ (deg): an object's pose
     error (``pose_error``)."""
-    for flag, metavar, text in (
-        ("--offset", ("DX", "DY", "DZ"), offset_help),
-        ("--rotate", ("RX", "RY", "RZ"), rotate_help),
+    for flag, metavar, text, bound, unit in (
+        ("--offset", ("DX", "DY", "DZ"), offset_help, MAX_OFFSET, "m"),
+        ("--rotate", ("RX", "RY", "RZ"), rotate_help, MAX_ROTATION_DEG, "deg"),
     ):
         p.add_argument(
             flag,
-            type=number(flag, positive=False),
+            type=number(flag, positive=False, lo=-bound, hi=bound, unit=unit),
             nargs=3,
             default=[0, 0, 0],
             metavar=metavar,
@@ -132,10 +112,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     plan = plan_grasp(
         primitive, args.grasp_type, params, config=config, meshcat=meshcat
     )
-    if args.out:
-        plan.save(args.out)
-    if args.html:
-        write_static_html(meshcat, args.html)
     d = plan.to_dict()
     if args.json:
         print(json.dumps(d, indent=2))
@@ -149,13 +125,21 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         )
         for name, q in d["q_final"].items():
             print(f"  {name:<8} {q:+.3f} rad")
-        if args.out:
+    ok = True
+    if args.out:
+        ok &= write_output("--out", args.out, lambda: plan.save(args.out))
+    if args.html:
+        ok &= write_output(
+            "--html", args.html, lambda: write_static_html(meshcat, args.html)
+        )
+    if not args.json:
+        if args.out and ok:
             print(f"wrote {args.out}")
-        if args.html:
+        if args.html and ok:
             print(f"wrote Meshcat replay {args.html}")
     if args.meshcat and not args.html:
         input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
-    return 0
+    return 0 if ok else 2
 
 
 def _object_from_args(args: argparse.Namespace, primitive):
@@ -244,8 +228,6 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
 
     meshcat = get_meshcat() if (args.meshcat or args.html) else None
     outcome, plan, grasp_type, shape = _trial_from_args(args, meshcat)
-    if args.html:
-        write_static_html(meshcat, args.html)
     d = dict(grasp_type=grasp_type, **outcome.to_dict())
     d["plan_wall_s"] = outcome.plan_wall_time
     d["plan_converged"] = plan.converged if plan is not None else None
@@ -275,11 +257,16 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
             f"plan {outcome.plan_wall_time:.2f} s wall; validation "
             f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s wall"
         )
-        if args.html:
-            print(f"wrote Meshcat replay {args.html}")
+        for w in outcome.warnings:
+            print(f"warning: {w}")
+    ok = not args.html or write_output(
+        "--html", args.html, lambda: write_static_html(meshcat, args.html)
+    )
+    if args.html and ok and not args.json:
+        print(f"wrote Meshcat replay {args.html}")
     if args.meshcat and not args.html:
         input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
-    return 0
+    return 0 if ok else 2
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -324,10 +311,16 @@ def add_subcommands(sub) -> None:
     _add_primitive_args(p)
     p.add_argument("--planner-config", help="YAML file of PlannerConfig")
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
-    p.add_argument("--out", help="write the plan to this .npz file")
+    p.add_argument(
+        "--out", type=output_file("--out"), help="write the plan to this .npz file"
+    )
     vis = p.add_mutually_exclusive_group()
     vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
-    vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    vis.add_argument(
+        "--html",
+        type=output_file("--html"),
+        help="write a Meshcat HTML replay to this file",
+    )
     p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("grasp", help="plan a grasp and validate it in simulation")
     _add_primitive_args(p, optional=True)
@@ -352,7 +345,11 @@ def add_subcommands(sub) -> None:
         "a primitive, one is fitted to it (an open container that none fits "
         "whole: its rim)",
     )
-    g.add_argument("--object-mass", type=number("--object-mass"), help="kg")
+    g.add_argument(
+        "--object-mass",
+        type=number("--object-mass", lo=0.0, hi=MAX_OBJECT_MASS, unit="kg"),
+        help="kg",
+    )
     add_pose_error_args(
         p,
         "object position error in the primitive frame (m)",
@@ -374,9 +371,17 @@ def add_subcommands(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
     vis = p.add_mutually_exclusive_group()
     vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
-    vis.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    vis.add_argument(
+        "--html",
+        type=output_file("--html"),
+        help="write a Meshcat HTML replay to this file",
+    )
     p.set_defaults(func=_cmd_grasp)
     p = sub.add_parser("demo", help="load the UR10e + hand and step a short simulation")
     p.add_argument("--duration", type=number("--duration"), default=0.5)
-    p.add_argument("--html", help="write a Meshcat HTML replay to this file")
+    p.add_argument(
+        "--html",
+        type=output_file("--html"),
+        help="write a Meshcat HTML replay to this file",
+    )
     p.set_defaults(func=_cmd_demo)

@@ -57,8 +57,15 @@ def _cmd_models(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad arguments as one line (which argument, what was wrong), exit 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="drake-vmc",
         description="Grasp planning by virtual model control for a Shadow Hand on "
         "a UR10e, with hydroelastic validation in Drake.",

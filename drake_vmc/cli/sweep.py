@@ -7,6 +7,8 @@ import json
 import sys
 from pathlib import Path
 
+from drake_vmc.cli.args import output_file, output_folder
+
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from drake_vmc.experiments.specs import ExperimentSpec, resolve_spec, trials
@@ -37,6 +39,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 errors=summary.errors,
                 wall_s=round(summary.wall_s, 1),
                 trials_per_minute=round(summary.trials_per_minute, 1),
+                set_aside=summary.set_aside,
             )
         )
     )
@@ -45,25 +48,42 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _cmd_report(args: argparse.Namespace) -> int:
     from drake_vmc.experiments.report import write_report
-    from drake_vmc.experiments.sweep import read_records
+    from drake_vmc.experiments.results_file import read_results
 
-    records = []
+    records, skipped = [], []
     for f in args.results:
         if not Path(f).is_file():
             raise ValueError(f"results file {f} does not exist")
-        got = read_records(f)
-        if not got:
-            raise ValueError(f"results file {f} holds no records")
-        if not all("id" in r and "grasp_type" in r for r in got):
+        got = read_results(f)
+        bad = got.bad + ([got.torn] if got.torn else [])
+        foreign = not got.records and all(
+            b.why.startswith("a JSON object") for b in bad
+        )
+        if got.records and not all("grasp_type" in r for r in got.records):
+            foreign = True
+        if foreign and bad + got.records:
             # Another tool's JSON lines (tools/bench_perception.py writes
             # results/perception.jsonl beside the sweeps' files).
             print(f"skipped {f}: not records of drake-vmc sweep", file=sys.stderr)
             continue
-        records += got
+        if not got.records:
+            raise ValueError(f"results file {f} holds no records")
+        skipped += [b.describe(f) for b in bad]
+        records += got.records
+    if skipped and args.strict:
+        print(
+            f"drake-vmc report: error: {len(skipped)} lines are not records, the "
+            f"first {skipped[0]} (--strict)",
+            file=sys.stderr,
+        )
+        return 2
+    for line in skipped:
+        print(f"skipped {line}", file=sys.stderr)
     if not records:
         raise ValueError("no results file holds records of drake-vmc sweep")
     write_report(records, args.out)
-    print(f"wrote {Path(args.out) / 'summary.md'} and its figures")
+    note = f" ({len(skipped)} lines skipped)" if skipped else ""
+    print(f"wrote {Path(args.out) / 'summary.md'} and its figures{note}")
     return 0
 
 
@@ -77,7 +97,12 @@ def add_subcommands(sub) -> None:
         help="an ExperimentSpec YAML file, or a shipped one: e1_size, e2_pose, "
         "e3_params, e4_baseline",
     )
-    p.add_argument("--out", required=True, help="results file (JSON lines)")
+    p.add_argument(
+        "--out",
+        required=True,
+        type=output_file("--out"),
+        help="results file (JSON lines)",
+    )
     p.add_argument("--workers", type=int, help="local processes (default: CPUs)")
     p.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
     p.add_argument("--quick", action="store_true", help="the spec's quick variant")
@@ -85,5 +110,15 @@ def add_subcommands(sub) -> None:
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("report", help="figures and tables of sweep results")
     p.add_argument("results", nargs="+", help="results files of drake-vmc sweep")
-    p.add_argument("--out", required=True, help="folder for the figures and summary")
+    p.add_argument(
+        "--out",
+        required=True,
+        type=output_folder("--out"),
+        help="folder for the figures and summary",
+    )
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 2 when a results file has lines that are not records",
+    )
     p.set_defaults(func=_cmd_report)

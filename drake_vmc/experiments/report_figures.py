@@ -9,6 +9,7 @@ import numpy as np
 
 from drake_vmc.common.primitives import planning_primitives
 from drake_vmc.experiments.plots import primitive_edges
+from drake_vmc.station.real_objects import read_trimesh
 
 GRASP_ORDER = ("medium_wrap", "power_sphere", "lateral_pinch")
 SHAPE = {"medium_wrap": "cylinder", "power_sphere": "sphere", "lateral_pinch": "box"}
@@ -119,7 +120,6 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import trimesh
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     from drake_vmc.objects.fitting import FitError
@@ -137,7 +137,7 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
     fig = plt.figure(figsize=(2.1 * ncol, 2.3 * nrow))
     for k, r in enumerate(rows):
         ax = fig.add_subplot(nrow, ncol, k + 1, projection="3d")
-        mesh = trimesh.load(r["mesh"], force="mesh")
+        mesh = read_trimesh(r["mesh"])
         faces = mesh.vertices[mesh.faces]
         ax.add_collection3d(
             Poly3DCollection(

@@ -26,6 +26,7 @@ import time
 from collections.abc import Iterable
 from pathlib import Path
 
+from drake_vmc.experiments.results_file import ResultsFile, read_results, set_aside
 from drake_vmc.experiments.specs import TrialSpec
 
 # Record fields that measure the machine, not the trial.
@@ -96,41 +97,21 @@ def run_one(trial: TrialSpec, plan) -> dict:
 
 
 def read_records(path: str | Path) -> list[dict]:
-    """The complete records of a results file (a last line cut short by a
-    kill is left out)."""
-    path = Path(path)
-    if not path.exists():
-        return []
-    out = []
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            break
-    return out
+    """The records of a results file (``results_file.read_results``: lines
+    that are not records are left out)."""
+    return read_results(path).records
 
 
-def _prepare(path: Path) -> set[str]:
-    """Ids already in ``path``; a partial last line is cut off the file."""
+def _prepare(path: Path) -> tuple[set[str], ResultsFile]:
+    """Ids already in ``path``, with the lines of it that are not records
+    set aside into its ``.rejected`` file (``results_file.set_aside``)."""
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
         path.touch()
-        return set()
-    data = path.read_bytes()
-    good = 0
-    ids = set()
-    for line in data.splitlines(keepends=True):
-        if not line.endswith(b"\n"):
-            break
-        try:
-            ids.add(json.loads(line)["id"])
-        except (json.JSONDecodeError, KeyError):
-            break
-        good += len(line)
-    if good != len(data):
-        with path.open("r+b") as f:
-            f.truncate(good)
-    return ids
+        return set(), ResultsFile(path, [], [])
+    got = read_results(path)
+    set_aside(got)
+    return {r["id"] for r in got.records}, got
 
 
 class _LocalPool:
@@ -185,6 +166,9 @@ class SweepSummary:
     ran: int
     errors: int
     wall_s: float
+    # Lines of the results file that were not records, moved to its
+    # ``.rejected`` file ("path:line: why"), and the torn last line.
+    set_aside: list[str] = dataclasses.field(default_factory=list)
 
     @property
     def trials_per_minute(self) -> float:
@@ -212,7 +196,7 @@ def run_sweep(
     if len(set(ids)) != len(ids):
         raise ValueError("run_sweep: trial ids must be unique")
     path = Path(out)
-    done_ids = _prepare(path)
+    done_ids, got = _prepare(path)
     todo = [t for t in trials if t.id not in done_ids]
     already = len(trials) - len(todo)
     if max_trials is not None:
@@ -276,4 +260,7 @@ def run_sweep(
         ran=ran,
         errors=errors,
         wall_s=time.perf_counter() - wall0,
+        set_aside=[
+            b.describe(path) for b in got.bad + ([got.torn] if got.torn else [])
+        ],
     )

@@ -12,7 +12,7 @@ import functools
 import numpy as np
 
 from drake_vmc.objects.fitting import PrimitiveFit, fit_primitive
-from drake_vmc.station.real_objects import ObjectError
+from drake_vmc.station.real_objects import check_mesh, read_trimesh
 
 # Surface samples for a mesh's fit (uniform by area, seeded).
 FIT_SAMPLES = 3000
@@ -20,17 +20,11 @@ FIT_SAMPLES = 3000
 
 @functools.lru_cache(maxsize=64)
 def load_mesh(path: str):
-    """The mesh at ``path`` (trimesh), read once per process; not to be
-    modified. Raises ObjectError when it cannot be read or has no faces."""
-    import trimesh
-
-    try:
-        mesh = trimesh.load(str(path), force="mesh")
-    except Exception as e:  # noqa: BLE001 - trimesh raises many types
-        raise ObjectError(f"object mesh {path!r} could not be read: {e}") from None
-    if mesh.is_empty or len(mesh.faces) == 0:
-        raise ObjectError(f"object mesh {path!r} has no faces")
-    return mesh
+    """The mesh at ``path`` (trimesh, ``real_objects.read_trimesh``), read
+    once per process; not to be modified. Raises ObjectError when it is no
+    object (``real_objects.check_mesh``)."""
+    check_mesh(str(path))
+    return read_trimesh(str(path))
 
 
 def sample_surface(mesh, n: int = 3000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

@@ -26,6 +26,7 @@ from pydrake.systems.sensors import (
 )
 
 from drake_vmc.common.checks import YamlLoadable, check_numeric_fields
+from drake_vmc.common.limits import MAX_DEPTH_NOISE, check_range
 
 RENDER_LIBRARIES = {
     "libEGL.so.1": "libegl1",
@@ -107,10 +108,11 @@ class CameraConfig(YamlLoadable):
             raise ValueError(
                 f"CameraConfig.fov_y must be in (0, pi) rad, got {self.fov_y}"
             )
-        if not self.dropout <= 1:
+        if not self.dropout < 1:
             raise ValueError(
-                f"CameraConfig.dropout must be in [0, 1], got {self.dropout}"
+                f"CameraConfig.dropout must be in [0, 1), got {self.dropout}"
             )
+        check_range("CameraConfig.noise", self.noise, 0.0, MAX_DEPTH_NOISE, "m")
         if not -89 <= self.elevation <= 89:
             raise ValueError(
                 f"CameraConfig.elevation must be in [-89, 89] degrees, got "

@@ -33,6 +33,7 @@ from pydrake.geometry import (
     RenderLabel,
     Rgba,
     SceneGraph,
+    Sphere,
 )
 from pydrake.math import RigidTransform
 from pydrake.perception import BaseField, DepthImageToPointCloud
@@ -57,6 +58,7 @@ from drake_vmc.perception.cameras import (
     camera_poses,
     check_rendering,
 )
+from drake_vmc.station.real_objects import read_trimesh
 
 
 @dataclasses.dataclass
@@ -133,9 +135,42 @@ def support_plane_mask(
     return keep, z_top
 
 
+def _top_of(shape, X_WS: RigidTransform) -> float:
+    """The highest point (z in W, m) of a support piece."""
+    R = np.abs(X_WS.rotation().matrix())
+    z = X_WS.translation()[2]
+    if isinstance(shape, Box):
+        return float(z + 0.5 * R[2] @ [shape.width(), shape.depth(), shape.height()])
+    if isinstance(shape, Sphere):
+        return float(z + shape.radius())
+    c = min(R[2, 2], 1.0)
+    return float(z + 0.5 * shape.length() * c + shape.radius() * np.sqrt(1 - c * c))
+
+
+def _check_cameras_above(poses, support_pieces) -> None:
+    """PerceptionError when a camera is under the top of the support: it
+    would see the object through it (and fit a phantom)."""
+    top = max((_top_of(s, X) for s, X in support_pieces), default=0.0)
+    low = [k for k, X in enumerate(poses) if X.translation()[2] <= top]
+    if low:
+        z = poses[low[0]].translation()[2]
+        raise PerceptionError(
+            f"camera {low[0] + 1} of {len(poses)} is at z = {z:.2f} m, under the "
+            f"support's top ({top:.2f} m): it would look at the object through "
+            "it; raise CameraConfig.elevation or distance"
+        )
+
+
+# The cluster search links each point to at most this many of its nearest
+# neighbours within the radius: its cost grows with the points, whatever
+# the radius (linking every pair within it grew with its square).
+CLUSTER_NEIGHBOURS = 32
+
+
 def largest_cluster_mask(points: np.ndarray, radius: float) -> np.ndarray:
-    """Which points belong to the largest cluster (neighbours within
-    ``radius``): the object, without stray fragments of its surroundings."""
+    """Which points belong to the largest cluster (each point linked to its
+    CLUSTER_NEIGHBOURS nearest neighbours within ``radius``): the object,
+    without stray fragments of its surroundings."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
     from scipy.spatial import cKDTree
@@ -143,8 +178,12 @@ def largest_cluster_mask(points: np.ndarray, radius: float) -> np.ndarray:
     n = len(points)
     if n < 2:
         return np.ones(n, dtype=bool)
-    pairs = cKDTree(points).query_pairs(radius, output_type="ndarray")
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    k = min(CLUSTER_NEIGHBOURS + 1, n)
+    d, idx = cKDTree(points).query(points, k=k, distance_upper_bound=radius)
+    near = np.isfinite(d[:, 1:])
+    rows = np.repeat(np.arange(n), k - 1).reshape(n, k - 1)[near]
+    cols = idx[:, 1:][near]
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
     _, labels = connected_components(graph, directed=False)
     return labels == np.bincount(labels).argmax()
 
@@ -156,7 +195,7 @@ def _renderable_obj(path: str) -> str:
     temporary folder."""
     import trimesh
 
-    mesh = trimesh.load(path, force="mesh")
+    mesh = read_trimesh(path)
     out = Path(tempfile.mkdtemp(prefix="drake_vmc_render_")) / (
         Path(path).stem + ".obj"
     )
@@ -283,6 +322,7 @@ def sense_object(
     )
     center = X_WO.translation() if look_at is None else np.asarray(look_at, float)
     poses = camera_poses(center, camera)
+    _check_cameras_above(poses, support_pieces)
     clouds = AddDepthCameras(
         builder, scene_graph, poses, camera, masked_labels=(FIXTURE_LABEL,)
     )

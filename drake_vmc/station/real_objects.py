@@ -19,6 +19,12 @@ from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import CalcSpatialInertia, SpatialInertia
 
+from drake_vmc.common.limits import (
+    MAX_OBJECT_MASS,
+    MESH_MAX_EXTENT,
+    MESH_MIN_EXTENT,
+    check_range,
+)
 from drake_vmc.common.primitives import (
     Cylinder,
     FlatBox,
@@ -61,13 +67,99 @@ class MeshObject:
             )
         if not Path(self.path).is_file():
             raise ObjectError(f"object mesh file {self.path!r} does not exist")
-        if self.mass is not None and (not np.isfinite(self.mass) or self.mass <= 0):
-            raise ObjectError(
-                f"MeshObject.mass must be > 0 kg or None, got {self.mass!r}"
-            )
+        if self.mass is not None:
+            try:
+                check_range(
+                    "MeshObject.mass",
+                    self.mass,
+                    0.0,
+                    MAX_OBJECT_MASS,
+                    "kg",
+                    lo_open=True,
+                )
+            except ValueError as e:
+                raise ObjectError(str(e)) from None
+        check_mesh(str(self.path))
+
+    @property
+    def warnings(self) -> list[str]:
+        """What is doubtful about the mesh (``check_mesh``)."""
+        return check_mesh(str(self.path))
 
 
 RealObject = Primitive | MeshObject
+
+
+def read_trimesh(path: str, *, process: bool = True):
+    """The mesh at ``path`` read by trimesh (``force="mesh"``), whatever
+    the text encoding of an OBJ (a comment in Latin-1 is common; its
+    geometry is ASCII either way); ``process`` False keeps its vertices as
+    the file has them (trimesh otherwise drops those that are not finite).
+    Raises ObjectError when it cannot be read or has no faces."""
+    import io
+
+    import trimesh
+
+    p = Path(path)
+    source, kind = str(p), None
+    if p.suffix.lower() == ".obj":
+        data = p.read_bytes()
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError:
+            source, kind = io.BytesIO(data.decode("latin-1").encode("utf-8")), "obj"
+    try:
+        mesh = trimesh.load(source, file_type=kind, force="mesh", process=process)
+    except Exception as e:  # noqa: BLE001 - trimesh raises many types
+        raise ObjectError(f"object mesh {path!r} could not be read: {e}") from None
+    if mesh.is_empty or len(mesh.faces) == 0:
+        raise ObjectError(f"object mesh {path!r} has no faces")
+    return mesh
+
+
+@functools.lru_cache(maxsize=64)
+def _checked(path: str, mtime_ns: int) -> tuple[str, ...]:
+    V = np.asarray(read_trimesh(path, process=False).vertices)
+    bad = ~np.all(np.isfinite(V), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ObjectError(
+            f"object mesh {path!r}: {int(bad.sum())} of {len(V)} vertices are "
+            f"not finite (the first, vertex {k + 1}: {V[k].tolist()})"
+        )
+    extent = float(np.ptp(V, axis=0).max())
+    if extent > MESH_MAX_EXTENT:
+        hint = (
+            f"; in millimetres? it would be {extent:.0f} mm across: scale it by 0.001"
+            if MESH_MIN_EXTENT <= extent / 1000 <= MESH_MAX_EXTENT
+            else ""
+        )
+        raise ObjectError(
+            f"object mesh {path!r} is {extent:.3g} m across; meshes are read in "
+            f"metres and a graspable object is at most {MESH_MAX_EXTENT:g} m{hint}"
+        )
+    if extent < MESH_MIN_EXTENT:
+        raise ObjectError(
+            f"object mesh {path!r} is {extent * 1e3:.2g} mm across; a graspable "
+            f"object is at least {MESH_MIN_EXTENT * 1e3:g} mm (in metres?)"
+        )
+    mesh = read_trimesh(path)
+    if not mesh.is_watertight:
+        return (
+            f"object mesh {path!r} is not closed ({len(mesh.faces)} faces, "
+            "some edges on one face only): its volume, and the mass from "
+            "density, are those of its surface as given; give its mass",
+        )
+    return ()
+
+
+def check_mesh(path: str) -> list[str]:
+    """Raises ObjectError when the mesh at ``path`` cannot be an object: it
+    cannot be read, has a vertex that is not finite, or is larger than
+    MESH_MAX_EXTENT (with a hint when it looks like millimetres) or smaller
+    than MESH_MIN_EXTENT. Returns warnings: a mesh that is not closed
+    (its volume, and so a mass from density, is unreliable)."""
+    return list(_checked(str(path), Path(path).stat().st_mtime_ns))
 
 
 @functools.lru_cache(maxsize=32)
@@ -79,9 +171,7 @@ def _read_mesh(path: str, hull: bool = False) -> tuple[Mesh | Convex, SpatialIne
             f"object mesh {path!r}: unsupported format {suffix!r} (use .obj or .stl)"
         )
     if suffix in (".stl", ".ply"):
-        import trimesh
-
-        mesh = trimesh.load(path, force="mesh")
+        mesh = read_trimesh(path)
         out = Path(tempfile.mkdtemp()) / (p.stem + ".obj")
         mesh.export(out)
         p = out

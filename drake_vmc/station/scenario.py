@@ -15,15 +15,20 @@ import importlib.resources
 import math
 from pathlib import Path
 
+import numpy as np
 from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform
 
 from drake_vmc.common.checks import YamlLoadable, check_numeric_fields, load_yaml_config
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
+from drake_vmc.common.limits import MAX_OBJECT_MASS, check_range
 from drake_vmc.common.primitives import Primitive, make_primitive
 from drake_vmc.station.real_objects import MeshObject, RealObject
 from drake_vmc.vmc.planner_config import PlannerConfig
 
+# m; an object farther than this from its planned pose on any axis is out
+# of the UR10e's reach (1.3 m from its base).
+MAX_REACH = 1.3
 PRIMITIVE_KINDS = ("cylinder", "sphere", "box")
 HAND_REFERENCES = ("plan", "plan_file", "online", "input_port")
 ARM_REFERENCES = ("trajectory", "input_port")
@@ -105,7 +110,7 @@ class ObjectSpec:
     size: list[float] | None = None
     # A mesh object's file (.obj, .stl, .ply), in metres.
     mesh: str = ""
-    # Mass (kg), > 0; None: density x volume.
+    # Mass (kg), in (0, limits.MAX_OBJECT_MASS]; None: density x volume.
     mass: float | None = None
     # A mesh's collision geometry: "mesh" (non-convex) or "hull".
     mesh_collision: str = "mesh"
@@ -119,12 +124,18 @@ class ObjectSpec:
             raise ValueError(
                 f"ObjectSpec.kind must be one of {', '.join(kinds)}, got {self.kind!r}"
             )
-        if self.mass is not None and not (
-            isinstance(self.mass, (int, float))
-            and math.isfinite(self.mass)
-            and self.mass > 0
-        ):
-            raise ValueError(f"ObjectSpec.mass must be > 0 kg, got {self.mass!r}")
+        if self.mass is not None:
+            if isinstance(self.mass, bool):
+                raise ValueError(f"ObjectSpec.mass must be a number, got {self.mass!r}")
+            check_range(
+                "ObjectSpec.mass", self.mass, 0.0, MAX_OBJECT_MASS, "kg", lo_open=True
+            )
+        p = self.get_X_PO().translation()
+        if not np.all(np.isfinite(p)) or np.abs(p).max() > MAX_REACH:
+            raise ValueError(
+                f"ObjectSpec.X_PO.translation must be within ±{MAX_REACH:g} m on "
+                f"each axis (the UR10e's reach), got {np.round(p, 3).tolist()}"
+            )
         if self.kind == "mesh" and not self.mesh:
             raise ValueError("ObjectSpec: a mesh object needs mesh (a file)")
 
@@ -441,3 +452,35 @@ def default_scenario() -> ValidationScenario:
     """The shipped default: a medium wrap planned on a 2.5 cm cylinder and
     validated on that cylinder (lift 10 cm, hold 5 s)."""
     return load_scenario(default_scenario_path())
+
+
+# m; the lever of a finger's force about its knuckle (MCP) joint: the
+# Shadow finger's proximal, middle and distal phalanges, 45 + 25 + 26 mm.
+FINGER_LEVER = 0.096
+# Digits that press on the object (four fingers and the thumb).
+GRIP_DIGITS = 5
+# The object-pad friction Drake combines from the object's 0.6 and the
+# pads' 1.0.
+GRIP_FRICTION = 0.75
+
+
+def grip_capacity(config: ValidationConfig) -> float:
+    """An estimate (N) of the weight the grip can hold by friction: each
+    digit presses with at most its torque limit over FINGER_LEVER, and
+    friction carries GRIP_FRICTION of the digits' sum. A wrap that cradles
+    the object in the palm holds more; a pinch of two digits less."""
+    return GRIP_FRICTION * GRIP_DIGITS * config.finger_effort / FINGER_LEVER
+
+
+def weight_warning(mass: float, config: ValidationConfig) -> str | None:
+    """A warning when an object of ``mass`` (kg) weighs more than the grip's
+    estimated capacity (``grip_capacity``), else None."""
+    weight, cap = 9.81 * mass, grip_capacity(config)
+    if weight <= cap:
+        return None
+    return (
+        f"the object weighs {weight:.0f} N ({mass:.2f} kg), more than the grip's "
+        f"estimated {cap:.0f} N ({GRIP_DIGITS} digits x {config.finger_effort:g} "
+        f"N·m over {FINGER_LEVER * 100:.1f} cm x friction {GRIP_FRICTION:g}): "
+        "expect it to slip or drop"
+    )

@@ -21,13 +21,14 @@ from pydrake.systems.primitives import LogVectorOutput
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, as_rigid_transform
 from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.contact_sensor import contacts_with, digit_of
-from drake_vmc.station.real_objects import MeshObject, RealObject
+from drake_vmc.station.real_objects import MeshObject, RealObject, check_mesh
 from drake_vmc.station.scenario import (
     ObjectSpec,
     PrimitiveSpec,
     SupportSpec,
     ValidationConfig,
     ValidationScenario,
+    weight_warning,
 )
 from drake_vmc.station.station import Station, build_station
 from drake_vmc.station.verdict import (
@@ -103,6 +104,15 @@ def _monitor(station: Station, root, root_context: Context):
     return monitor
 
 
+def object_warnings(scenario: ValidationScenario, mass: float) -> list[str]:
+    """What is doubtful about the scenario's object before the trial: a
+    mesh that is not closed (``real_objects.check_mesh``), a weight above
+    the grip's estimated capacity (``scenario.weight_warning``)."""
+    out = check_mesh(scenario.object.mesh) if scenario.object.kind == "mesh" else []
+    heavy = weight_warning(mass, scenario.validation)
+    return out + ([heavy] if heavy else [])
+
+
 def criterion(config: ValidationConfig) -> Criterion:
     """The verdict's thresholds of ``config``."""
     return Criterion(
@@ -137,6 +147,7 @@ def run_trial(
         station = build_station(scenario, meshcat, plan=plan, extend=extend)
     except UnreachableError as e:
         return _not_run(Reason.UNREACHABLE, str(e), wall0, plan, config)
+    warnings = object_warnings(scenario, station.object_model.mass)
     plan = station.plan
     plant = station.plant
     builder = DiagramBuilder()
@@ -210,6 +221,7 @@ def run_trial(
         grip_history=signals.hand_force,
         digit_force_history=digit_log.FindLog(ctx).data().T[: len(signals.times)],
         slip_history=slip_history(signals),
+        warnings=warnings,
     )
 
 

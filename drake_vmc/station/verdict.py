@@ -189,8 +189,17 @@ class GraspOutcome:
     )
     # For "unreachable" and "diverged": the solver's or simulator's message.
     detail: str = ""
+    # What was doubtful before the trial ran (an open mesh, an object
+    # heavier than the grip's estimated capacity).
+    warnings: list[str] = dataclasses.field(default_factory=list)
 
     def to_dict(self) -> dict:
+        d = self._to_dict()
+        if self.warnings:
+            d["warnings"] = list(self.warnings)
+        return d
+
+    def _to_dict(self) -> dict:
         finite = lambda v: v if np.isfinite(v) else None  # noqa: E731
         return dict(
             success=self.success,
