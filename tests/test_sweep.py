@@ -113,7 +113,7 @@ def test_shipped_specs_expand_to_unique_trials(name):
     for ts in (full, quick):
         assert len({t.id for t in ts}) == len(ts)
     # Plans are shared: fewer plans than trials except in E3 and E5.
-    if name not in ("e3_params", "e5_everyday"):
+    if name not in ("e3_params", "e5_everyday", "e5_procedural"):
         assert len({t.plan_key for t in full}) < len(full)
 
 
@@ -298,3 +298,34 @@ def test_e5_picture_grid_draws_each_mesh_with_its_fit(tmp_path):
     assert out.stat().st_size > 10_000
     records.append(dict(records[0], mesh=str(tmp_path / "gone.obj")))
     assert not fig_meshes(records, tmp_path / "none.png")
+
+
+def test_split_is_a_fixed_rule_on_the_id_and_halves_a_set():
+    from drake_vmc.experiments.specs import split_of
+
+    ids = [f"pr_{k}" for k in range(100, 400)]
+    halves = [split_of(i) for i in ids]
+    assert set(halves) == {"tune", "test"}
+    assert 0.4 < halves.count("tune") / len(ids) < 0.6
+    # The rule depends on the id alone: the same every run, any order.
+    assert [split_of(i) for i in reversed(ids)] == halves[::-1]
+
+
+def test_a_mass_catalog_gives_each_mesh_its_mass(tmp_path):
+    import trimesh
+
+    meshes = tmp_path / "m"
+    meshes.mkdir()
+    for name in ("a", "b"):
+        trimesh.creation.box([0.03, 0.05, 0.05]).export(meshes / f"{name}.obj")
+    cat = tmp_path / "catalog.csv"
+    cat.write_text("id,mass_guess_kg\na,0.25\n")
+    spec = ExperimentSpec(
+        name="m", kind="meshes", mesh_dir=str(meshes), mass_catalog=str(cat)
+    )
+    got = {Path(t.mesh).stem: t for t in trials(spec)}
+    assert got["a"].mass == 0.25 and got["a"].object().mass == 0.25
+    assert got["b"].mass == 0.0 and got["b"].object().mass is None
+    assert got["a"].to_dict()["mass"] == 0.25 and "mass" not in got["b"].to_dict()
+    tune = ExperimentSpec(name="m", kind="meshes", mesh_dir=str(meshes), split="tune")
+    assert all(t.split == "tune" for t in trials(tune))

@@ -114,6 +114,36 @@ def test_never_touched_is_missed():
     assert judge(s, CRIT) is Reason.MISSED
 
 
+@pytest.mark.parametrize(
+    "drop, touched, expected",
+    [
+        (0.0199, False, Reason.MISSED),
+        (0.0201, False, Reason.FELL),
+        # Fell off its stand, then brushed by the closing hand on the floor.
+        (0.0201, True, Reason.FELL),
+    ],
+)
+def test_leaving_the_support_before_the_hand_touches_is_fell(drop, touched, expected):
+    """The object drops more than fall_drop (2 cm) before the first touch:
+    the presentation did not stand, which is no miss of the hand's."""
+    n = TIMES.size
+    p = np.tile([0.75, 0.0, 0.25], (n, 1))
+    p[TIMES >= 0.6, 2] -= drop
+    force = np.where(touched & (TIMES > T_CLOSE), 3.0, 0.0)
+    s = _signals(hand_force=force, p_WO=p, support_contact=np.ones(n, bool))
+    assert judge(s, CRIT) is expected
+
+
+def test_a_touch_before_the_fall_is_not_fell():
+    """Knocked off by the hand: touched first, so the hand's doing."""
+    n = TIMES.size
+    p = np.tile([0.75, 0.0, 0.25], (n, 1))
+    p[TIMES >= T_CLOSE + 0.2, 2] -= 0.2
+    force = np.where((TIMES > T_CLOSE) & (TIMES < T_CLOSE + 0.3), 3.0, 0.0)
+    s = _signals(hand_force=force, p_WO=p, support_contact=np.ones(n, bool))
+    assert judge(s, CRIT) is Reason.DROPPED
+
+
 def _on_the_floor(moved_before_closure: float) -> dict:
     """Touched, then on the floor at the end; the approach had moved it by
     ``moved_before_closure`` (m)."""
@@ -148,6 +178,7 @@ def test_reason_values_are_their_json_strings():
         "slipped",
         "dropped",
         "missed",
+        "fell",
         "pushed_away",
         "unreachable",
         "diverged",

@@ -4,3 +4,4 @@ kind: meshes
 methods: [vmc]
 mesh_dir: ../shared/objects/meshes
 mesh_limit: 6
+mass_catalog: ../shared/objects/catalog.csv

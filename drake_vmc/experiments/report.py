@@ -157,8 +157,9 @@ def params_table(records: list[dict]) -> dict:
 
 def meshes_table(records: list[dict]) -> dict:
     """E5: success overall, by fitted primitive and by failure reason; the
-    procedurally generated abstract shapes (``*random*``) apart from the
-    everyday objects."""
+    procedurally generated abstract shapes (``*random*``, ``pr_*``) apart
+    from the everyday objects, and each group's tune and test halves when
+    the records carry them."""
     rows = []
     for r in sorted(records, key=lambda r: r["id"]):
         name = Path(r["mesh"]).stem
@@ -166,7 +167,8 @@ def meshes_table(records: list[dict]) -> dict:
             dict(
                 collision=r.get("mesh_collision", "mesh"),
                 object=name,
-                abstract="random" in name,
+                abstract="random" in name or name.startswith("pr_"),
+                split=r.get("split", ""),
                 fitted=r.get("fitted_kind", ""),
                 size_m=r.get("fitted_size_m"),
                 grasp=r.get("grasp_type", ""),
@@ -182,10 +184,20 @@ def meshes_table(records: list[dict]) -> dict:
     for c in ("mesh", "hull"):
         sel = [x for x in rows if x["collision"] == c]
         suffix = "" if c == "mesh" else " (hull)"
-        groups += [
-            ("everyday" + suffix, [x for x in sel if not x["abstract"]]),
-            ("abstract" + suffix, [x for x in sel if x["abstract"]]),
-        ]
+        for name, part in (
+            ("everyday", [x for x in sel if not x["abstract"]]),
+            ("abstract", [x for x in sel if x["abstract"]]),
+        ):
+            groups.append((name + suffix, part))
+            # The tune and test halves (``specs.split_of``), when recorded.
+            for half in ("tune", "test"):
+                if any(x["split"] for x in part):
+                    groups.append(
+                        (
+                            f"{name} {half}{suffix}",
+                            [x for x in part if x["split"] == half],
+                        )
+                    )
     for group, sel in groups:
         by_kind = defaultdict(lambda: [0, 0])
         reasons = defaultdict(int)

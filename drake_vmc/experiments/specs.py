@@ -17,6 +17,7 @@ square flat boxes of half-thickness 0.1-2.25 cm.
 # No `from __future__ import annotations`: yaml_load_typed reads the types.
 import dataclasses
 import functools
+import hashlib
 import random
 from importlib import resources
 from pathlib import Path
@@ -115,6 +116,12 @@ class TrialSpec:
     # geometry is the mesh itself or ("hull") its convex hull.
     mesh: str = ""
     mesh_collision: str = "mesh"
+    # A mesh's mass (kg; from the spec's mass catalog), 0: the validation's
+    # density x its volume.
+    mass: float = 0.0
+    # The half of its set the object is in ("tune" or "test", ``split_of``;
+    # "" outside a split experiment).
+    split: str = ""
 
     @property
     def id(self) -> str:
@@ -162,7 +169,9 @@ class TrialSpec:
         if self.mesh:
             from drake_vmc.station.real_objects import MeshObject
 
-            return MeshObject(path=self.mesh, collision=self.mesh_collision)
+            return MeshObject(
+                path=self.mesh, collision=self.mesh_collision, mass=self.mass or None
+            )
         return make_object(self.object_kind, self.object_size)
 
     def X_PO(self) -> RigidTransform:
@@ -188,6 +197,11 @@ class TrialSpec:
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
+        # Fields added since the first records are left out at their
+        # defaults (the older records stay comparable field by field).
+        for k, default in (("mass", 0.0), ("split", "")):
+            if d[k] == default:
+                del d[k]
         d["id"] = self.id
         return d
 
@@ -231,6 +245,12 @@ class ExperimentSpec(YamlLoadable):
     mesh_dir: str = ""
     # At most this many of them, in name order (0: all).
     mesh_limit: int = 0
+    # A CSV file with columns ``id`` (the mesh file's stem) and
+    # ``mass_guess_kg``: each object weighs its catalog mass ("": the
+    # validation's density x its volume; an object not in it, likewise).
+    mass_catalog: str = ""
+    # Which half of the meshes to run: "tune", "test" (``split_of``) or "all".
+    split: str = "all"
     # Their collision geometry: "mesh" (non-convex), "hull", or "both" (each
     # object twice, to measure what the hull changes).
     mesh_collision: str = "mesh"
@@ -297,6 +317,10 @@ class ExperimentSpec(YamlLoadable):
                 "ExperimentSpec.mesh_collision must be mesh, hull or both, got "
                 f"{self.mesh_collision!r}"
             )
+        if self.split not in ("all", "tune", "test"):
+            raise ValueError(
+                f"ExperimentSpec.split must be all, tune or test, got {self.split!r}"
+            )
         if self.kind == "meshes" and not self.mesh_dir:
             raise ValueError("ExperimentSpec: a meshes experiment needs mesh_dir")
         if self.kind == "params" and not (self.params and self.factors):
@@ -331,8 +355,11 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
     )
     if not files:
         raise ValueError(f"ExperimentSpec.mesh_dir {spec.mesh_dir!r} has no meshes")
+    if spec.split != "all":
+        files = [f for f in files if split_of(f.stem) == spec.split]
     if spec.mesh_limit > 0:
         files = files[: spec.mesh_limit]
+    masses = read_mass_catalog(spec.mass_catalog) if spec.mass_catalog else {}
     collisions = (
         ("mesh", "hull") if spec.mesh_collision == "both" else (spec.mesh_collision,)
     )
@@ -347,10 +374,46 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             seed=spec.seed,
             mesh=str(f.resolve()),
             mesh_collision=c,
+            mass=masses.get(f.stem, 0.0),
+            split=split_of(f.stem),
         )
         for f in files
         for c in collisions
     ]
+
+
+def split_of(object_id: str) -> str:
+    """The half of its set an object is in, by a fixed rule on its id alone:
+    "tune" when the first byte of the SHA-256 of the id is even, else
+    "test". Constants are chosen on the tune half; the test half only
+    measures them."""
+    return "tune" if hashlib.sha256(object_id.encode()).digest()[0] % 2 == 0 else "test"
+
+
+def read_mass_catalog(path: str | Path) -> dict[str, float]:
+    """{id: mass (kg)} from a CSV file with ``id`` and ``mass_guess_kg``
+    columns (rows without a positive mass are left out)."""
+    import csv
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"ExperimentSpec.mass_catalog {str(path)!r} does not exist")
+    with path.open(newline="", encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    if rows and not {"id", "mass_guess_kg"} <= set(rows[0]):
+        raise ValueError(
+            f"ExperimentSpec.mass_catalog {str(path)!r} needs columns id and "
+            "mass_guess_kg"
+        )
+    out = {}
+    for r in rows:
+        try:
+            m = float(r["mass_guess_kg"])
+        except (TypeError, ValueError):
+            continue
+        if m > 0:
+            out[r["id"]] = m
+    return out
 
 
 def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
@@ -407,7 +470,14 @@ def trials(spec: ExperimentSpec) -> list[TrialSpec]:
     return out
 
 
-SHIPPED = ("e1_size", "e2_pose", "e3_params", "e4_baseline", "e5_everyday")
+SHIPPED = (
+    "e1_size",
+    "e2_pose",
+    "e3_params",
+    "e4_baseline",
+    "e5_everyday",
+    "e5_procedural",
+)
 
 
 def shipped_spec(name: str, *, quick: bool = False) -> Path:

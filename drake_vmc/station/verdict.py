@@ -30,8 +30,11 @@ class Reason(enum.StrEnum):
     # Touched by the hand but not held: at the end on its support (or the
     # floor), or out of the hand.
     DROPPED = "dropped"
-    # The hand never touched the object.
+    # The hand never touched the object (and it stayed on its support).
     MISSED = "missed"
+    # The object left its support before the hand touched it (it fell
+    # more than fall_drop): the presentation did not stand.
+    FELL = "fell"
     # Not held, and the approach had already moved it by more than
     # push_tolerance: lost before the fingers closed.
     PUSHED_AWAY = "pushed_away"
@@ -80,6 +83,10 @@ class Criterion:
     push_tolerance: float = 0.01
     # A hand-object force above this (N) counts as a touch.
     touch_force: float = 1e-3
+    # An object whose centre drops more than this (m) below its start
+    # before the hand first touches it "fell": more than it sinks into a
+    # compliant support, less than the height of the lowest stand.
+    fall_drop: float = 0.02
 
 
 def _index_at(signals: TrialSignals, t: float) -> int:
@@ -113,16 +120,29 @@ def approach_displacement(signals: TrialSignals) -> float:
     return float(np.linalg.norm(p[_index_at(signals, signals.t_close)] - p[0]))
 
 
+def fell_before_touch(signals: TrialSignals, criterion: Criterion) -> bool:
+    """Whether the object's centre dropped more than ``fall_drop`` below its
+    start before the hand first touched it (or by the end, untouched)."""
+    force = np.asarray(signals.hand_force, dtype=float)
+    z = np.asarray(signals.p_WO, dtype=float).reshape(-1, 3)[:, 2]
+    touched = np.flatnonzero(force > criterion.touch_force)
+    k = int(touched[0]) if touched.size else len(z)
+    return bool(k > 0 and np.min(z[:k]) < z[0] - criterion.fall_drop)
+
+
 def judge(signals: TrialSignals, criterion: Criterion) -> Reason:
     """The verdict (see the module docstring for the criterion). A failure
     is classified by the state at the end: still in the hand and off the
-    support, "slipped"; otherwise "missed" if the hand never touched it,
-    "pushed_away" if the approach had moved it, else "dropped"."""
+    support, "slipped"; otherwise "fell" if it left its support before the
+    hand touched it, "missed" if the hand never touched it, "pushed_away"
+    if the approach had moved it, else "dropped"."""
     force = np.asarray(signals.hand_force, dtype=float)
     on_support = bool(np.asarray(signals.support_contact)[-1])
     rise_ok = rise_of(signals) >= criterion.rise_fraction * criterion.lift_height
     if rise_ok and not on_support and slip_of(signals) <= criterion.slip_bound:
         return Reason.HELD
+    if fell_before_touch(signals, criterion):
+        return Reason.FELL
     if not np.any(force > criterion.touch_force):
         return Reason.MISSED
     if force[-1] > criterion.touch_force and not on_support:
