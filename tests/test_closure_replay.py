@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform
 
-from drake_vmc.station.closure_replay import closure_samples, replay_trajectory
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.station.trial import validate_grasp
+from drake_vmc.vmc.closure_replay import closure_samples, replay_trajectory
 from drake_vmc.vmc.hand_dynamics import make_virtual_hand_plant
 from drake_vmc.vmc.hand_points import HAND_POINTS, HandPointKinematics
 from drake_vmc.vmc.virtual_object import core_vector, rest_lengths

@@ -6,7 +6,7 @@ import argparse
 import json
 import time
 
-from drake_vmc.cli.args import number, output_file, write_output
+from drake_vmc.cli.args import number, output_file, output_folder, write_output
 from drake_vmc.common.limits import MAX_OBJECT_MASS, MAX_OFFSET, MAX_ROTATION_DEG
 
 
@@ -71,6 +71,16 @@ def pose_error(args: argparse.Namespace):
     )
 
 
+def _add_export_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--export",
+        type=output_folder("--export"),
+        metavar="DIR",
+        help="write the hand's and the arm's trajectories (ROS 2 JointTrajectory "
+        "YAML, JSON, CSV) and the grasp and pre-grasp poses (PoseStamped) here",
+    )
+
+
 def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
     p.add_argument(
         "shape",
@@ -98,6 +108,32 @@ def _grasp_params(args, primitive):
         return None
     g = resolve_grasp_type(primitive, args.grasp_type)
     return GraspParams.load(args.params, defaults=GraspParams.default(g))
+
+
+def _export(args: argparse.Namespace, scenario, plan) -> bool:
+    """Writes the grasp's trajectories and poses into ``--export`` (see
+    ``station.export``); False (with one line said) when it cannot."""
+    import sys
+
+    from drake_vmc.station.export import export_grasp, write_export
+    from drake_vmc.station.setup import resolve_station
+
+    if plan is None or scenario.hand_reference != "plan":
+        print(
+            "drake-vmc: error: --export needs a replayed plan (not --online or a "
+            "scenario's own references)",
+            file=sys.stderr,
+        )
+        return False
+    grasp = export_grasp(resolve_station(scenario, plan))
+    ok = write_output("--export", args.export, lambda: write_export(grasp, args.export))
+    if ok and not args.json:
+        print(
+            f"wrote the hand's and the arm's trajectories and the grasp poses to "
+            f"{args.export} (closure {grasp.close_time:.2f} s, "
+            f"{grasp.phases.end:.2f} s in all)"
+        )
+    return ok
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -132,6 +168,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         ok &= write_output(
             "--html", args.html, lambda: write_static_html(meshcat, args.html)
         )
+    if args.export:
+        from drake_vmc.station.trial import grasp_scenario
+
+        ok &= _export(args, grasp_scenario(plan), plan)
     if not args.json:
         if args.out and ok:
             print(f"wrote {args.out}")
@@ -168,15 +208,16 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
     the --scenario file describe."""
 
     from drake_vmc.common.primitives import Cylinder
+    from drake_vmc.station.real_objects import MeshObject
     from drake_vmc.station.scenario import SupportSpec, ValidationConfig, load_scenario
-    from drake_vmc.station.trial import run_trial, validate_grasp
+    from drake_vmc.station.trial import grasp_scenario, run_trial
     from drake_vmc.vmc.planning import plan_grasp
 
     if args.scenario:
         scenario = load_scenario(args.scenario)
         outcome = run_trial(scenario, meshcat=meshcat)
         g = scenario.grasp_type or scenario.primitive.kind
-        return outcome, None, g, scenario.primitive.kind
+        return outcome, None, g, scenario.primitive.kind, scenario
     if args.shape is None and args.object_mesh:
         # No primitive: fit one to the mesh.
         from drake_vmc.objects.mesh_grasp import grasp_mesh
@@ -191,7 +232,16 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
         )
         args.fit = got.fit
         args.presented = got.presentation.how
-        return got.outcome, got.plan, got.plan.grasp_type.value, got.fit.kind
+        shown = got.presentation
+        scenario = grasp_scenario(
+            got.plan,
+            MeshObject(path=args.object_mesh, mass=args.object_mass),
+            X_PO=shown.X_PO,
+            X_WP=shown.X_WP,
+            config=config,
+            support=shown.support,
+        )
+        return got.outcome, got.plan, got.plan.grasp_type.value, got.fit.kind, scenario
     if args.shape is None:
         raise ValueError(
             "give a primitive (cylinder, sphere or box), --object-mesh or --scenario"
@@ -210,24 +260,24 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
             f"--support lying holds a lying cylinder; the primitive is a {args.shape}"
         )
     plan = plan_grasp(primitive, args.grasp_type, _grasp_params(args, primitive))
-    outcome = validate_grasp(
+    scenario = grasp_scenario(
         plan,
         obj,
         X_PO=X_PO,
         config=config,
         support=support,
         object_mass=None if args.object_mesh else args.object_mass,
-        meshcat=meshcat,
         online=args.online,
     )
-    return outcome, plan, plan.grasp_type.value, args.shape
+    outcome = run_trial(scenario, plan=plan, meshcat=meshcat)
+    return outcome, plan, plan.grasp_type.value, args.shape, scenario
 
 
 def _cmd_grasp(args: argparse.Namespace) -> int:
     from drake_vmc.common.meshcat_view import get_meshcat, write_static_html
 
     meshcat = get_meshcat() if (args.meshcat or args.html) else None
-    outcome, plan, grasp_type, shape = _trial_from_args(args, meshcat)
+    outcome, plan, grasp_type, shape, scenario = _trial_from_args(args, meshcat)
     d = dict(grasp_type=grasp_type, **outcome.to_dict())
     d["plan_wall_s"] = outcome.plan_wall_time
     d["plan_converged"] = plan.converged if plan is not None else None
@@ -264,6 +314,8 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     )
     if args.html and ok and not args.json:
         print(f"wrote Meshcat replay {args.html}")
+    if args.export:
+        ok &= _export(args, scenario, plan)
     if args.meshcat and not args.html:
         input(f"Meshcat at {meshcat.web_url()} — press Enter to exit ")
     return 0 if ok else 2
@@ -314,6 +366,7 @@ def add_subcommands(sub) -> None:
     p.add_argument(
         "--out", type=output_file("--out"), help="write the plan to this .npz file"
     )
+    _add_export_arg(p)
     vis = p.add_mutually_exclusive_group()
     vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
     vis.add_argument(
@@ -329,6 +382,7 @@ def add_subcommands(sub) -> None:
         help="a ValidationScenario YAML file (instead of the primitive and flags)",
     )
     p.add_argument("--validation-config", help="YAML file of ValidationConfig")
+    _add_export_arg(p)
     g = p.add_argument_group("the real object (default: the primitive itself)")
     g.add_argument("--object-radius", type=number("--object-radius"), help="m")
     g.add_argument("--object-length", type=number("--object-length"), help="m")

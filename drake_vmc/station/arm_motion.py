@@ -191,6 +191,14 @@ class GuardedArmTrajectory(LeafSystem):
         q, v = self._state_at(context.get_time(), self.stop_fraction(context))
         output.SetFromVector(np.concatenate([q, v]))
 
+    def desired_state_at(
+        self, t: float, s_stop: float = 1.0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) desired at time t when the approach stops at s_stop (1:
+        the unguarded path)."""
+        q, v = self._state_at(t, s_stop)
+        return q.copy(), v.copy()
+
     def q_at(self, t: float, s_stop: float = 1.0) -> np.ndarray:
         """The desired positions at time t when the approach stops at s_stop
         (for checking the path's clearance before simulating)."""

@@ -48,7 +48,6 @@ from drake_vmc.common.robots import (
 )
 from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.arm_motion import GuardedArmTrajectory, TrialPhases
-from drake_vmc.station.closure_replay import replay_trajectory
 from drake_vmc.station.contact_sensor import ObjectContactSensor, digit_of
 from drake_vmc.station.plant_parts import (
     add_object,
@@ -60,6 +59,7 @@ from drake_vmc.station.plant_parts import (
 from drake_vmc.station.real_objects import ObjectModel
 from drake_vmc.station.scenario import ValidationScenario
 from drake_vmc.station.setup import StationSetup, resolve_station
+from drake_vmc.vmc.closure_replay import replay_trajectory
 from drake_vmc.vmc.placement import preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planner import MakeGraspPlanner

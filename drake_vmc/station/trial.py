@@ -113,6 +113,27 @@ def object_warnings(scenario: ValidationScenario, mass: float) -> list[str]:
     return out + ([heavy] if heavy else [])
 
 
+def _trial_diagram(station: Station, inputs: dict | None):
+    """The station with its inputs fed and its recorded outputs logged:
+    (root diagram, loggers of plant_state, object_contact, digit_forces and
+    hand_net_actuation)."""
+    builder = DiagramBuilder()
+    sd = builder.AddNamedSystem("station", station.diagram)
+    for name, system in (inputs or {}).items():
+        src = builder.AddNamedSystem(f"{name}_source", system)
+        builder.Connect(src.get_output_port(), sd.GetInputPort(name))
+    logs = tuple(
+        LogVectorOutput(sd.GetOutputPort(name), builder, LOG_PERIOD)
+        for name in (
+            "plant_state",
+            "object_contact",
+            "digit_forces",
+            "hand_net_actuation",
+        )
+    )
+    return builder.Build(), logs
+
+
 def criterion(config: ValidationConfig) -> Criterion:
     """The verdict's thresholds of ``config``."""
     return Criterion(
@@ -129,6 +150,7 @@ def run_trial(
     plan: GraspPlan | None = None,
     meshcat: Meshcat | None = None,
     extend=None,
+    inputs: dict | None = None,
 ) -> GraspOutcome:
     """Runs one trial of ``scenario`` and judges it (``verdict.judge``).
 
@@ -139,7 +161,10 @@ def run_trial(
     holds for ``hold_time``. An arm that cannot reach the pre-grasp, the path
     or the lift is "unreachable"; physics that fails (or an online planner
     that diverges) is "diverged"; both with the message in ``detail``.
-    ``plan`` and ``extend`` are passed to ``station.build_station``.
+    ``plan`` and ``extend`` are passed to ``station.build_station``;
+    ``inputs`` maps the station's input ports (``hand_position_reference``,
+    ``arm_desired_state``: a scenario's "input_port" references) to the
+    systems that feed them (a ``TrajectorySource``, say).
     """
     config: ValidationConfig = scenario.validation
     wall0 = time.perf_counter()
@@ -150,18 +175,9 @@ def run_trial(
     warnings = object_warnings(scenario, station.object_model.mass)
     plan = station.plan
     plant = station.plant
-    builder = DiagramBuilder()
-    sd = builder.AddNamedSystem("station", station.diagram)
-    state_log, contact_log, digit_log, torque_log = (
-        LogVectorOutput(sd.GetOutputPort(name), builder, LOG_PERIOD)
-        for name in (
-            "plant_state",
-            "object_contact",
-            "digit_forces",
-            "hand_net_actuation",
-        )
+    root, (state_log, contact_log, digit_log, torque_log) = _trial_diagram(
+        station, inputs
     )
-    root = builder.Build()
     simulator = Simulator(root)
     ctx = simulator.get_mutable_context()
     monitor = _monitor(station, root, ctx)
@@ -343,6 +359,33 @@ def object_spec(
     )
 
 
+def grasp_scenario(
+    plan: GraspPlan,
+    obj: RealObject | None = None,
+    *,
+    X_PO: RigidTransform | None = None,
+    X_WP: RigidTransform | None = None,
+    config: ValidationConfig | None = None,
+    support: SupportSpec | None = None,
+    object_mass: float | None = None,
+    online: bool = False,
+) -> ValidationScenario:
+    """The scenario of ``plan`` validated on the real object ``obj`` (None:
+    the plan's primitive) at pose error ``X_PO`` (see ``validate_grasp``)."""
+    return ValidationScenario(
+        primitive=PrimitiveSpec.of(plan.primitive),
+        grasp_type=plan.grasp_type.value,
+        params=plan.params,
+        object=object_spec(obj, X_PO, object_mass),
+        primitive_pose=None
+        if X_WP is None
+        else Transform(as_rigid_transform(X_WP, "X_WP")),
+        support=support or SupportSpec(),
+        hand_reference="online" if online else "plan",
+        validation=config or ValidationConfig(),
+    )
+
+
 def validate_grasp(
     plan: GraspPlan,
     obj: RealObject | None = None,
@@ -358,19 +401,18 @@ def validate_grasp(
 ) -> GraspOutcome:
     """Validates ``plan`` on the real object ``obj`` (None: the plan's
     primitive) at pose error ``X_PO``: ``run_trial`` of the scenario these
-    make. ``X_WP`` puts the planned primitive in W (None: the grasp's
-    placement on its support). ``online=True`` streams the references from
-    the planner diagram in real time instead of replaying the plan."""
-    scenario = ValidationScenario(
-        primitive=PrimitiveSpec.of(plan.primitive),
-        grasp_type=plan.grasp_type.value,
-        params=plan.params,
-        object=object_spec(obj, X_PO, object_mass),
-        primitive_pose=None
-        if X_WP is None
-        else Transform(as_rigid_transform(X_WP, "X_WP")),
-        support=support or SupportSpec(),
-        hand_reference="online" if online else "plan",
-        validation=config or ValidationConfig(),
+    make (``grasp_scenario``). ``X_WP`` puts the planned primitive in W
+    (None: the grasp's placement on its support). ``online=True`` streams
+    the references from the planner diagram in real time instead of
+    replaying the plan."""
+    scenario = grasp_scenario(
+        plan,
+        obj,
+        X_PO=X_PO,
+        X_WP=X_WP,
+        config=config,
+        support=support,
+        object_mass=object_mass,
+        online=online,
     )
     return run_trial(scenario, plan=plan, meshcat=meshcat, extend=extend)

@@ -15,6 +15,7 @@ from drake_vmc.common.checks import load_yaml_config
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Primitive, as_rigid_transform, make_primitive
 from drake_vmc.common.robots import HAND_JOINT_NAMES, coupled_reference
+from drake_vmc.vmc.closure_replay import closure_samples
 
 # Bumped when the file layout changes; load() refuses other versions.
 PLAN_FILE_VERSION = 2
@@ -93,6 +94,33 @@ class GraspPlan:
     def virtual_duration(self) -> float:
         """Virtual time to convergence, closure plus settling (s)."""
         return self.closure_duration + self.settle_duration
+
+    def trajectory(
+        self,
+        close_time: float | None = None,
+        *,
+        start_time: float = 0.0,
+        synchronous: bool = True,
+    ) -> PiecewisePolynomial:
+        """The real hand's references (24, Shadow order, J1/J2 coupled by
+        ``robots.coupled_reference``) as a first-order-hold trajectory that a
+        ``TrajectorySource`` plays: the preshape held until ``start_time``
+        (s), the closure over ``close_time`` (s; default its virtual
+        duration) with the digits re-timed to arrive together
+        (``closure_replay``; ``synchronous`` False: as recorded), then the
+        settled grasp held."""
+        T = self.closure_duration if close_time is None else float(close_time)
+        if not (np.isfinite(T) and T > 0):
+            raise ValueError(f"close_time must be > 0 s, got {close_time!r}")
+        if not (np.isfinite(start_time) and start_time >= 0):
+            raise ValueError(f"start_time must be >= 0 s, got {start_time!r}")
+        tau, samples = closure_samples(self, synchronous)
+        times = start_time + tau * (T / tau[-1])
+        if start_time > 0:
+            times = np.concatenate([[0.0], times])
+            samples = np.column_stack([samples[:, 0], samples])
+        coupled = np.column_stack([coupled_reference(q) for q in samples.T])
+        return PiecewisePolynomial.FirstOrderHold(times, coupled)
 
     def q_final_by_name(self) -> dict[str, float]:
         return {

@@ -335,6 +335,6 @@ def plan_grasp(
         digit_arrival_times={},
     )
     # When the plan is made: the replay on the real hand re-times each
-    # digit by them (station.closure_replay).
+    # digit by them (vmc.closure_replay).
     plan.digit_arrival_times = digit_arrival_times(plan)
     return plan

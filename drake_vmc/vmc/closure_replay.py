@@ -2,24 +2,16 @@
 closure, re-timed so that the digits reach the object together.
 
 The virtual closure is a dynamic simulation in which each digit reaches the
-primitive when its own springs bring it there: in the 3.75 cm power sphere
-the index and little fingers arrive at 42-45 % of the closure, the thumb at
-61 % and the middle finger at 66 %. Replayed as recorded on an object that
-is not where the primitive was, the early digits meet it alone and push it:
-the ball displaced 2 cm towards the little finger was rolled off its cradle
-by the little finger (1.3 N) before the thumb arrived, and dropped (on the
-10 MPa supports first used; on the 3 MPa ones the same happens at 2.1-2.3
-cm, where the synchronised replay holds it). A
-synchronised replay keeps every digit's path (the same configurations, in
-the same order) and only re-times it, so that each digit reaches the
-surface when the last one does; the grasp then closes on the object from
-all sides at once, as a hand executing a precomputed grasp is commanded
-to. The wrist keeps its timing, so the digits arrive together up to its
-motion during the closure (the five digits' arrivals spread over 0.26 s of
-the 2.5 cm wrap's 4.9 s closure against 0.80 s as recorded, 0.20 s of the
-sphere's 7.6 s against 1.82 s). Measured on the 43 robustness trials
-(tests/test_robustness.py): 42 held or failed as expected against 41 as
-recorded, no verdict lost.
+primitive when its own springs bring it there, one after another. Replayed
+as recorded on an object that is not where the primitive was, the early
+digits meet it alone and push it. A synchronised replay keeps every digit's
+path (the same configurations, in the same order) and only re-times it, so
+that each digit reaches the surface when the last one does; the grasp then
+closes on the object from all sides at once, as a hand executing a
+precomputed grasp is commanded to. The wrist keeps its timing.
+
+Functions take a ``plan.GraspPlan`` (not imported here: the plan record
+replays itself through this module, ``GraspPlan.trajectory``).
 """
 
 from __future__ import annotations
@@ -27,21 +19,17 @@ from __future__ import annotations
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_vmc.vmc.plan import GraspPlan
-
 # Digits that reach the surface before this fraction of the closure (the
 # pinch's index, already beside the box in its preshape) keep their timing.
 MIN_ARRIVAL_FRACTION = 0.05
 
 
-def _joints_of(plan: GraspPlan, digit: str) -> list[int]:
+def _joints_of(plan, digit: str) -> list[int]:
     prefix = f"rh_{digit.upper()}J"
     return [i for i, n in enumerate(plan.joint_names) if n.startswith(prefix)]
 
 
-def closure_samples(
-    plan: GraspPlan, synchronous: bool = True
-) -> tuple[np.ndarray, np.ndarray]:
+def closure_samples(plan, synchronous: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(times, samples): the plan's trajectory at its breakpoints, virtual
     time from 0, as (m,) and (24, m), with each digit re-timed when
     ``synchronous``.
@@ -77,7 +65,7 @@ def closure_samples(
 
 
 def replay_trajectory(
-    plan: GraspPlan, t0: float, close_time: float, synchronous: bool = True
+    plan, t0: float, close_time: float, synchronous: bool = True
 ) -> PiecewisePolynomial:
     """The plan's references held until ``t0``, then replayed over
     ``close_time`` (time-scaled; see ``closure_samples``), then held."""
