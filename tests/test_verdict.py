@@ -182,4 +182,5 @@ def test_reason_values_are_their_json_strings():
         "pushed_away",
         "unreachable",
         "diverged",
+        "no_grasp",
     }

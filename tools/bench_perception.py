@@ -40,42 +40,45 @@ def _cases(mesh_dir: Path | None) -> list[tuple]:
         ("set", kind, size) for kind, sizes in OBJECT_SET.items() for size in sizes
     ]
     if mesh_dir is not None and mesh_dir.is_dir():
-        cases += [("e5", str(f), 0.0) for f in sorted(mesh_dir.glob("*.obj"))]
+        from drake_vmc.experiments.specs import read_mass_catalog
+
+        # Each object at its catalog mass, as E5 runs it.
+        catalog = mesh_dir.parent / "catalog.csv"
+        masses = read_mass_catalog(catalog) if catalog.is_file() else {}
+        cases += [
+            ("e5", str(f), masses.get(f.stem, 0.0))
+            for f in sorted(mesh_dir.glob("*.obj"))
+        ]
     return cases
 
 
 def _run(case) -> dict:
-    from pydrake.common.schema import Transform
 
     from drake_vmc.experiments.specs import make_object
     from drake_vmc.objects.fitting import FitError
-    from drake_vmc.objects.presentation import present_object
     from drake_vmc.perception.cameras import PerceptionError
-    from drake_vmc.perception.unknown_object import grasp_unknown_object
+    from drake_vmc.perception.unknown_object import (
+        grasp_unknown_object,
+        mesh_scenario,
+    )
     from drake_vmc.station.real_objects import ObjectError
-    from drake_vmc.station.scenario import ObjectSpec, PrimitiveSpec, ValidationScenario
+    from drake_vmc.station.scenario import PrimitiveSpec, ValidationScenario
     from drake_vmc.station.trial import run_trial
     from drake_vmc.vmc.planner import PlanningError
     from drake_vmc.vmc.planning import plan_grasp
 
     where, kind, size = case
-    row = dict(set=where, object=Path(kind).stem if where == "e5" else kind, size=size)
+    row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
+    row["mass_kg" if where == "e5" else "size"] = size
     try:
         if where == "set":
             obj = make_object(kind, size)
             scenario = ValidationScenario(primitive=PrimitiveSpec.of(obj))
             mesh_as_planned = False
         else:
-            # As E5 presents a mesh: the right way up, with its whole-surface
-            # fit (or its rim's) where the grasp places a primitive
-            # (mesh_grasp.present_object).
-            shown = present_object(kind)
-            scenario = ValidationScenario(
-                primitive=PrimitiveSpec.of(shown.primitive),
-                object=ObjectSpec(kind="mesh", mesh=kind, X_PO=Transform(shown.X_PO)),
-                primitive_pose=None if shown.X_WP is None else Transform(shown.X_WP),
-                support=shown.support,
-            )
+            # As E5 lays a mesh out (perception.mesh_scenario): the one
+            # pipeline of ``drake-vmc auto --object-mesh``.
+            scenario = mesh_scenario(kind, mass=size or None)
             mesh_as_planned = True
     except (FitError, ObjectError, ValueError) as e:
         row.update(truth="no_plan", camera="no_plan", detail=str(e)[:200])
@@ -203,7 +206,7 @@ def main(argv=None) -> int:
     for r in rows:
         if bool(r.get("truth_success")) != bool(r.get("camera_success")):
             print(
-                f"  {r['set']:<4} {r['object']:<22} {r['size']:<7} "
+                f"  {r['set']:<4} {r['object']:<22} {r.get('size', ''):<7} "
                 f"{r.get('truth')} / {r.get('camera')} {r.get('detail', '')[:80]}"
             )
     return 0

@@ -58,8 +58,11 @@ def _scenario_from_args(args: argparse.Namespace):
 
 def _cmd_auto(args: argparse.Namespace) -> int:
     from drake_vmc.common.meshcat_view import get_meshcat
-    from drake_vmc.perception.cameras import CameraConfig
-    from drake_vmc.perception.unknown_object import grasp_unknown_object
+    from drake_vmc.perception.cameras import CameraConfig, NoGraspError
+    from drake_vmc.perception.unknown_object import (
+        grasp_unknown_mesh,
+        grasp_unknown_object,
+    )
 
     scenario = _scenario_from_args(args)
     camera = CameraConfig.load(args.camera_config) if args.camera_config else None
@@ -70,7 +73,17 @@ def _cmd_auto(args: argparse.Namespace) -> int:
     }
     camera = dataclasses.replace(camera or CameraConfig(), **given)
     meshcat = get_meshcat() if args.html else None
-    got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
+    try:
+        if args.object_mesh:
+            got = grasp_unknown_mesh(
+                args.object_mesh, camera, mass=args.object_mass, meshcat=meshcat
+            )
+        else:
+            got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
+    except NoGraspError as e:
+        d = dict(success=False, reason="no_grasp", detail=str(e))
+        print(json.dumps(d, indent=2) if args.json else f"no grasp suits it: {e}")
+        return 0
     d = got.to_dict()
     if args.json:
         print(json.dumps(d, indent=2))

@@ -230,6 +230,8 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
         got = grasp_mesh(
             args.object_mesh, mass=args.object_mass, config=config, meshcat=meshcat
         )
+        if got.plan is None:  # no grasp suits it
+            return got.outcome, None, "", "mesh", None
         args.fit = got.fit
         args.presented = got.presentation.how
         shown = got.presentation
@@ -290,7 +292,9 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
         print(json.dumps(d, indent=2))
     else:
         verdict = "HELD" if outcome.success else f"FAILED ({outcome.reason})"
-        if outcome.reason in ("diverged", "unreachable"):
+        if outcome.reason == "no_grasp":
+            print(f"no grasp suits the object: {outcome.detail}")
+        elif outcome.reason in ("diverged", "unreachable"):
             print(f"{grasp_type} on {shape}: {verdict} {outcome.detail}")
         else:
             print(
@@ -303,10 +307,12 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
             )
         if fit is not None:
             print(f"fitted primitive: {fit.reason}; presented {args.presented}")
-        print(
-            f"plan {outcome.plan_wall_time:.2f} s wall; validation "
-            f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s wall"
-        )
+        if outcome.reason != "no_grasp":
+            print(
+                f"plan {outcome.plan_wall_time:.2f} s wall; validation "
+                f"{outcome.sim_time:.1f} s simulated in {outcome.wall_time:.2f} s "
+                "wall"
+            )
         for w in outcome.warnings:
             print(f"warning: {w}")
     ok = not args.html or write_output(

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from drake_vmc.objects.fitting import PrimitiveFit
+from drake_vmc.objects.fitting import FitError, PrimitiveFit
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
     MeshPresentation,
@@ -14,16 +14,19 @@ from drake_vmc.objects.presentation import (
 )
 from drake_vmc.station.real_objects import MeshObject
 from drake_vmc.station.scenario import ValidationConfig
-from drake_vmc.station.trial import validate_grasp
-from drake_vmc.station.verdict import GraspOutcome
+from drake_vmc.station.trial import no_trial, validate_grasp
+from drake_vmc.station.verdict import GraspOutcome, Reason
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planning import plan_grasp
 
 
 @dataclasses.dataclass
 class MeshGrasp:
-    fit: PrimitiveFit
-    plan: GraspPlan
+    """A mesh's fit, presentation, plan and outcome (fit, plan and
+    presentation None when no grasp suits it: ``Reason.NO_GRASP``)."""
+
+    fit: PrimitiveFit | None
+    plan: GraspPlan | None
     outcome: GraspOutcome
     presentation: MeshPresentation | None = None
 
@@ -42,10 +45,14 @@ def grasp_mesh(
     """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
     None: the validation's density x its volume; ``kind`` forces the
     primitive; ``collision`` "hull" validates on its convex hull instead of
-    the mesh itself; ``rules``: the presentation's). Raises FitError when
-    no graspable primitive fits it and it has no rim to pinch
-    (``present_object``)."""
-    shown = present_object(path, kind=kind, seed=seed, rules=rules)
+    the mesh itself; ``rules``: the presentation's). When no graspable
+    primitive fits it and it has no rim to pinch (``present_object``), the
+    outcome is ``no_grasp`` with each fit's reason, and no trial runs."""
+    config = config or ValidationConfig()
+    try:
+        shown = present_object(path, kind=kind, seed=seed, rules=rules)
+    except FitError as e:
+        return MeshGrasp(None, None, no_trial(Reason.NO_GRASP, str(e), config))
     plan = shown.plan or plan_grasp(shown.primitive)
     outcome = validate_grasp(
         plan,

@@ -53,9 +53,14 @@ from drake_vmc.station.object_placement import (
     primitive_orientation,
 )
 from drake_vmc.station.real_objects import MeshObject
-from drake_vmc.station.scenario import PrimitiveSpec, SupportSpec, ValidationScenario
+from drake_vmc.station.scenario import (
+    PrimitiveSpec,
+    SupportSpec,
+    ValidationConfig,
+    ValidationScenario,
+)
 from drake_vmc.station.standing import resting_turn
-from drake_vmc.station.trial import object_spec
+from drake_vmc.station.trial import object_spec, primitive_scenario
 from drake_vmc.vmc.plan import GraspPlan, thumb_pad
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -413,3 +418,25 @@ def present_object(
             raise
         return shown
     return present_mesh(str(path), fit, rules)
+
+
+def presented_scenario(
+    path: str,
+    shown: MeshPresentation,
+    *,
+    mass: float | None = None,
+    collision: str = "mesh",
+    config: ValidationConfig | None = None,
+) -> ValidationScenario:
+    """The trial of the mesh at ``path`` presented as ``shown``: the plan's
+    primitive where the presentation puts it, the mesh at its X_PO on its
+    support (the one scenario every pipeline runs: ``mesh_grasp.
+    grasp_mesh``, the E5 sweep, the camera's ``grasp_unknown_mesh``)."""
+    return primitive_scenario(
+        shown.primitive,
+        MeshObject(path=str(path), mass=mass, collision=collision),
+        X_PO=shown.X_PO,
+        X_WP=shown.X_WP,
+        support=shown.support,
+        config=config,
+    )

@@ -46,6 +46,11 @@ class PerceptionError(ValueError):
     """The cameras saw nothing usable; the message says what was seen."""
 
 
+class NoGraspError(PerceptionError):
+    """The cameras saw the object, and no graspable primitive fits what they
+    saw: no grasp suits it (an outcome, ``Reason.NO_GRASP``, not a fault)."""
+
+
 def check_rendering() -> None:
     """Raises PerceptionError naming the Debian packages to install when
     the libraries of headless (EGL) rendering are missing."""

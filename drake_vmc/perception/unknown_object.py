@@ -41,8 +41,13 @@ from drake_vmc.objects.fitting import (
 )
 from drake_vmc.objects.meshes import fit_mesh
 from drake_vmc.objects.orientation import nearest_symmetric_frame
-from drake_vmc.objects.presentation import takes_top_pinch, thumb_pad_shift
-from drake_vmc.perception.cameras import CameraConfig, PerceptionError
+from drake_vmc.objects.presentation import (
+    present_object,
+    presented_scenario,
+    takes_top_pinch,
+    thumb_pad_shift,
+)
+from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
 from drake_vmc.station.object_placement import (
     SUPPORT_SINK,
@@ -356,7 +361,7 @@ def grasp_unknown_object(
         fit = fit_primitive(cloud.points, normals=cloud.normals, seed=camera.seed)
     except FitError as e:
         lo, hi = cloud.points.min(axis=0), cloud.points.max(axis=0)
-        raise PerceptionError(
+        raise NoGraspError(
             f"the cameras saw {cloud.num_points} points of the object, spanning "
             f"{np.round((hi - lo) * 100, 1).tolist()} cm: {e}"
         ) from None
@@ -396,4 +401,31 @@ def grasp_unknown_object(
         error=fit_error(prim, truth),
         sense_wall_time=t1 - t0,
         fit_wall_time=t2 - t1,
+    )
+
+
+def mesh_scenario(
+    path: str, *, mass: float | None = None, config=None
+) -> ValidationScenario:
+    """The world of an unknown mesh as experiment E5 lays it out: the mesh in
+    its resting pose on the fixture its presentation asks
+    (``presentation.present_object``, from the whole mesh: the simulated
+    world's truth, never seen by the planner), for ``grasp_unknown_object``
+    with ``mesh_as_planned`` (``grasp_unknown_mesh``)."""
+    shown = present_object(path)
+    return presented_scenario(path, shown, mass=mass, config=config)
+
+
+def grasp_unknown_mesh(
+    path: str,
+    camera: CameraConfig | None = None,
+    *,
+    mass: float | None = None,
+    meshcat=None,
+) -> UnknownObjectGrasp:
+    """``grasp_unknown_object`` of the mesh at ``path`` laid out as E5 lays
+    it out (``mesh_scenario``): the one camera pipeline of ``drake-vmc auto
+    --object-mesh`` and the camera benchmark."""
+    return grasp_unknown_object(
+        mesh_scenario(path, mass=mass), camera, meshcat=meshcat, mesh_as_planned=True
     )

@@ -159,6 +159,8 @@ def check_mesh(path: str) -> list[str]:
     MESH_MAX_EXTENT (with a hint when it looks like millimetres) or smaller
     than MESH_MIN_EXTENT. Returns warnings: a mesh that is not closed
     (its volume, and so a mass from density, is unreliable)."""
+    if not Path(path).is_file():
+        raise ObjectError(f"object mesh file {str(path)!r} does not exist")
     return list(_checked(str(path), Path(path).stat().st_mtime_ns))
 
 

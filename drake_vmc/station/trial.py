@@ -281,6 +281,12 @@ def _closing_finger_torques(station: Station, tau) -> np.ndarray:
     return np.abs(tau.data()[np.ix_(fingers, closing)])
 
 
+def no_trial(reason: Reason, detail: str, config: ValidationConfig) -> GraspOutcome:
+    """The outcome of a trial that was not run (``Reason.NO_GRASP``: no
+    grasp suits the object), ``detail`` saying why."""
+    return _not_run(reason, detail, time.perf_counter(), None, config)
+
+
 def _finger_actuators(station: Station) -> list[int]:
     """Indices, in the hand's actuation vector, of the finger and thumb
     actuators (not the wrist)."""
@@ -359,6 +365,36 @@ def object_spec(
     )
 
 
+def primitive_scenario(
+    primitive,
+    obj: RealObject | None = None,
+    *,
+    X_PO: RigidTransform | None = None,
+    X_WP: RigidTransform | None = None,
+    config: ValidationConfig | None = None,
+    support: SupportSpec | None = None,
+    object_mass: float | None = None,
+    grasp_type: str = "",
+    params=None,
+    hand_reference: str = "plan",
+) -> ValidationScenario:
+    """The scenario of a grasp planned on ``primitive`` (at X_WP; None: the
+    grasp's placement) validated on ``obj`` (None: the primitive) at pose
+    error ``X_PO``, on ``support``."""
+    return ValidationScenario(
+        primitive=PrimitiveSpec.of(primitive),
+        grasp_type=grasp_type,
+        params=params,
+        object=object_spec(obj, X_PO, object_mass),
+        primitive_pose=None
+        if X_WP is None
+        else Transform(as_rigid_transform(X_WP, "X_WP")),
+        support=support or SupportSpec(),
+        hand_reference=hand_reference,
+        validation=config or ValidationConfig(),
+    )
+
+
 def grasp_scenario(
     plan: GraspPlan,
     obj: RealObject | None = None,
@@ -372,17 +408,17 @@ def grasp_scenario(
 ) -> ValidationScenario:
     """The scenario of ``plan`` validated on the real object ``obj`` (None:
     the plan's primitive) at pose error ``X_PO`` (see ``validate_grasp``)."""
-    return ValidationScenario(
-        primitive=PrimitiveSpec.of(plan.primitive),
+    return primitive_scenario(
+        plan.primitive,
+        obj,
+        X_PO=X_PO,
+        X_WP=X_WP,
+        config=config,
+        support=support,
+        object_mass=object_mass,
         grasp_type=plan.grasp_type.value,
         params=plan.params,
-        object=object_spec(obj, X_PO, object_mass),
-        primitive_pose=None
-        if X_WP is None
-        else Transform(as_rigid_transform(X_WP, "X_WP")),
-        support=support or SupportSpec(),
         hand_reference="online" if online else "plan",
-        validation=config or ValidationConfig(),
     )
 
 

@@ -44,6 +44,9 @@ class Reason(enum.StrEnum):
     UNREACHABLE = "unreachable"
     # The physics (or the online planner) failed; ``detail`` says how.
     DIVERGED = "diverged"
+    # No grasp suits the object (no graspable primitive fits it, and it has
+    # no part to take): no trial ran; ``detail`` has each fit's reason.
+    NO_GRASP = "no_grasp"
 
 
 @dataclasses.dataclass(kw_only=True)
