@@ -116,11 +116,9 @@ class GraspParams(YamlLoadable):
     # it by a spring of this stiffness (N/m), >= 0. The power sphere needs
     # one: its terminals slide freely on the ball and its wrist is free, so
     # its potential energy has flat directions (the thumb rolls on the
-    # ball: THJ1 differed by 0.17 rad between 1 s and 0.25 s settling
-    # steps, and its energy minimum by up to 0.5 rad from either); the hold
-    # makes the settled grasp unique and keeps it the one the closure
-    # chose. (An anchor to the terminals' start, as the pinch's, also makes
-    # it unique but pulls the fingers back: 8 of 22 sphere trials failed.)
+    # ball); the hold makes the settled grasp unique and keeps it the one
+    # the closure chose. (An anchor to the terminals' start, as the
+    # pinch's, also makes it unique but pulls the fingers back.)
     settle_hold_spring: float = 0.0
     # Box: terminals are kept this far inside the face edges (m), >= 0.
     edge_margin: float = 0.015

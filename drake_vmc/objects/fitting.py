@@ -61,18 +61,15 @@ GRASPABLE = {
 FLAT = 1.5
 # A cylinder shorter than this (m) is not wrapped: standing on a table, the
 # wrap's four fingers (8.5 cm across) reach below its bottom while the hand
-# stays 2 cm below its top, and the little finger meets the table (our E5
-# run: a 6.5 cm cup by 4 mm, a 5 cm cube fitted as a cylinder by 19 mm). An
+# stays 2 cm below its top, and the little finger meets the table. An
 # object that short is about as tall as it is wide; it goes to the sphere
 # grasp, from the top, as the published mapping sends near-isotropic
-# objects (4 of the 7 such E5 objects then held, against none).
+# objects.
 WRAP_MIN_LENGTH = 0.07
 # A ball fitted smaller than this (m) is planned on a sphere of this radius,
 # the smallest planning sphere of the published experiments: the power
 # sphere planned on its own 2 cm ball drops it (the virtual fingers close
-# past it), while the 3 cm plan holds balls of R = 2.0-4.5 cm (E1); on E5's
-# small balls (R 1.9-2.3 cm) planned at 3 cm, two of three are held, none
-# planned at their own size.
+# past it), while the 3 cm plan holds smaller balls too (E1).
 SPHERE_PLAN_MIN_RADIUS = 0.03
 SIMPLER_FIRST = ("sphere", "cylinder", "box")
 TIE = 1.25

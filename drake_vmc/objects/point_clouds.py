@@ -9,9 +9,8 @@ import numpy as np
 # A point is off the surface (a stray depth return, a speck) when its
 # OUTLIER_NEIGHBOURS nearest neighbours are on average more than
 # OUTLIER_FACTOR times as far as they are for the median point: a surface
-# sampled at any density keeps all its points (none of E5's meshes, sampled
-# at 3,000 points, loses one), while points scattered through the volume
-# around it, ten times sparser, go.
+# sampled at any density keeps all its points, while points scattered
+# through the volume around it, ten times sparser, go.
 OUTLIER_NEIGHBOURS = 8
 OUTLIER_FACTOR = 3.0
 

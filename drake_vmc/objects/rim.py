@@ -8,14 +8,10 @@ outside; ``fit_rim`` finds such a rim on the object's surface points and
 ``rim_box`` is the flat box the lateral pinch plans on, tangent to the wall
 at the rim and leaning as the wall leans.
 
-Measured on a 14.7 cm, 6 cm deep plastic bowl (wall 3.9 mm at the rim,
-leaning out 17 degrees over its top 3 cm), pinched from the top on a
-pedestal with the thumb inside: the wall as a vertical box, the index met
-the leaning wall at one point and the bowl turned out of the grip (slip
-20 mm); the box leaning 12 and 17 degrees held it (4.4 and 1.2 mm), 22
-degrees took the hand into the pedestal. Walls 3-5 mm thick and a box 4
-or 5 cm deep held alike; the index inside (the thumb outside) brought the
-hand's other fingers down beside the bowl into its support.
+The box leans as the wall does: pinched as a vertical box, the index
+meets a leaning wall at one point and turns the container out of the
+grip. The thumb goes inside: the index inside brings the hand's other
+fingers down beside the container into its support.
 """
 
 from __future__ import annotations

@@ -125,8 +125,8 @@ def add_object(plant: MultibodyPlant, model: ObjectModel, config: ValidationConf
 def filter_arm_contacts(plant, scene_graph, arm, hand) -> None:
     """Excludes the arm's contacts with itself and with the hand it carries:
     the UR10e follows a path planned clear of them, and its own controller
-    keeps it so; their contact pairs only cost time (7 % of a trial,
-    measured, with the same verdicts and slips). The arm's contacts with
+    keeps it so; their contact pairs only cost time, with the same
+    verdicts and slips. The arm's contacts with
     the support (checked along the path) and the object stay."""
     geoms = lambda m: GeometrySet(  # noqa: E731
         [
