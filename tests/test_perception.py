@@ -157,7 +157,7 @@ def test_a_camera_that_sees_nothing_is_a_perception_error():
     truth = true_placement(_scenario(PLANNING["sphere_3.75"]))
     with pytest.raises(PerceptionError, match="saw nothing"):
         truth.sense(
-            CameraConfig(dropout=1.0),
+            CameraConfig(dropout=0.999999),
         )
 
 
@@ -194,7 +194,10 @@ def test_cli_auto_json_and_bad_input():
     for args, msg in [
         (("auto",), "give the object"),
         (("auto", "--object", "cylinder", "--radius", "0.02"), "--length"),
-        (("auto", "--object", "sphere", "--radius", "0.04", "--dropout", "1"), "saw"),
+        (
+            ("auto", "--object", "sphere", "--radius", "0.04", "--dropout", "1"),
+            "--dropout must be in [0, 0.9]",
+        ),
         (("auto", "--object", "sphere", "--radius", "0.04", "--views", "0"), "--views"),
         (BALL + ("--camera-config", "x.y"), "does not exist"),
     ]:

@@ -194,11 +194,11 @@ def test_bad_input(plans, tmp_path):
         MeshObject(path=str(tmp_path / "missing.obj"), mass=0.1)
     corrupt = tmp_path / "corrupt.obj"
     corrupt.write_text("v 0 0 0\nthis is not an obj file\n")
-    with pytest.raises(ObjectError, match="could not be read"):
+    with pytest.raises(ObjectError, match="could not be read|has no faces"):
         validate_grasp(plan, MeshObject(path=str(corrupt), mass=0.1))
-    with pytest.raises(ObjectError, match="mass must be > 0"):
+    with pytest.raises(ObjectError, match=r"mass must be in \(0, 8\] kg"):
         MeshObject(path=str(corrupt), mass=0.0)
-    with pytest.raises(ValueError, match="ObjectSpec.mass must be > 0"):
+    with pytest.raises(ValueError, match=r"ObjectSpec.mass must be in \(0, 8\]"):
         ObjectSpec(mass=-1.0)
     bad = np.eye(4)
     bad[0, 3] = np.nan
@@ -279,7 +279,7 @@ def test_cli_grasp_json():
     [
         (
             ("grasp", "sphere", "--radius", "0.03", "--offset", "nan", "0", "0"),
-            "--offset must be finite",
+            "--offset must be in [-0.3, 0.3] m",
         ),
         (
             (
@@ -296,7 +296,7 @@ def test_cli_grasp_json():
         ),
         (
             ("grasp", "sphere", "--radius", "0.03", "--object-mass", "-2"),
-            "--object-mass must be > 0",
+            "--object-mass must be in (0, 8] kg",
         ),
         (
             ("grasp", "sphere", "--radius", "0.03", "--support", "lying"),
