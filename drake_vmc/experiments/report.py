@@ -360,17 +360,16 @@ def _e3_section(records: list[dict], out: Path) -> tuple[dict, list[str]]:
     return m, md
 
 
-def _e5_section(records: list[dict], out: Path) -> tuple[dict, list[str]]:
-    """E5: the meshes' table and picture grid."""
+def _e5_section(
+    records: list[dict], out: Path, name: str = "e5_everyday"
+) -> tuple[dict, list[str]]:
+    """A mesh experiment (E5, ``name``): its table and picture grid."""
     md: list[str] = []
     m = meshes_table(records)
-    md += [
-        "",
-        "## E5 everyday objects (primitive fitted by drake_vmc.objects.fitting)",
-        "",
-    ]
-    if fig_meshes(records, out / "e5_everyday.png"):
-        md += ["![E5](e5_everyday.png)", ""]
+    title = "E5 everyday objects" if name == "e5_everyday" else f"Meshes: {name}"
+    md += ["", f"## {title} (primitive fitted by drake_vmc.objects.fitting)", ""]
+    if fig_meshes(records, out / f"{name}.png"):
+        md += [f"![{name}]({name}.png)", ""]
     for group in [k for k in m if k != "objects"]:
         g = m[group]
         if not g["tried"]:
@@ -449,13 +448,21 @@ def write_report(records: list[dict], out_dir: str | Path) -> dict:
         ("e1", kinds["size"], _e1_section),
         ("e2", kinds["pose"], _e2_section),
         ("e3", kinds["params"], _e3_section),
-        ("e5", kinds["meshes"], _e5_section),
         (
             "e4",
             records if any(r.get("method") == "baseline" for r in records) else [],
             _e4_section,
         ),
     ]
+    # Each mesh experiment apart (E5's everyday set, the procedural shapes).
+    by_experiment = defaultdict(list)
+    for r in kinds["meshes"]:
+        by_experiment[r.get("experiment", "e5_everyday")].append(r)
+    for name, rs in sorted(by_experiment.items()):
+        key = "e5" if name == "e5_everyday" or len(by_experiment) == 1 else name
+        sections.insert(
+            -1, (key, rs, lambda rs, out, name=name: _e5_section(rs, out, name))
+        )
     for key, rs, section in sections:
         if rs:
             metrics[key], lines = section(rs, out)

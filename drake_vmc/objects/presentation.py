@@ -20,9 +20,10 @@ import dataclasses
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_vmc.common.grasps import GraspType
+from drake_vmc.common.grasps import GRASP_FOR_PRIMITIVE, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
 from drake_vmc.objects.fitting import (
     FitError,
@@ -34,7 +35,6 @@ from drake_vmc.objects.meshes import (
     fit_mesh,
     load_mesh,
     mesh_com,
-    resting_up,
     resting_ups,
     sample_surface,
 )
@@ -59,8 +59,9 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station.standing import resting_turn
+from drake_vmc.station.standing import resting_motion, resting_turn
 from drake_vmc.station.trial import object_spec, primitive_scenario
+from drake_vmc.station.verdict import FALL_DROP
 from drake_vmc.vmc.plan import GraspPlan, thumb_pad
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -86,6 +87,10 @@ SIDE_PINCH_MAX_DEPTH = 0.12
 # degrees.)
 TOPPLE_TURN_DEG = 10.0
 TOPPLE_CHECK_TIME = 0.6
+# The most probable resting poses tried for a presentation that falls: the
+# rest are rare (trimesh's quasi-static probabilities) and each try costs a
+# short simulation.
+MAX_RESTING_POSES = 4
 
 # Surface samples for the rim (its top band is a few millimetres).
 RIM_SAMPLES = 12000
@@ -108,8 +113,8 @@ def thumb_pad_shift(plan: GraspPlan, com_P: np.ndarray) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class PresentationRules:
-    """Which of the lying cylinder's rules apply (each on by default; off,
-    or reversed, to measure what it does)."""
+    """Which of the presentation's rules apply (each on by default; off, or
+    reversed, to measure what it does)."""
 
     # Slide the wrap along the axis to the centre of mass
     # (``orientation.axial_shift_to_com``); False: wrap the fitted middle.
@@ -118,6 +123,9 @@ class PresentationRules:
     # "rule" (``orientation.fingers_side_worse``), "reversed" (the other
     # way) or "as_fitted" (never turned).
     lying_side: str = "rule"
+    # A ball or a lying cylinder that falls off its fixture is presented in
+    # another resting pose or as its other fit (``present_mesh``).
+    must_stand: bool = True
 
     def __post_init__(self):
         if self.lying_side not in ("rule", "reversed", "as_fitted"):
@@ -154,11 +162,54 @@ def present_mesh(
     path: str, fit: PrimitiveFit, rules: PresentationRules = DEFAULT_RULES
 ) -> MeshPresentation:
     """The presentation of the mesh at ``path`` with its fitted primitive
-    (see the module docstring). A cylinder that would lie outside the top
-    wrap's range (LYING_MAX_RADIUS, LYING_MIN_LENGTH) is presented as its
-    sphere fit when that is graspable, else stood on its end when it stands
-    so (``_stood_up``)."""
-    shown = _present(path, fit, rules)
+    (see the module docstring), in its most probable resting pose. A
+    presentation must stand: a ball or a lying cylinder that would roll or
+    fall off its fixture before the hand comes (``falls``) is presented in
+    its next probable resting pose, or as its other graspable fit, the
+    first of those that stands (``rules.must_stand``)."""
+    ups = resting_ups(path)
+    shown = _present_in(path, fit, rules, ups[0])
+    if not rules.must_stand or shown.how not in ("upright", "lying"):
+        return shown
+    if not falls(path, shown):
+        return shown
+    for alt_fit, up in _alternatives(fit, ups):
+        alt = _present_in(path, alt_fit, rules, up)
+        if not falls(path, alt):
+            return alt
+    return shown
+
+
+def _alternatives(fit: PrimitiveFit, ups):
+    """(fit, up) to try when the first presentation falls: the same fit in
+    the next MAX_RESTING_POSES - 1 probable resting poses, then each other
+    graspable fit in each of the MAX_RESTING_POSES."""
+    ups = ups[:MAX_RESTING_POSES]
+    out = [(fit, up) for up in ups[1:]]
+    for kind in ("sphere", "cylinder"):
+        other = fit.fits.get(kind)
+        if kind == fit.kind or other is None or not other.graspable:
+            continue
+        alt = dataclasses.replace(
+            fit,
+            kind=kind,
+            primitive=other.primitive,
+            runner_up=fit.kind,
+            reason=f"{fit.reason}; presented as its {kind} fit (the {fit.kind} "
+            "did not stand)",
+        )
+        out += [(alt, up) for up in ups]
+    return out
+
+
+def _present_in(
+    path: str, fit: PrimitiveFit, rules: PresentationRules, up: np.ndarray
+) -> MeshPresentation:
+    """The presentation with the mesh resting with ``up`` (in M) up. A
+    cylinder that would lie outside the top wrap's range (LYING_MAX_RADIUS,
+    LYING_MIN_LENGTH) is presented as its sphere fit when that is
+    graspable, else stood on its end when it stands so (``_stood_up``)."""
+    shown = _present(path, fit, rules, up)
     prim = fit.primitive
     if shown.how == "lying" and (
         prim.radius > LYING_MAX_RADIUS or prim.length < LYING_MIN_LENGTH
@@ -173,22 +224,39 @@ def present_mesh(
                 reason=f"{fit.reason}; presented as its sphere fit (lying out "
                 "of the top wrap's range)",
             )
-            return _present(path, alt, rules)
+            return _present(path, alt, rules, up)
         standing = _stood_up(path, fit)
         if standing is not None:
             return standing
     return shown
 
 
-def stands(path: str, m: MeshPresentation, grasp_type: GraspType) -> bool:
-    """Whether the mesh presented as ``m`` stays put on its support, no
-    robot near (it turns less than TOPPLE_TURN_DEG in TOPPLE_CHECK_TIME)."""
-    scenario = ValidationScenario(
+def falls(path: str, m: MeshPresentation) -> bool:
+    """Whether the mesh presented as ``m`` drops more than the verdict's
+    ``FALL_DROP`` on its fixture, no robot near, in the time a trial gives
+    it before the hand arrives (its settling and approach): a ball rolls in
+    its cradle without dropping; one that rolls off it drops."""
+    g = GRASP_FOR_PRIMITIVE[m.primitive.kind]
+    scenario = _stand_scenario(path, m, g)
+    before_hand = scenario.validation.settle_time + scenario.validation.approach_time
+    _, drop = resting_motion(scenario, m.primitive, before_hand)
+    return drop > FALL_DROP
+
+
+def _stand_scenario(path: str, m: MeshPresentation, grasp_type: GraspType):
+    return ValidationScenario(
         primitive=PrimitiveSpec.of(m.primitive),
         grasp_type=grasp_type.value,
         object=object_spec(MeshObject(path=str(path)), m.X_PO),
+        primitive_pose=None if m.X_WP is None else Transform(m.X_WP),
         support=m.support,
     )
+
+
+def stands(path: str, m: MeshPresentation, grasp_type: GraspType) -> bool:
+    """Whether the mesh presented as ``m`` stays put on its support, no
+    robot near (it turns less than TOPPLE_TURN_DEG in TOPPLE_CHECK_TIME)."""
+    scenario = _stand_scenario(path, m, grasp_type)
     return resting_turn(scenario, m.primitive, TOPPLE_CHECK_TIME) < TOPPLE_TURN_DEG
 
 
@@ -308,7 +376,7 @@ def _present_lying(path, fit, primitive, X_MP, up_P, rules) -> MeshPresentation:
 
 
 def _present(
-    path: str, fit: PrimitiveFit, rules: PresentationRules
+    path: str, fit: PrimitiveFit, rules: PresentationRules, up: np.ndarray
 ) -> MeshPresentation:
     X_MP = fit.primitive.X_WP
     primitive = planning_primitive(
@@ -321,7 +389,7 @@ def _present(
     )
     if not isinstance(fit.primitive, (Cylinder, Sphere)):
         return plain
-    up_P = X_MP.rotation().inverse() @ resting_up(path)  # the rest's up, in P
+    up_P = X_MP.rotation().inverse() @ up  # the rest's up, in P
     if isinstance(fit.primitive, Sphere):
         return _present_ball(path, fit, primitive, X_MP, up_P)
     along = float(up_P[2])

@@ -20,15 +20,15 @@ from drake_vmc.station.scenario import ValidationScenario
 from drake_vmc.vmc.placement import default_X_PH
 
 
-def resting_turn(
+def resting_motion(
     scenario: ValidationScenario, primitive: Primitive, duration: float = 0.3
-) -> float:
-    """How far (deg) the scenario's object turns in ``duration`` s on its
-    support with no robot near it: whether the presentation stands (an
-    object on edge on a narrow pedestal may topple before the hand
-    arrives). The object and the support are those ``build_station``
-    makes for ``primitive`` planned with the scenario's grasp and
-    parameters, on the same plant step."""
+) -> tuple[float, float]:
+    """(turn in deg, drop in m) of the scenario's object after ``duration``
+    s on its support with no robot near it: whether the presentation stands
+    (an object on edge on a narrow pedestal may topple, a lumpy one roll off
+    its cradle, before the hand arrives). The object and the support are
+    those ``build_station`` makes for ``primitive`` planned with the
+    scenario's grasp and parameters, on the same plant step."""
     config = scenario.validation
     g = scenario.make_grasp_type()
     X_PH = default_X_PH(primitive, g, scenario.make_params())
@@ -46,4 +46,12 @@ def resting_turn(
         plant.GetMyContextFromRoot(simulator.get_context()), body
     )
     R = placed.X_WO.rotation().inverse() @ X_WO.rotation()
-    return float(np.degrees(R.ToAngleAxis().angle()))
+    drop = placed.X_WO.translation()[2] - X_WO.translation()[2]
+    return float(np.degrees(R.ToAngleAxis().angle())), float(drop)
+
+
+def resting_turn(
+    scenario: ValidationScenario, primitive: Primitive, duration: float = 0.3
+) -> float:
+    """How far (deg) the scenario's object turns (``resting_motion``)."""
+    return resting_motion(scenario, primitive, duration)[0]

@@ -17,6 +17,10 @@ import enum
 import numpy as np
 
 DIGITS = ("ff", "mf", "rf", "lf", "th", "palm")
+# m; an object whose centre drops more than this below its start before the
+# hand touches it fell: more than it sinks into a compliant support, less
+# than the height of the lowest stand.
+FALL_DROP = 0.02
 
 
 class Reason(enum.StrEnum):
@@ -87,9 +91,8 @@ class Criterion:
     # A hand-object force above this (N) counts as a touch.
     touch_force: float = 1e-3
     # An object whose centre drops more than this (m) below its start
-    # before the hand first touches it "fell": more than it sinks into a
-    # compliant support, less than the height of the lowest stand.
-    fall_drop: float = 0.02
+    # before the hand first touches it "fell" (FALL_DROP).
+    fall_drop: float = FALL_DROP
 
 
 def _index_at(signals: TrialSignals, t: float) -> int:
