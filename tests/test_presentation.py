@@ -592,3 +592,22 @@ def test_a_random_piece_is_held_with_its_taller_slab_to_the_thumb():
     held, turned = _as_the_rule_and_turned(path, "random_002")
     assert held.success, held.reason
     assert not turned.success
+
+
+PROCEDURAL = SHARED.parent.parent / "procedural_objects" / "meshes"
+
+
+@pytest.mark.skipif(
+    not PROCEDURAL.is_dir(), reason="../shared/procedural_objects absent"
+)
+def test_a_presentation_that_falls_is_replaced_by_one_that_stands():
+    """A lumpy procedural piece (of the tune half) rolls off the end cradles
+    of its most probable resting pose before the hand would arrive; with
+    the rule it is presented in a pose where it stays on its fixture."""
+    from drake_vmc.objects.presentation import falls, present_object
+
+    path = str(PROCEDURAL / "pr_213.obj")
+    plain = present_object(path, rules=PresentationRules(must_stand=False))
+    assert falls(path, plain)
+    shown = present_object(path)
+    assert not falls(path, shown)
