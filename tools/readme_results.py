@@ -25,6 +25,7 @@ PUBLISHED = {
     "e3": "no failure from damping, one from stiffness",
     "e4": "the static pose holds the large cylinder, leaves small objects tilted",
     "e5": "77 % of 35 YCB objects, 82.5 % of 80 objects (robot)",
+    "e5_procedural": "(not in the published evaluation)",
 }
 
 
@@ -68,14 +69,34 @@ def _e4(m: dict) -> str:
     )
 
 
+def _share(g: dict) -> str:
+    return f"{g['held']} of {g['tried']} ({100 * g['held'] / max(g['tried'], 1):.0f} %)"
+
+
+def _halves(m: dict, group: str) -> str:
+    """ "; tune ..., test ..." of a group's halves, when recorded."""
+    parts = [
+        f"{half} {_share(m[f'{group} {half}'])}"
+        for half in ("tune", "test")
+        if f"{group} {half}" in m and m[f"{group} {half}"]["tried"]
+    ]
+    return f" ({', '.join(parts)})" if parts else ""
+
+
 def _e5(m: dict) -> str:
     held = sum(m[g]["held"] for g in ("everyday", "abstract") if g in m)
     tried = sum(m[g]["tried"] for g in ("everyday", "abstract") if g in m)
     e = m.get("everyday", {"held": 0, "tried": 0})
+    whole = dict(held=held, tried=tried)
     return (
-        f"{held} of {tried} meshes ({100 * held / max(tried, 1):.0f} %); everyday "
-        f"{e['held']} of {e['tried']}; primitive fitted and presented by us"
+        f"{_share(whole)} of the meshes at their catalog masses; everyday "
+        f"{_share(e)}{_halves(m, 'everyday')}; primitive fitted and presented by us"
     )
+
+
+def _procedural(m: dict) -> str:
+    a = m.get("abstract", {"held": 0, "tried": 0})
+    return f"{_share(a)}{_halves(m, 'abstract')} at their catalog masses"
 
 
 def block(metrics: dict) -> str:
@@ -85,6 +106,7 @@ def block(metrics: dict) -> str:
         ("E3 ±25 % on Table I", "e3", _e3),
         ("E4 against a static-pose baseline", "e4", _e4),
         ("E5 everyday meshes", "e5", _e5),
+        ("E5 procedural shapes", "e5_procedural", _procedural),
     ]
     out = [
         BEGIN,
