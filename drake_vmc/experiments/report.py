@@ -366,7 +366,7 @@ def _e5_section(
     """A mesh experiment (E5, ``name``): its table and picture grid."""
     md: list[str] = []
     m = meshes_table(records)
-    title = "E5 everyday objects" if name == "e5_everyday" else f"Meshes: {name}"
+    title = "E5 everyday objects" if name == "e5_everyday" else f"E5 meshes: {name}"
     md += ["", f"## {title} (primitive fitted by drake_vmc.objects.fitting)", ""]
     if fig_meshes(records, out / f"{name}.png"):
         md += [f"![{name}]({name}.png)", ""]
