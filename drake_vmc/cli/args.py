@@ -110,3 +110,30 @@ def write_output(flag: str, path: str, write: Callable[[], object]) -> bool:
         )
         return False
     return True
+
+
+def add_view_args(p: argparse.ArgumentParser) -> None:
+    """--meshcat (show it live) or --html FILE (a Meshcat replay)."""
+    vis = p.add_mutually_exclusive_group()
+    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
+    add_html_arg(vis)
+
+
+def add_html_arg(p) -> None:
+    """--html FILE: a Meshcat HTML replay, its path checked first."""
+    p.add_argument(
+        "--html",
+        type=output_file("--html"),
+        help="write a Meshcat HTML replay to this file",
+    )
+
+
+def add_mass_arg(p) -> None:
+    """--object-mass KG, within common.limits.MAX_OBJECT_MASS."""
+    from drake_vmc.common.limits import MAX_OBJECT_MASS
+
+    p.add_argument(
+        "--object-mass",
+        type=number("--object-mass", lo=0.0, hi=MAX_OBJECT_MASS, unit="kg"),
+        help="kg",
+    )

@@ -7,14 +7,14 @@ import argparse
 import dataclasses
 import json
 
-from drake_vmc.cli.args import number, output_file, write_output
+from drake_vmc.cli.args import add_html_arg, add_mass_arg, number, write_output
 from drake_vmc.cli.grasp import (
     add_pose_error_args,
     add_size_args,
     pose_error,
     primitive_from_args,
 )
-from drake_vmc.common.limits import MAX_DEPTH_NOISE, MAX_OBJECT_MASS
+from drake_vmc.common.limits import MAX_DEPTH_NOISE
 
 
 def _positive_int(name: str):
@@ -147,11 +147,7 @@ def add_subcommands(sub) -> None:
         help="a primitive object, with its sizes:",
     )
     add_size_args(p)
-    p.add_argument(
-        "--object-mass",
-        type=number("--object-mass", lo=0.0, hi=MAX_OBJECT_MASS, unit="kg"),
-        help="kg",
-    )
+    add_mass_arg(p)
     add_pose_error_args(
         p,
         "a primitive object's displacement from where its grasp places it (m)",
@@ -174,9 +170,5 @@ def add_subcommands(sub) -> None:
     p.add_argument("--views", type=_positive_int("--views"), help="cameras (default 1)")
     p.add_argument("--seed", type=int, help="noise seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument(
-        "--html",
-        type=output_file("--html"),
-        help="write a Meshcat HTML replay to this file",
-    )
+    add_html_arg(p)
     p.set_defaults(func=_cmd_auto)

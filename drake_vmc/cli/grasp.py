@@ -6,8 +6,16 @@ import argparse
 import json
 import time
 
-from drake_vmc.cli.args import number, output_file, output_folder, write_output
-from drake_vmc.common.limits import MAX_OBJECT_MASS, MAX_OFFSET, MAX_ROTATION_DEG
+from drake_vmc.cli.args import (
+    add_html_arg,
+    add_mass_arg,
+    add_view_args,
+    number,
+    output_file,
+    output_folder,
+    write_output,
+)
+from drake_vmc.common.limits import MAX_OFFSET, MAX_ROTATION_DEG
 
 
 def primitive_from_args(args: argparse.Namespace, prefix: str = ""):
@@ -373,13 +381,7 @@ def add_subcommands(sub) -> None:
         "--out", type=output_file("--out"), help="write the plan to this .npz file"
     )
     _add_export_arg(p)
-    vis = p.add_mutually_exclusive_group()
-    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
-    vis.add_argument(
-        "--html",
-        type=output_file("--html"),
-        help="write a Meshcat HTML replay to this file",
-    )
+    add_view_args(p)
     p.set_defaults(func=_cmd_plan)
     p = sub.add_parser("grasp", help="plan a grasp and validate it in simulation")
     _add_primitive_args(p, optional=True)
@@ -405,11 +407,7 @@ def add_subcommands(sub) -> None:
         "a primitive, one is fitted to it (an open container that none fits "
         "whole: its rim)",
     )
-    g.add_argument(
-        "--object-mass",
-        type=number("--object-mass", lo=0.0, hi=MAX_OBJECT_MASS, unit="kg"),
-        help="kg",
-    )
+    add_mass_arg(g)
     add_pose_error_args(
         p,
         "object position error in the primitive frame (m)",
@@ -429,19 +427,9 @@ def add_subcommands(sub) -> None:
         "above)",
     )
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
-    vis = p.add_mutually_exclusive_group()
-    vis.add_argument("--meshcat", action="store_true", help="show it in Meshcat")
-    vis.add_argument(
-        "--html",
-        type=output_file("--html"),
-        help="write a Meshcat HTML replay to this file",
-    )
+    add_view_args(p)
     p.set_defaults(func=_cmd_grasp)
     p = sub.add_parser("demo", help="load the UR10e + hand and step a short simulation")
     p.add_argument("--duration", type=number("--duration"), default=0.5)
-    p.add_argument(
-        "--html",
-        type=output_file("--html"),
-        help="write a Meshcat HTML replay to this file",
-    )
+    add_html_arg(p)
     p.set_defaults(func=_cmd_demo)

@@ -49,7 +49,7 @@ from drake_vmc.common.robots import (
     joint_limits,
 )
 from drake_vmc.station.arm_ik import station_arm_mount
-from drake_vmc.station.arm_motion import GuardedArmTrajectory, TrialPhases
+from drake_vmc.station.arm_motion import TrialPhases
 from drake_vmc.station.setup import StationSetup, trial_phases
 
 # The arm's exported samples: this often (s) while it moves.
@@ -145,15 +145,8 @@ def _hand_trajectory(setup: StationSetup) -> tuple[PiecewisePolynomial, float]:
 def _arm_trajectory(setup: StationSetup, phases: TrialPhases) -> PiecewisePolynomial:
     """The unguarded approach, the wait while the hand closes, the lift and
     the hold, sampled every ARM_SAMPLE_PERIOD while the arm moves."""
-    m = setup.arm
-    nominal = GuardedArmTrajectory(
-        m.q_path,
-        m.path_s,
-        m.q_lift,
-        m.lift_s,
-        phases,
-        stop_force=np.inf,
-        period=setup.scenario.validation.time_step,
+    nominal = setup.arm.trajectory(
+        phases, stop_force=np.inf, period=setup.scenario.validation.time_step
     )
 
     def span(a, b):

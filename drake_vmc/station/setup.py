@@ -18,7 +18,11 @@ from pydrake.math import RigidTransform
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Primitive
 from drake_vmc.station.arm_ik import solve_cartesian_path
-from drake_vmc.station.arm_motion import TrialPhases, smooth_fraction
+from drake_vmc.station.arm_motion import (
+    GuardedArmTrajectory,
+    TrialPhases,
+    smooth_fraction,
+)
 from drake_vmc.station.object_placement import (
     APPROACH_WAYPOINTS,
     ObjectPlacement,
@@ -95,6 +99,21 @@ class ArmMotion:
     q_path: list[np.ndarray]
     lift_s: np.ndarray
     q_lift: list[np.ndarray]
+
+    def trajectory(
+        self, phases: TrialPhases, *, stop_force: float, period: float
+    ) -> GuardedArmTrajectory:
+        """The arm's trajectory over ``phases`` through these postures,
+        guarded at ``stop_force`` (inf: unguarded)."""
+        return GuardedArmTrajectory(
+            self.q_path,
+            self.path_s,
+            self.q_lift,
+            self.lift_s,
+            phases,
+            stop_force=stop_force,
+            period=period,
+        )
 
 
 def solve_arm_motion(

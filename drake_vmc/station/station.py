@@ -109,14 +109,8 @@ def _add_arm_reference(builder, plant, arm, setup: StationSetup):
     exported ``arm_desired_state``)."""
     config = setup.scenario.validation
     m = setup.arm
-    arm_traj = GuardedArmTrajectory(
-        m.q_path,
-        m.path_s,
-        m.q_lift,
-        m.lift_s,
-        setup.phases,
-        stop_force=config.approach_stop_force,
-        period=config.time_step,
+    arm_traj = m.trajectory(
+        setup.phases, stop_force=config.approach_stop_force, period=config.time_step
     )
     arm_src = None
     if setup.scenario.arm_reference == "input_port":
