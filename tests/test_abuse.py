@@ -98,6 +98,11 @@ def test_a_heavy_object_is_flagged_before_the_trial():
 def test_the_camera_noise_is_bounded_and_cluster_cost_is_too():
     with pytest.raises(ValueError, match=r"CameraConfig.noise must be in \[0, 0.01\]"):
         CameraConfig(noise=1.0)
+    # The cloud is bounded by the pixels: the image and the views are.
+    with pytest.raises(ValueError, match=r"CameraConfig.width must be in \[1, 2048\]"):
+        CameraConfig(width=100_000)
+    with pytest.raises(ValueError, match=r"CameraConfig.views must be in \[1, 8\]"):
+        CameraConfig(views=100)
     # Whatever the radius, the cluster search links each point to a bounded
     # number of neighbours: 20,000 points within a 1 m radius (every pair:
     # 200 million, 3 GB) take a few megabytes.

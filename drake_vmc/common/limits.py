@@ -22,6 +22,10 @@ MAX_ROTATION_DEG = 360.0
 # arm's length is good to a few millimetres, and with 1 cm of noise no
 # graspable shape is left in the cloud.
 MAX_DEPTH_NOISE = 0.01
+# pixels; a simulated depth image's side at most (a depth sensor's is 1280
+# or less), and cameras at most: what bounds the cloud a fit is made from.
+MAX_IMAGE_SIDE = 2048
+MAX_VIEWS = 8
 # m; a mesh's largest extent: at least 5 mm (a hand grasps nothing
 # smaller), at most 1 m (the hand spans 20 cm; a mesh in millimetres reads
 # a thousand times too large).

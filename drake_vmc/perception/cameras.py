@@ -26,7 +26,12 @@ from pydrake.systems.sensors import (
 )
 
 from drake_vmc.common.checks import YamlLoadable, check_numeric_fields
-from drake_vmc.common.limits import MAX_DEPTH_NOISE, check_range
+from drake_vmc.common.limits import (
+    MAX_DEPTH_NOISE,
+    MAX_IMAGE_SIDE,
+    MAX_VIEWS,
+    check_range,
+)
 
 RENDER_LIBRARIES = {
     "libEGL.so.1": "libegl1",
@@ -118,6 +123,11 @@ class CameraConfig(YamlLoadable):
                 f"CameraConfig.dropout must be in [0, 1), got {self.dropout}"
             )
         check_range("CameraConfig.noise", self.noise, 0.0, MAX_DEPTH_NOISE, "m")
+        # The cloud's size, and so the perception's memory and time, is
+        # bounded by the pixels: a depth sensor's resolution, and a few views.
+        check_range("CameraConfig.width", self.width, 1, MAX_IMAGE_SIDE, "pixels")
+        check_range("CameraConfig.height", self.height, 1, MAX_IMAGE_SIDE, "pixels")
+        check_range("CameraConfig.views", self.views, 1, MAX_VIEWS)
         if not -89 <= self.elevation <= 89:
             raise ValueError(
                 f"CameraConfig.elevation must be in [-89, 89] degrees, got "
