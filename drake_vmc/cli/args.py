@@ -51,6 +51,25 @@ def number(
     return parse
 
 
+def integer(name: str, lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: a whole number within [lo, hi]."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a whole number, got {text!r}"
+            ) from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be in [{lo}, {hi}], got {value}"
+            )
+        return value
+
+    return parse
+
+
 def _writable_folder(folder: Path) -> bool:
     """Whether ``folder`` exists and is writable, or could be made."""
     while not folder.exists():

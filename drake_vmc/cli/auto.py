@@ -7,29 +7,20 @@ import argparse
 import dataclasses
 import json
 
-from drake_vmc.cli.args import add_html_arg, add_mass_arg, number, write_output
+from drake_vmc.cli.args import (
+    add_html_arg,
+    add_mass_arg,
+    integer,
+    number,
+    write_output,
+)
 from drake_vmc.cli.grasp import (
     add_pose_error_args,
     add_size_args,
     pose_error,
     primitive_from_args,
 )
-from drake_vmc.common.limits import MAX_DEPTH_NOISE
-
-
-def _positive_int(name: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be an integer, got {text!r}"
-            ) from None
-        if v <= 0:
-            raise argparse.ArgumentTypeError(f"{name} must be >= 1, got {v}")
-        return v
-
-    return parse
+from drake_vmc.common.limits import MAX_DEPTH_NOISE, MAX_VIEWS
 
 
 def _scenario_from_args(args: argparse.Namespace):
@@ -167,7 +158,9 @@ def add_subcommands(sub) -> None:
         type=number("--dropout", positive=False, lo=0.0, hi=0.9),
         help="fraction of depth pixels lost (default 0.02)",
     )
-    p.add_argument("--views", type=_positive_int("--views"), help="cameras (default 1)")
+    p.add_argument(
+        "--views", type=integer("--views", 1, MAX_VIEWS), help="cameras (default 1)"
+    )
     p.add_argument("--seed", type=int, help="noise seed (default 0)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     add_html_arg(p)

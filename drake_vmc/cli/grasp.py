@@ -216,7 +216,6 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
     the --scenario file describe."""
 
     from drake_vmc.common.primitives import Cylinder
-    from drake_vmc.station.real_objects import MeshObject
     from drake_vmc.station.scenario import SupportSpec, ValidationConfig, load_scenario
     from drake_vmc.station.trial import grasp_scenario, run_trial
     from drake_vmc.vmc.planning import plan_grasp
@@ -242,16 +241,8 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
             return got.outcome, None, "", "mesh", None
         args.fit = got.fit
         args.presented = got.presentation.how
-        shown = got.presentation
-        scenario = grasp_scenario(
-            got.plan,
-            MeshObject(path=args.object_mesh, mass=args.object_mass),
-            X_PO=shown.X_PO,
-            X_WP=shown.X_WP,
-            config=config,
-            support=shown.support,
-        )
-        return got.outcome, got.plan, got.plan.grasp_type.value, got.fit.kind, scenario
+        g = got.plan.grasp_type.value
+        return got.outcome, got.plan, g, got.fit.kind, got.scenario
     if args.shape is None:
         raise ValueError(
             "give a primitive (cylinder, sphere or box), --object-mesh or --scenario"

@@ -13,8 +13,8 @@ from drake_vmc.objects.presentation import (
     present_object,
 )
 from drake_vmc.station.real_objects import MeshObject
-from drake_vmc.station.scenario import ValidationConfig
-from drake_vmc.station.trial import no_trial, validate_grasp
+from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
+from drake_vmc.station.trial import grasp_scenario, no_trial, run_trial
 from drake_vmc.station.verdict import GraspOutcome, Reason
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planning import plan_grasp
@@ -29,6 +29,8 @@ class MeshGrasp:
     plan: GraspPlan | None
     outcome: GraspOutcome
     presentation: MeshPresentation | None = None
+    # The trial's scenario (to export or rerun it), None with no grasp.
+    scenario: ValidationScenario | None = None
 
 
 def grasp_mesh(
@@ -54,13 +56,13 @@ def grasp_mesh(
     except FitError as e:
         return MeshGrasp(None, None, no_trial(Reason.NO_GRASP, str(e), config))
     plan = shown.plan or plan_grasp(shown.primitive)
-    outcome = validate_grasp(
+    scenario = grasp_scenario(
         plan,
         MeshObject(path=str(path), mass=mass, collision=collision),
         X_PO=shown.X_PO,
         X_WP=shown.X_WP,
         config=config,
         support=shown.support,
-        meshcat=meshcat,
     )
-    return MeshGrasp(fit=shown.fit, plan=plan, outcome=outcome, presentation=shown)
+    outcome = run_trial(scenario, plan=plan, meshcat=meshcat)
+    return MeshGrasp(shown.fit, plan, outcome, shown, scenario)
