@@ -30,8 +30,11 @@ Packages by layer, each importing only from those before it:
 - ``station``: scenarios, fixtures, object placement, the arm's IK and
   guarded motion, ``MakeValidationStation``, the contact sensor, the trial
   and its verdict.
-- ``objects``: meshes, primitive fitting, rims, presentation of an object.
-- ``perception``: depth cameras, the cloud they see, ``grasp_unknown_object``.
+- ``objects``: meshes, primitive fitting, rims, the presentation registry
+  (``candidates``), the scoring terms (``scoring``) and the choice among
+  a mesh's candidates (``choice``).
+- ``perception``: depth cameras, the cloud they see, the choice among its
+  fits (``cloud_choice``), ``grasp_unknown_object``.
 - ``experiments``: experiment specs, the sweep, the baseline, the report.
 - ``cli``: the ``drake-vmc`` command.
 
@@ -71,7 +74,10 @@ _PUBLIC = {
     "judge": "drake_vmc.station.verdict",
     "fit_primitive": "drake_vmc.objects.fitting",
     "fit_mesh": "drake_vmc.objects.meshes",
-    "present_object": "drake_vmc.objects.presentation",
+    "present_object": "drake_vmc.objects.choice",
+    "choose": "drake_vmc.objects.choice",
+    "Presentation": "drake_vmc.objects.candidates",
+    "register_presentation": "drake_vmc.objects.candidates",
     "grasp_mesh": "drake_vmc.objects.mesh_grasp",
     "CameraConfig": "drake_vmc.perception.cameras",
     "grasp_unknown_object": "drake_vmc.perception.unknown_object",

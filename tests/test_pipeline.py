@@ -7,8 +7,9 @@ import numpy as np
 import trimesh
 from conftest import run_cli
 
+from drake_vmc.objects.choice import present_object
 from drake_vmc.objects.mesh_grasp import grasp_mesh
-from drake_vmc.objects.presentation import present_object, presented_scenario
+from drake_vmc.objects.presentation import presented_scenario
 from drake_vmc.perception.unknown_object import mesh_scenario, true_placement
 from drake_vmc.station.object_placement import place_object
 from drake_vmc.station.plant_parts import object_model

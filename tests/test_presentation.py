@@ -314,7 +314,7 @@ def test_a_hammer_wrapped_at_its_centre_of_mass_does_not_turn_out_of_the_hand():
     and slipped 11 mm as it was lifted; wrapped at its centre of mass it is
     held."""
     path = str(SHARED / "gr_adroit_hammer.obj")
-    at_com = grasp_mesh(path).outcome
+    at_com = grasp_mesh(path, rules=PresentationRules()).outcome
     middle = grasp_mesh(path, rules=PresentationRules(wrap_at_com=False)).outcome
     print(
         f"\nhammer: at com {at_com.reason} slip {at_com.slip * 1e3:.1f} mm; "
@@ -557,7 +557,7 @@ def _footed_rod(tmp_path, sign: int) -> str:
 def _as_the_rule_and_turned(path: str, name: str):
     """The outcomes of the mesh at ``path`` presented as the lying-side
     rule turns it and turned half round the other way."""
-    held = grasp_mesh(path).outcome
+    held = grasp_mesh(path, rules=PresentationRules()).outcome
     turned = grasp_mesh(path, rules=PresentationRules(lying_side="reversed")).outcome
     print(
         f"\n{name}: {held.reason} {held.slip * 1e3:.1f} mm; turned "
@@ -573,7 +573,7 @@ def test_a_rod_with_a_foot_is_held_with_the_foot_to_the_fingers(tmp_path):
     flange and the hand pushes the rod over (pushed_away)."""
     for sign in (1, -1):
         path = _footed_rod(tmp_path, sign)
-        shown = presentation.present_object(path)
+        shown = presentation.present_by_rules(path)
         assert shown.how == "lying"
         p_P = shown.X_PO @ np.array([0.0, sign * 0.033, -0.015])
         assert p_P @ orientation.fingers_side(shown.primitive) > 0.02
@@ -604,10 +604,10 @@ def test_a_presentation_that_falls_is_replaced_by_one_that_stands():
     """A lumpy procedural piece (of the tune half) rolls off the end cradles
     of its most probable resting pose before the hand would arrive; with
     the rule it is presented in a pose where it stays on its fixture."""
-    from drake_vmc.objects.presentation import falls, present_object
+    from drake_vmc.objects.presentation import falls, present_by_rules
 
     path = str(PROCEDURAL / "pr_213.obj")
-    plain = present_object(path, rules=PresentationRules(must_stand=False))
+    plain = present_by_rules(path, rules=PresentationRules(must_stand=False))
     assert falls(path, plain)
-    shown = present_object(path)
+    shown = present_by_rules(path)
     assert not falls(path, shown)

@@ -13,10 +13,10 @@ import trimesh
 from conftest import run_cli
 from pydrake.math import RigidTransform
 
+from drake_vmc.objects.choice import present_object
 from drake_vmc.objects.fitting import FitError
 from drake_vmc.objects.mesh_grasp import grasp_mesh
 from drake_vmc.objects.meshes import fit_mesh, sample_surface
-from drake_vmc.objects.presentation import present_object
 from drake_vmc.objects.rim import fit_rim
 from drake_vmc.station.real_objects import MeshObject
 from drake_vmc.station.trial import validate_grasp

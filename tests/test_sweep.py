@@ -113,7 +113,7 @@ def test_shipped_specs_expand_to_unique_trials(name):
     for ts in (full, quick):
         assert len({t.id for t in ts}) == len(ts)
     # Plans are shared: fewer plans than trials except in E3 and E5.
-    if name not in ("e3_params", "e5_everyday", "e5_procedural"):
+    if name not in ("e3_params",) and not name.startswith("e5_"):
         assert len({t.plan_key for t in full}) < len(full)
 
 

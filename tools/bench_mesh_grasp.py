@@ -1,12 +1,16 @@
-"""Cost of ``drake-vmc grasp --object-mesh`` per stage, over a folder of
-meshes: fit, presentation (with its standing checks), plan, trial.
+"""Cost of ``drake-vmc grasp --object-mesh --choice scored`` per stage,
+over a folder of meshes: fit, candidates, score (each candidate's plan and
+terms), check (the best candidates' standing and reach, in order, until
+one passes), trial.
 
     python tools/bench_mesh_grasp.py [--mesh-dir ../shared/objects/meshes]
         [--limit N]
 
-Prints a table of each stage's median and largest wall time (s) and the
-whole grasp's, in one process (the machine's speed varies from hour to
-hour: compare stages within a run, not across runs).
+Prints a table of each stage's median and largest wall time (s), of the
+fit and choice together, and of the whole grasp, in one process (the
+machine's speed varies from hour to hour: compare stages within a run, not
+across runs). The first mesh pays the process's one-off costs (the hand's
+shapes, the planner's diagram) and is left out.
 """
 
 from __future__ import annotations
@@ -20,31 +24,21 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
+STAGES = ("fit", "candidates", "score", "check")
 
 
 def _stages(path: str, mass: float | None) -> dict[str, float]:
-    from drake_vmc.objects.fitting import FitError
-    from drake_vmc.objects.meshes import fit_mesh
-    from drake_vmc.objects.presentation import present_mesh, presented_scenario
+    from drake_vmc.objects.choice import choose
+    from drake_vmc.objects.presentation import presented_scenario
     from drake_vmc.station.trial import run_trial
-    from drake_vmc.vmc.planning import plan_grasp
 
-    out = {}
-    t = time.perf_counter()
-    try:
-        fit = fit_mesh(path)
-    except FitError:
-        out["fit"] = time.perf_counter() - t
+    made = choose(path, mass=mass)
+    out = dict(made.stage_times)
+    if made.chosen is None:
         return out
-    out["fit"] = time.perf_counter() - t
     t = time.perf_counter()
-    shown = present_mesh(path, fit)
-    out["presentation"] = time.perf_counter() - t
-    t = time.perf_counter()
-    plan = shown.plan or plan_grasp(shown.primitive)
-    out["plan"] = time.perf_counter() - t
-    t = time.perf_counter()
-    run_trial(presented_scenario(path, shown, mass=mass), plan=plan)
+    shown = made.presentation
+    run_trial(presented_scenario(path, shown, mass=mass), plan=made.chosen.plan)
     out["trial"] = time.perf_counter() - t
     return out
 
@@ -62,14 +56,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     catalog = args.mesh_dir.parent / "catalog.csv"
     masses = read_mass_catalog(catalog) if catalog.is_file() else {}
-    rows = [_stages(str(f), masses.get(f.stem)) for f in files]
+    rows = [_stages(str(f), masses.get(f.stem)) for f in files][1:]
     print("| stage | meshes | median (s) | max (s) |\n|---|---|---|---|")
-    for stage in ("fit", "presentation", "plan", "trial"):
+    for stage in (*STAGES, "trial"):
         v = [r[stage] for r in rows if stage in r]
         print(f"| {stage} | {len(v)} | {statistics.median(v):.2f} | {max(v):.2f} |")
     for name, keys in (
-        ("fit + choice", ("fit", "presentation")),
-        ("whole grasp", ("fit", "presentation", "plan", "trial")),
+        ("fit + choice", STAGES),
+        ("whole grasp", (*STAGES, "trial")),
     ):
         v = [sum(r[k] for k in keys) for r in rows if all(k in r for k in keys)]
         print(f"| {name} | {len(v)} | {statistics.median(v):.2f} | {max(v):.2f} |")

@@ -6,9 +6,8 @@
 On the 27-object set of the published experiments (9 sizes per kind, each
 where its grasp places it) and, when ``--mesh-dir`` holds meshes (default:
 ../shared/objects/meshes beside the repository, skipped when absent), on
-E5's everyday objects presented as E5 presents them (``mesh_grasp.present_object``:
-the right way up, with the primitive fitted to the whole mesh or to its rim,
-on its support):
+E5's everyday objects presented as E5 presents them (``choice.present_object``:
+the candidate chosen for the whole mesh, on its fixture):
 
 - ground truth: the grasp planned on the true primitive (for a mesh: the
   primitive fitted to its whole surface) and validated;
@@ -67,7 +66,7 @@ def _run(case) -> dict:
     from drake_vmc.vmc.planner import PlanningError
     from drake_vmc.vmc.planning import plan_grasp
 
-    where, kind, size = case
+    where, kind, size, strategy = case
     row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
     row["mass_kg" if where == "e5" else "size"] = size
     try:
@@ -78,7 +77,7 @@ def _run(case) -> dict:
         else:
             # As E5 lays a mesh out (perception.mesh_scenario): the one
             # pipeline of ``drake-vmc auto --object-mesh``.
-            scenario = mesh_scenario(kind, mass=size or None)
+            scenario = mesh_scenario(kind, mass=size or None, strategy=strategy)
             mesh_as_planned = True
     except (FitError, ObjectError, ValueError) as e:
         row.update(truth="no_plan", camera="no_plan", detail=str(e)[:200])
@@ -94,7 +93,9 @@ def _run(case) -> dict:
     row["truth_wall_s"] = time.perf_counter() - t
     t = time.perf_counter()
     try:
-        got = grasp_unknown_object(scenario, mesh_as_planned=mesh_as_planned)
+        got = grasp_unknown_object(
+            scenario, mesh_as_planned=mesh_as_planned, strategy=strategy
+        )
         row.update(
             camera=got.outcome.reason.value,
             camera_success=got.outcome.success,
@@ -104,6 +105,8 @@ def _run(case) -> dict:
             centre_error_m=got.error["centre_m"],
             sense_s=got.sense_wall_time,
             fit_s=got.fit_wall_time,
+            choice_s=got.choice_wall_time,
+            chosen=got.grasp_type.value,
         )
     except (PerceptionError, PlanningError, ValueError) as e:
         row.update(camera="no_fit", camera_success=False, detail=str(e)[:200])
@@ -155,8 +158,15 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--mesh-dir", type=Path, default=DEFAULT_MESHES)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument(
+        "--choice",
+        choices=("rules", "scored"),
+        default="rules",
+        help="how E5's meshes are presented and the camera's fit is chosen "
+        "(objects.choice.STRATEGIES)",
+    )
     args = ap.parse_args(argv)
-    cases = _cases(args.mesh_dir)
+    cases = [(*c, args.choice) for c in _cases(args.mesh_dir)]
     t0 = time.perf_counter()
     ctx = mp.get_context("spawn")
     with ctx.Pool(args.workers, initializer=_warm, initargs=(None,)) as pool:

@@ -156,3 +156,15 @@ def add_mass_arg(p) -> None:
         type=number("--object-mass", lo=0.0, hi=MAX_OBJECT_MASS, unit="kg"),
         help="kg",
     )
+
+
+def add_choice_arg(p) -> None:
+    """--choice rules|scored: how a mesh's presentation is chosen
+    (``objects.choice.STRATEGIES``)."""
+    p.add_argument(
+        "--choice",
+        choices=("rules", "scored"),
+        default="rules",
+        help="with --object-mesh: present the mesh by the fixed rules, or "
+        "choose among the presentation registry's candidates by their score",
+    )

@@ -8,6 +8,7 @@ import dataclasses
 import json
 
 from drake_vmc.cli.args import (
+    add_choice_arg,
     add_html_arg,
     add_mass_arg,
     integer,
@@ -67,7 +68,11 @@ def _cmd_auto(args: argparse.Namespace) -> int:
     try:
         if args.object_mesh:
             got = grasp_unknown_mesh(
-                args.object_mesh, camera, mass=args.object_mass, meshcat=meshcat
+                args.object_mesh,
+                camera,
+                mass=args.object_mass,
+                meshcat=meshcat,
+                strategy=args.choice,
             )
         else:
             got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
@@ -139,6 +144,7 @@ def add_subcommands(sub) -> None:
     )
     add_size_args(p)
     add_mass_arg(p)
+    add_choice_arg(p)
     add_pose_error_args(
         p,
         "a primitive object's displacement from where its grasp places it (m)",

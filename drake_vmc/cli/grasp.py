@@ -7,6 +7,7 @@ import json
 import time
 
 from drake_vmc.cli.args import (
+    add_choice_arg,
     add_html_arg,
     add_mass_arg,
     add_view_args,
@@ -235,12 +236,17 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
             else None
         )
         got = grasp_mesh(
-            args.object_mesh, mass=args.object_mass, config=config, meshcat=meshcat
+            args.object_mesh,
+            mass=args.object_mass,
+            config=config,
+            meshcat=meshcat,
+            strategy=args.choice,
         )
         if got.plan is None:  # no grasp suits it
             return got.outcome, None, "", "mesh", None
         args.fit = got.fit
         args.presented = got.presentation.how
+        args.choice = got.presentation.choice
         g = got.plan.grasp_type.value
         return got.outcome, got.plan, g, got.fit.kind, got.scenario
     if args.shape is None:
@@ -287,6 +293,8 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     if fit is not None:
         d["fitted_primitive"] = fit.to_dict()
         d["presented"] = args.presented
+        # The chosen candidate and the runner-ups with their terms.
+        d["choice"] = getattr(args, "choice", None)
     if args.json:
         print(json.dumps(d, indent=2))
     else:
@@ -306,6 +314,14 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
             )
         if fit is not None:
             print(f"fitted primitive: {fit.reason}; presented {args.presented}")
+            choice = getattr(args, "choice", None)
+            if choice and choice.get("chosen"):
+                n = len(choice["candidates"])
+                print(
+                    f"chosen among {n} candidates: {choice['chosen']['label']} "
+                    f"(cost {choice['chosen']['cost']:.3g}; "
+                    f"{choice['choice_wall_s']:.2f} s)"
+                )
         if outcome.reason != "no_grasp":
             print(
                 f"plan {outcome.plan_wall_time:.2f} s wall; validation "
@@ -399,6 +415,7 @@ def add_subcommands(sub) -> None:
         "whole: its rim)",
     )
     add_mass_arg(g)
+    add_choice_arg(g)
     add_pose_error_args(
         p,
         "object position error in the primitive frame (m)",

@@ -124,7 +124,7 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
 
     from drake_vmc.objects.fitting import FitError
     from drake_vmc.objects.meshes import fit_mesh
-    from drake_vmc.objects.presentation import present_object
+    from drake_vmc.vmc.plan import primitive_from_dict
 
     rows = sorted(
         (r for r in records if r.get("mesh_collision", "mesh") == "mesh"),
@@ -145,14 +145,15 @@ def fig_meshes(records: list[dict], path: Path) -> bool:
             )
         )
         try:
-            try:
-                fitted = fit_mesh(r["mesh"]).primitive
-            except FitError:
-                # No primitive fits it whole: its rim's box, if it has one.
-                fitted = present_object(r["mesh"]).fit.primitive
+            # What was presented (in the mesh's frame), else (an older
+            # record) the whole mesh's fit.
+            shown = r.get("presented_primitive")
+            fitted = (
+                primitive_from_dict(shown) if shown else fit_mesh(r["mesh"]).primitive
+            )
             for line in primitive_edges(fitted):
                 ax.plot(*line.T, color="tab:red", lw=0.8)
-        except ValueError:
+        except (FitError, ValueError):
             pass  # no graspable primitive: the mesh alone
         lo, hi = mesh.bounds
         c, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo))

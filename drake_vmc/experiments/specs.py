@@ -84,12 +84,13 @@ def perturbation(axis: str, magnitude: float) -> RigidTransform:
 
 
 @functools.lru_cache(maxsize=256)
-def _presented(mesh: str):
-    """The primitive fitted to a mesh and how the mesh is put before the
-    hand (``mesh_grasp.present_object``; deterministic: seeded sampling)."""
-    from drake_vmc.objects.presentation import present_object
+def _presented(mesh: str, mass: float = 0.0, choice: str = "rules"):
+    """How a mesh of ``mass`` (kg; 0: estimated) is put before the hand, by
+    the ``choice`` strategy (``choice.present_object``; deterministic:
+    seeded sampling)."""
+    from drake_vmc.objects.choice import present_object
 
-    return present_object(mesh)
+    return present_object(mesh, mass=mass or None, strategy=choice)
 
 
 @dataclasses.dataclass(kw_only=True, frozen=True)
@@ -122,6 +123,8 @@ class TrialSpec:
     # The half of its set the object is in ("tune" or "test", ``split_of``;
     # "" outside a split experiment).
     split: str = ""
+    # How a mesh's presentation is chosen (``choice.STRATEGIES``).
+    choice: str = "rules"
 
     @property
     def id(self) -> str:
@@ -150,12 +153,12 @@ class TrialSpec:
 
     def fit(self):
         """The primitive fitted to ``mesh`` that its presentation plans on
-        (a ``fitting.PrimitiveFit``; ``mesh_grasp.present_object``)."""
-        return _presented(self.mesh).fit
+        (a ``fitting.PrimitiveFit``; ``choice.present_object``)."""
+        return _presented(self.mesh, self.mass, self.choice).fit
 
     def primitive(self):
         if self.mesh:
-            return _presented(self.mesh).primitive
+            return _presented(self.mesh, self.mass, self.choice).primitive
         return planning_primitives()[self.plan_size]
 
     def params(self) -> GraspParams:
@@ -176,30 +179,38 @@ class TrialSpec:
 
     def X_PO(self) -> RigidTransform:
         if self.mesh:
-            return _presented(self.mesh).X_PO
+            return _presented(self.mesh, self.mass, self.choice).X_PO
         return perturbation(self.axis, self.magnitude)
 
     def X_WP(self) -> RigidTransform | None:
         """The planned primitive's pose in W when a mesh's presentation sets
         it (None: the grasp's placement)."""
-        return _presented(self.mesh).X_WP if self.mesh else None
+        return _presented(self.mesh, self.mass, self.choice).X_WP if self.mesh else None
+
+    def presented(self):
+        """A mesh's presentation (``presentation.MeshPresentation``)."""
+        return _presented(self.mesh, self.mass, self.choice)
 
     def presentation(self) -> str:
         """A mesh's presentation: "lying", "standing", "upright" (a ball),
         "from the top" (a large box), "by its rim" (an open container) or
         "as planned" ("" without a mesh)."""
-        return _presented(self.mesh).how if self.mesh else ""
+        return _presented(self.mesh, self.mass, self.choice).how if self.mesh else ""
 
     def support(self) -> SupportSpec:
         """The object's support: a mesh's from its presentation, else the
         grasp's."""
-        return _presented(self.mesh).support if self.mesh else SupportSpec()
+        return (
+            _presented(self.mesh, self.mass, self.choice).support
+            if self.mesh
+            else SupportSpec()
+        )
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         # Fields added since the first records are left out at their
         # defaults (the older records stay comparable field by field).
-        for k, default in (("mass", 0.0), ("split", "")):
+        for k, default in (("mass", 0.0), ("split", ""), ("choice", "rules")):
             if d[k] == default:
                 del d[k]
         d["id"] = self.id
@@ -254,6 +265,9 @@ class ExperimentSpec(YamlLoadable):
     # Their collision geometry: "mesh" (non-convex), "hull", or "both" (each
     # object twice, to measure what the hull changes).
     mesh_collision: str = "mesh"
+    # How each mesh's presentation is chosen: "rules" or "scored"
+    # (``objects.choice.STRATEGIES``).
+    choice: str = "rules"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -317,6 +331,10 @@ class ExperimentSpec(YamlLoadable):
                 "ExperimentSpec.mesh_collision must be mesh, hull or both, got "
                 f"{self.mesh_collision!r}"
             )
+        if self.choice not in ("rules", "scored"):
+            raise ValueError(
+                f"ExperimentSpec.choice must be rules or scored, got {self.choice!r}"
+            )
         if self.split not in ("all", "tune", "test"):
             raise ValueError(
                 f"ExperimentSpec.split must be all, tune or test, got {self.split!r}"
@@ -376,6 +394,7 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             mesh_collision=c,
             mass=masses.get(f.stem, 0.0),
             split=split_of(f.stem),
+            choice=spec.choice,
         )
         for f in files
         for c in collisions
@@ -477,6 +496,8 @@ SHIPPED = (
     "e4_baseline",
     "e5_everyday",
     "e5_procedural",
+    "e5_everyday_scored",
+    "e5_procedural_scored",
 )
 
 

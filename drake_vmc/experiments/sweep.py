@@ -7,7 +7,8 @@ skips the trials already in the file, so none is lost or run twice (a line
 cut short by the kill is dropped and its trial re-run). A trial that raises
 is recorded with ``error`` set to its message and the sweep goes on; a plan
 that fails (a diverged planner, an infeasible baseline IK) makes each of its
-trials a record with reason ``no_plan`` and the message in ``detail``.
+trials a record with reason ``no_plan`` and the message in ``detail`` (a
+mesh that no candidate suits: ``no_grasp``).
 
 Workers: local processes (``concurrent.futures`` with the ``spawn`` start
 method; Drake and the progress bar's thread are not fork-safe) or, with
@@ -43,6 +44,11 @@ def make_plan(trial: TrialSpec):
 
     make = plan_static_grasp if trial.method == "baseline" else plan_grasp
     try:
+        if trial.mesh and trial.method == "vmc" and not trial.param:
+            # The choice's own plan of the chosen candidate: one pipeline.
+            plan = trial.presented().plan
+            if plan is not None:
+                return plan
         return make(trial.primitive(), trial.grasp_type or None, trial.params())
     except (PlanningError, BaselineError, FitError, ValueError) as e:
         return f"{type(e).__name__}: {e}"
@@ -70,16 +76,27 @@ def run_one(trial: TrialSpec, plan) -> dict:
     )
     t0 = time.perf_counter()
     if isinstance(plan, str):
-        rec.update(reason="no_plan", detail=plan)
+        # No candidate applies, or none stands and is reached: no grasp
+        # suits the object (``choice.present_object``); else the planner
+        # failed.
+        no_grasp = plan.startswith("FitError")
+        rec.update(reason="no_grasp" if no_grasp else "no_plan", detail=plan)
         return rec
     rec["plan_wall_s"] = plan.wall_time
     rec["grasp_type"] = plan.grasp_type.value
     if trial.mesh:
+        from drake_vmc.vmc.plan import primitive_to_dict
+
         fit = trial.fit()
+        shown = trial.presented()
         rec.update(
             fitted_kind=fit.kind,
             fitted_size_m=fit.chosen.size,
-            presented=trial.presentation(),
+            presented=shown.how,
+            presented_primitive=primitive_to_dict(
+                dataclasses.replace(shown.primitive, X_WP=shown.X_PO.inverse())
+            ),
+            choice=shown.choice,
         )
     try:
         out = validate_grasp(

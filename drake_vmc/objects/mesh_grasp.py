@@ -5,13 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 
+from drake_vmc.objects.choice import DEFAULT_STRATEGY, present_object
 from drake_vmc.objects.fitting import FitError, PrimitiveFit
-from drake_vmc.objects.presentation import (
-    DEFAULT_RULES,
-    MeshPresentation,
-    PresentationRules,
-    present_object,
-)
+from drake_vmc.objects.presentation import MeshPresentation, PresentationRules
 from drake_vmc.station.real_objects import MeshObject
 from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
 from drake_vmc.station.trial import grasp_scenario, no_trial, run_trial
@@ -42,17 +38,28 @@ def grasp_mesh(
     meshcat=None,
     seed: int = 0,
     collision: str = "mesh",
-    rules: PresentationRules = DEFAULT_RULES,
+    rules: PresentationRules | None = None,
+    strategy: str = DEFAULT_STRATEGY,
 ) -> MeshGrasp:
     """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
     None: the validation's density x its volume; ``kind`` forces the
     primitive; ``collision`` "hull" validates on its convex hull instead of
-    the mesh itself; ``rules``: the presentation's). When no graspable
-    primitive fits it and it has no rim to pinch (``present_object``), the
-    outcome is ``no_grasp`` with each fit's reason, and no trial runs."""
+    the mesh itself). The presentation is chosen by ``strategy``
+    (``choice.present_object``: "rules", the fixed rules, ``rules`` their
+    options; "scored", the cheapest of the registry's candidates that
+    stands and is reached). When nothing applies, the outcome is
+    ``no_grasp`` with the reasons, and no trial runs."""
     config = config or ValidationConfig()
     try:
-        shown = present_object(path, kind=kind, seed=seed, rules=rules)
+        shown = present_object(
+            path,
+            mass=mass,
+            kind=kind,
+            seed=seed,
+            rules=rules,
+            config=config,
+            strategy=strategy,
+        )
     except FitError as e:
         return MeshGrasp(None, None, no_trial(Reason.NO_GRASP, str(e), config))
     plan = shown.plan or plan_grasp(shown.primitive)

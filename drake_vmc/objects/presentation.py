@@ -1,7 +1,13 @@
-"""How an object given as a mesh is put before the hand.
+"""How an object given as a mesh is put before the hand: the ways of the
+presentation registry (``candidates``), and the fixed rules they replace.
 
-``present_object(path)`` fits the mesh's primitive (``mesh_grasp.fit_mesh``)
-and presents it (``present_mesh``): the mesh in its most probable stable
+Each way places the mesh in one of its stable resting poses on a plane,
+with the fitted primitive where the grasp puts its primitive (the mesh at
+X_PO = X_MP⁻¹, so that the planned and the fitted primitive coincide), on
+the fixture it rests on. ``present_by_rules(path)`` is the decision tree
+the scored choice (``choice.present_object``) replaced, kept to measure
+against: it fits the mesh's primitive (``meshes.fit_mesh``) and presents
+it (``present_mesh``): the mesh in its most probable stable
 resting pose on a plane, with the fitted primitive where the grasp puts its
 primitive (the mesh at X_PO = X_MP⁻¹, so that the planned and the fitted
 primitive coincide), and the fixture it rests on. A cylinder that lies is
@@ -156,6 +162,9 @@ class MeshPresentation:
     # The primitive's pose in W when the presentation sets it (a rim's box
     # leans with the wall); None: the grasp's placement.
     X_WP: RigidTransform | None = None
+    # How it was chosen (``choice.MeshChoice.to_dict``: the chosen candidate
+    # and the runner-ups with their terms and costs); None by the rules.
+    choice: dict | None = None
 
 
 def present_mesh(
@@ -274,13 +283,13 @@ def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
         along = float(up @ axis_M)
         if not is_standing_axis(along):
             continue
-        m = _standing(primitive, X_MP, along, fit)
+        m = present_standing(primitive, X_MP, along, fit)
         if stands(path, m, GraspType.MEDIUM_WRAP):
             return m
     return None
 
 
-def _standing(
+def present_standing(
     primitive: Primitive, X_MP: RigidTransform, along: float, fit: PrimitiveFit
 ) -> MeshPresentation:
     """The cylinder standing on its table, the primitive's axis up along the
@@ -291,7 +300,7 @@ def _standing(
     return MeshPresentation(primitive, X_MP2.inverse(), SupportSpec(), "standing", fit)
 
 
-def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
+def hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
     """``m`` with the object slid along the box's top edge so that its
     centre of mass is under the pad of the thumb (``thumb_pad_shift``)."""
     plan = plan_grasp(m.primitive, GraspType.LATERAL_PINCH)
@@ -300,13 +309,15 @@ def _hung_under_thumb(path: str, m: MeshPresentation) -> MeshPresentation:
     return dataclasses.replace(m, X_PO=X_PO, plan=plan)
 
 
-def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
-    """A box as the pinch takes it. One large enough (``takes_top_pinch``):
-    on edge on a pedestal, its longer side horizontal, pinched at its top
-    edge from above, if it stands so. Otherwise as the side pinch places it
-    in the fitted frame; if the object does not stand so (a fitted box is
-    only an approximation of the object's edge), the frame turned a quarter
-    about the thin axis, when the object stands that way."""
+def box_presentations(
+    path: str, fit: PrimitiveFit, *, top: bool | None = None
+) -> list[MeshPresentation]:
+    """The ways the pinch takes a box, none checked to stand: from the top
+    (on edge on a pedestal, its longer side horizontal, pinched at its top
+    edge from above, the centre of mass under the thumb; ``top`` None: when
+    ``takes_top_pinch``, True: always, False: never), then the side pinch
+    in the fitted frame, then that frame turned a quarter about the thin
+    axis (a fitted box is only an approximation of the object's edge)."""
 
     def shown(X_MP: RigidTransform, size, how: str, support: str = "auto"):
         primitive = dataclasses.replace(fit.primitive, size=size, X_WP=RigidTransform())
@@ -314,30 +325,36 @@ def _present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
             primitive, X_MP.inverse(), SupportSpec(kind=support), how, fit
         )
 
-    def box_stands(m: MeshPresentation) -> bool:
-        return stands(path, m, GraspType.LATERAL_PINCH)
-
     X_MP, size = fit.primitive.X_WP, fit.primitive.size
     quarter = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3))
     turned_size = (size[0], size[2], size[1])
-    if takes_top_pinch(size):
+    out = []
+    if takes_top_pinch(size) if top is None else top:
         # From the top the box's y is horizontal: its longer side.
         X_top, size_top = (
             (X_MP, size) if size[1] >= size[2] else (X_MP @ quarter, turned_size)
         )
-        top = _hung_under_thumb(
-            path, shown(X_top, size_top, "from the top", TOP_PINCH_SUPPORT)
+        out.append(
+            hung_under_thumb(
+                path, shown(X_top, size_top, "from the top", TOP_PINCH_SUPPORT)
+            )
         )
-        if box_stands(top):
-            return top
-    plain = shown(X_MP, size, "as planned")
-    if box_stands(plain):
-        return plain
-    turned = shown(X_MP @ quarter, turned_size, "as planned")
-    return turned if box_stands(turned) else plain
+    out.append(shown(X_MP, size, "as planned"))
+    out.append(shown(X_MP @ quarter, turned_size, "as planned"))
+    return out
 
 
-def _present_ball(path, fit, primitive, X_MP, up_P) -> MeshPresentation:
+def present_box(path: str, fit: PrimitiveFit) -> MeshPresentation:
+    """A box as the pinch takes it (``box_presentations``): the first way
+    in which the object stands, else the side pinch in the fitted frame."""
+    ways = box_presentations(path, fit)
+    for m in ways:
+        if stands(path, m, GraspType.LATERAL_PINCH):
+            return m
+    return ways[-2]
+
+
+def present_ball(path, fit, primitive, X_MP, up_P) -> MeshPresentation:
     """A ball upright on its cradle: its frame turned so that the rest's up
     is the grasp's, then its long side along the fingers."""
     want = up_in_P(primitive, GraspType.POWER_SPHERE)
@@ -348,7 +365,7 @@ def _present_ball(path, fit, primitive, X_MP, up_P) -> MeshPresentation:
     return MeshPresentation(primitive, X_PO, SupportSpec(), "upright", fit)
 
 
-def _present_lying(path, fit, primitive, X_MP, up_P, rules) -> MeshPresentation:
+def present_lying(path, fit, primitive, X_MP, up_P, rules) -> MeshPresentation:
     """A lying cylinder on end cradles: its frame turned about its axis so
     that the lying presentation's up is the rest's, slid along the axis to
     the centre of mass (shortened by twice the shift, so that its far end
@@ -383,7 +400,7 @@ def _present(
         dataclasses.replace(fit.primitive, X_WP=RigidTransform())
     )
     if isinstance(fit.primitive, FlatBox):
-        return _present_box(path, fit)
+        return present_box(path, fit)
     plain = MeshPresentation(
         primitive, X_MP.inverse(), SupportSpec(), "as planned", fit
     )
@@ -391,13 +408,13 @@ def _present(
         return plain
     up_P = X_MP.rotation().inverse() @ up  # the rest's up, in P
     if isinstance(fit.primitive, Sphere):
-        return _present_ball(path, fit, primitive, X_MP, up_P)
+        return present_ball(path, fit, primitive, X_MP, up_P)
     along = float(up_P[2])
     if is_standing_axis(along):
-        return _standing(primitive, X_MP, along, fit)
+        return present_standing(primitive, X_MP, along, fit)
     if not is_lying_axis(along):
         return plain
-    return _present_lying(path, fit, primitive, X_MP, up_P, rules)
+    return present_lying(path, fit, primitive, X_MP, up_P, rules)
 
 
 def _rim_fit(
@@ -430,7 +447,7 @@ def _rim_fit(
     )
 
 
-def _present_rim(path: str, whole: FitError) -> MeshPresentation | None:
+def present_rim(path: str, whole: FitError) -> MeshPresentation | None:
     """The mesh pinched by its rim from the top (``rim``), resting opening
     up on a pedestal, the thumb inside; None when it has no rim to pinch in
     any of its stable poses. ``whole`` is why no primitive fits the whole
@@ -467,7 +484,7 @@ def _present_rim(path: str, whole: FitError) -> MeshPresentation | None:
     return MeshPresentation(box, X_PO, support, "by its rim", fit, plan=plan, X_WP=X_WP)
 
 
-def present_object(
+def present_by_rules(
     path: str,
     *,
     kind: str | None = None,
@@ -477,11 +494,11 @@ def present_object(
     """The mesh's fitted primitive and its presentation (``fit_mesh``,
     ``present_mesh``); an object that no graspable primitive fits as a
     whole is pinched by its rim when it is an open container
-    (``_present_rim``). Raises FitError otherwise."""
+    (``present_rim``). Raises FitError otherwise."""
     try:
         fit = fit_mesh(path, kind=kind, seed=seed)
     except FitError as e:
-        shown = _present_rim(str(path), e) if kind is None and e.fits else None
+        shown = present_rim(str(path), e) if kind is None and e.fits else None
         if shown is None:
             raise
         return shown

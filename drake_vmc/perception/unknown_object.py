@@ -33,22 +33,21 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.objects.choice import present_object
 from drake_vmc.objects.fitting import (
     FitError,
     PrimitiveFit,
     fit_primitive,
-    planning_primitive,
 )
 from drake_vmc.objects.meshes import fit_mesh
 from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
-    present_object,
     presented_scenario,
     takes_top_pinch,
-    thumb_pad_shift,
 )
 from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
+from drake_vmc.perception.cloud_choice import cloud_candidates
 from drake_vmc.station.object_placement import (
     SUPPORT_SINK,
     hand_orientation,
@@ -71,6 +70,7 @@ from drake_vmc.station.trial import run_trial
 from drake_vmc.station.verdict import GraspOutcome
 from drake_vmc.vmc.placement import default_X_PH
 from drake_vmc.vmc.plan import GraspPlan
+from drake_vmc.vmc.planner_config import PlannerConfig
 from drake_vmc.vmc.planning import plan_grasp
 
 SNAP_TILT = 5.0
@@ -126,6 +126,10 @@ def rest_on_support(prim: Primitive, z_support: float, max_gap: float = 0.02):
     size = list(prim.size)
     size[k] += extra
     return dataclasses.replace(prim, size=tuple(size), X_WP=X)
+
+
+def _present_fit(prim: Primitive, grasp_type: GraspType, params, support_z: float):
+    return present_for_grasp(rest_on_support(prim, support_z), grasp_type, params)
 
 
 def present_for_grasp(prim: Primitive, grasp_type: GraspType, params: GraspParams):
@@ -255,6 +259,10 @@ class UnknownObjectGrasp:
     # Wall time of sensing (render + cloud) and of the fit (s).
     sense_wall_time: float
     fit_wall_time: float
+    # Each graspable fit as a candidate, cheapest (the chosen) first
+    # (``cloud_choice.cloud_candidates``), and the choice's wall time (s).
+    candidates: list = dataclasses.field(default_factory=list)
+    choice_wall_time: float = 0.0
 
     def to_dict(self) -> dict:
         return dict(
@@ -268,6 +276,8 @@ class UnknownObjectGrasp:
             views=len(self.cloud.X_WD),
             sense_wall_s=self.sense_wall_time,
             fit_wall_s=self.fit_wall_time,
+            choice_wall_s=self.choice_wall_time,
+            candidates=[c.to_dict() for c in self.candidates],
             outcome=self.outcome.to_dict(),
         )
 
@@ -337,6 +347,7 @@ def grasp_unknown_object(
     *,
     meshcat=None,
     mesh_as_planned: bool = False,
+    strategy: str = "rules",
 ) -> UnknownObjectGrasp:
     """Sense → fit → choose the grasp → plan (VMC) → approach → close →
     lift → hold, for the real object of ``scenario`` (``true_placement``);
@@ -350,7 +361,9 @@ def grasp_unknown_object(
     X_PO = X_WP⁻¹·X_WO); an arm that cannot reach the fitted pose is an
     ``unreachable`` outcome. Raises PerceptionError when the cameras see
     nothing of it or nothing graspable fits what they saw.
-    ``mesh_as_planned``: see ``true_placement``.
+    ``mesh_as_planned``: see ``true_placement``. ``strategy`` "scored":
+    every graspable fit of the cloud is a candidate and the cheapest is
+    grasped (``cloud_choice.cloud_candidates``); "rules": the fit's choice.
     """
     camera = camera or CameraConfig()
     truth = true_placement(scenario, mesh_as_planned=mesh_as_planned)
@@ -366,18 +379,37 @@ def grasp_unknown_object(
             f"{np.round((hi - lo) * 100, 1).tolist()} cm: {e}"
         ) from None
     t2 = time.perf_counter()
-    g = resolve_grasp_type(fit.primitive, None)
-    params = scenario.params or GraspParams.default(g)
-    prim = present_for_grasp(
-        rest_on_support(fit.primitive, cloud.support_plane_z), g, params
+    ranked = cloud_candidates(
+        fit,
+        cloud.points,
+        cloud.normals,
+        support_z=cloud.support_plane_z,
+        support_kind=truth.support_kind,
+        present=_present_fit,
+        params=scenario.params,
+        mass=scenario.object.mass,
+        config=scenario.validation,
+        strategy=strategy,
     )
-    X_WP = prim.X_WP
-    planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
-    plan = plan_grasp(planned, g, params, config=scenario.planner)
-    if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):
-        # From the top, the thumb's pad over the fitted centre (the object's
-        # centre of mass as far as the cameras can tell).
-        X_WP = X_WP @ RigidTransform(-thumb_pad_shift(plan, np.zeros(3)))
+    if not ranked:
+        raise NoGraspError(
+            f"the cameras saw {cloud.num_points} points of the object: no fit "
+            f"could be planned ({fit.reason})"
+        )
+    best = ranked[0]
+    g, params, prim, X_WP, planned = (
+        best.grasp_type,
+        best.params,
+        best.prim,
+        best.X_WP,
+        best.planned,
+    )
+    plan = best.plan
+    if scenario.planner != PlannerConfig():
+        # A planner of the scenario's own: the candidates' plans were the
+        # default planner's.
+        plan = plan_grasp(planned, g, params, config=scenario.planner)
+    t3 = time.perf_counter()
     X_PO = X_WP.inverse() @ truth.X_WO
     trial = dataclasses.replace(
         scenario,
@@ -401,18 +433,20 @@ def grasp_unknown_object(
         error=fit_error(prim, truth),
         sense_wall_time=t1 - t0,
         fit_wall_time=t2 - t1,
+        candidates=ranked,
+        choice_wall_time=t3 - t2,
     )
 
 
 def mesh_scenario(
-    path: str, *, mass: float | None = None, config=None
+    path: str, *, mass: float | None = None, config=None, strategy: str = "rules"
 ) -> ValidationScenario:
     """The world of an unknown mesh as experiment E5 lays it out: the mesh in
     its resting pose on the fixture its presentation asks
-    (``presentation.present_object``, from the whole mesh: the simulated
+    (``choice.present_object``, from the whole mesh: the simulated
     world's truth, never seen by the planner), for ``grasp_unknown_object``
     with ``mesh_as_planned`` (``grasp_unknown_mesh``)."""
-    shown = present_object(path)
+    shown = present_object(path, mass=mass, strategy=strategy)
     return presented_scenario(path, shown, mass=mass, config=config)
 
 
@@ -422,10 +456,15 @@ def grasp_unknown_mesh(
     *,
     mass: float | None = None,
     meshcat=None,
+    strategy: str = "rules",
 ) -> UnknownObjectGrasp:
     """``grasp_unknown_object`` of the mesh at ``path`` laid out as E5 lays
     it out (``mesh_scenario``): the one camera pipeline of ``drake-vmc auto
     --object-mesh`` and the camera benchmark."""
     return grasp_unknown_object(
-        mesh_scenario(path, mass=mass), camera, meshcat=meshcat, mesh_as_planned=True
+        mesh_scenario(path, mass=mass, strategy=strategy),
+        camera,
+        meshcat=meshcat,
+        mesh_as_planned=True,
+        strategy=strategy,
     )

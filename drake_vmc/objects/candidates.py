@@ -1,0 +1,344 @@
+"""The candidate presentations of a mesh: every way the registry knows to
+put it before the hand.
+
+A *presentation* (an entry of the registry) says which fits it applies to
+and how it places the object: on which fixture, in which resting pose,
+with which primitive and grasp. ``mesh_candidates(path)`` asks every
+registered presentation for its candidates over each graspable fit (the
+sphere, the cylinder, the box and the rim, a part of the surface) and the
+mesh's most probable resting poses. None is checked here to stand or be
+reached: the choice (``choice.choose``) scores them first and checks the
+best.
+
+A user adds a presentation without editing the pipeline::
+
+    class OnItsSide(Presentation):
+        name = "on its side"
+        grasp_type = GraspType.MEDIUM_WRAP
+        def candidates(self, path, fits, ups): ...
+
+    register_presentation(OnItsSide())
+
+Frames (the package key): M the mesh's frame, P the primitive.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from drake_vmc.common.grasps import GraspType
+from drake_vmc.objects.fitting import FitError, PrimitiveFit, planning_primitive
+from drake_vmc.objects.meshes import fit_mesh, resting_ups
+from drake_vmc.objects.orientation import about_z
+from drake_vmc.objects.presentation import (
+    DEFAULT_RULES,
+    MeshPresentation,
+    box_presentations,
+    present_ball,
+    present_lying,
+    present_rim,
+    present_standing,
+    takes_top_pinch,
+)
+from drake_vmc.station.object_placement import is_standing_axis
+from drake_vmc.station.scenario import SupportSpec
+
+# rad; two rolls of a lying cylinder this close are one presentation (the
+# wrap's fingers span about this much of its circumference between pads).
+ROLL_APART = np.radians(20.0)
+# A resting up whose part across a cylinder's axis is less than this (its
+# axis within 12 degrees of vertical) says no roll.
+MIN_ACROSS = 0.2
+# deg; the turns about a standing cylinder's axis tried (a quarter apart:
+# the wrap's four fingers, the palm and the thumb each face a quarter).
+STANDING_TURNS_DEG = (0, 90, 180, 270)
+# The most probable resting poses a presentation is tried in: trimesh's
+# quasi-static probabilities fall fast after the first few (a lumpy shape
+# has dozens of rests, most of them on an edge a nudge topples).
+CANDIDATE_RESTS = 3
+
+
+@dataclasses.dataclass
+class Candidate:
+    """One way to grasp the object: the presentation, its grasp, which
+    registry entry made it and in which resting pose (its index in
+    ``resting_ups``; -1: not from a resting pose)."""
+
+    presentation: MeshPresentation
+    grasp_type: GraspType
+    source: str
+    rest: int = -1
+    # Which of the primitive's symmetric frames ("" the first): a turn
+    # about a standing cylinder's axis, say.
+    variant: str = ""
+
+    @property
+    def label(self) -> str:
+        rest = f" rest {self.rest}" if self.rest >= 0 else ""
+        variant = f" {self.variant}" if self.variant else ""
+        return f"{self.source}{rest}{variant}"
+
+
+@dataclasses.dataclass
+class MeshFits:
+    """The shapes fitted to a mesh: the fit of each shape (``fits``), the
+    chosen one when a graspable shape fits the whole object (else None and
+    ``error`` says why none does)."""
+
+    fits: dict
+    whole: PrimitiveFit | None
+    error: FitError | None
+
+    def as_kind(self, kind: str) -> PrimitiveFit | None:
+        """The fit presented as its ``kind`` shape, None when that shape is
+        not graspable."""
+        f = self.fits.get(kind)
+        if f is None or not f.graspable:
+            return None
+        if self.whole is not None and self.whole.kind == kind:
+            return self.whole
+        base = self.whole.reason if self.whole is not None else str(self.error)
+        return PrimitiveFit(
+            kind,
+            f.primitive,
+            self.fits,
+            self.whole.kind if self.whole is not None else "",
+            f"{base}; presented as its {kind} fit",
+        )
+
+
+def fit_all(path: str, seed: int = 0) -> MeshFits:
+    """Every shape's fit to the mesh at ``path`` (``meshes.fit_mesh``)."""
+    try:
+        whole = fit_mesh(path, seed=seed)
+    except FitError as e:
+        return MeshFits(e.fits, None, e)
+    return MeshFits(whole.fits, whole, None)
+
+
+class Presentation(abc.ABC):
+    """An entry of the presentation registry: ``candidates`` gives the ways
+    this presentation puts the mesh at ``path`` before the hand, from its
+    fits and its resting ups (the world's up in M, most probable first),
+    an empty list where it does not apply."""
+
+    name: str = ""
+    grasp_type: GraspType = GraspType.MEDIUM_WRAP
+
+    @abc.abstractmethod
+    def candidates(
+        self, path: str, fits: MeshFits, ups: tuple[np.ndarray, ...]
+    ) -> list[Candidate]: ...
+
+    def _made(
+        self, shown: MeshPresentation, rest: int = -1, variant: str = ""
+    ) -> Candidate:
+        return Candidate(shown, self.grasp_type, self.name, rest, variant)
+
+
+def _planned(fit: PrimitiveFit):
+    """(the primitive to plan on at P's origin, X_MP)."""
+    X_MP = fit.primitive.X_WP
+    return planning_primitive(
+        dataclasses.replace(fit.primitive, X_WP=RigidTransform())
+    ), X_MP
+
+
+class UprightBall(Presentation):
+    """The sphere's power grasp from the top, the object in its cradle on a
+    post, in each resting pose (its long side along the fingers)."""
+
+    name = "ball upright"
+    grasp_type = GraspType.POWER_SPHERE
+
+    def candidates(self, path, fits, ups):
+        fit = fits.as_kind("sphere")
+        if fit is None:
+            return []
+        primitive, X_MP = _planned(fit)
+        R_PM = X_MP.rotation().inverse()
+        return [
+            self._made(present_ball(path, fit, primitive, X_MP, R_PM @ up), i)
+            for i, up in enumerate(ups)
+        ]
+
+
+class BallOnPedestal(UprightBall):
+    """The sphere's power grasp from the top, the object in each resting
+    pose on a flat pedestal narrower than it (``fixtures.Pedestal``): a
+    lumpy object rolls off the three-point cradle that holds a ball, but
+    stands on a flat top in its resting pose, and the fingers, which close
+    round its upper half, pass beside the pedestal."""
+
+    name = "ball on pedestal"
+
+    def candidates(self, path, fits, ups):
+        return [
+            dataclasses.replace(
+                c,
+                presentation=dataclasses.replace(
+                    c.presentation, support=SupportSpec(kind="pedestal")
+                ),
+                source=self.name,
+            )
+            for c in super().candidates(path, fits, ups)
+        ]
+
+
+class LyingWrap(Presentation):
+    """The medium wrap from the top of a cylinder lying on end cradles. The
+    cradles hold it by its ends whatever its roll about the axis, so each
+    resting pose gives the roll its up suggests (its up's part across the
+    axis; the pose need not lie), a roll within ROLL_APART of one already
+    given left out. The rules kept the wrap to a range
+    (``presentation.LYING_MAX_RADIUS``, ``LYING_MIN_LENGTH``); here the
+    score weighs what a thick or short one costs (fingers that close less
+    than half round it, cradles in the hand's way)."""
+
+    name = "lying wrap"
+    grasp_type = GraspType.MEDIUM_WRAP
+
+    def candidates(self, path, fits, ups):
+        fit = fits.as_kind("cylinder")
+        if fit is None:
+            return []
+        primitive, X_MP = _planned(fit)
+        R_PM = X_MP.rotation().inverse()
+        out, rolls = [], []
+        for i, up in enumerate(ups):
+            up_P = R_PM @ up
+            if np.hypot(up_P[0], up_P[1]) < MIN_ACROSS:
+                continue
+            roll = np.arctan2(up_P[1], up_P[0])
+            if any(abs(np.angle(np.exp(1j * (roll - r)))) < ROLL_APART for r in rolls):
+                continue
+            rolls.append(roll)
+            across = np.array([up_P[0], up_P[1], 0.0])
+            shown = present_lying(path, fit, primitive, X_MP, across, DEFAULT_RULES)
+            out.append(self._made(shown, i))
+        return out
+
+
+class StandingWrap(Presentation):
+    """The medium wrap from the side of a cylinder standing on its table,
+    in each resting pose whose axis stands, turned about the axis by each
+    of STANDING_TURNS_DEG (the cylinder's symmetric frames: the object
+    itself is not symmetric, a mug's handle goes to the fingers, the palm,
+    the thumb or away)."""
+
+    name = "standing wrap"
+    grasp_type = GraspType.MEDIUM_WRAP
+
+    def candidates(self, path, fits, ups):
+        fit = fits.as_kind("cylinder")
+        if fit is None:
+            return []
+        primitive, X_MP = _planned(fit)
+        axis_M = X_MP.rotation().col(2)
+        out = []
+        for i, up in enumerate(ups):
+            along = float(up @ axis_M)
+            if not is_standing_axis(along):
+                continue
+            shown = present_standing(primitive, X_MP, along, fit)
+            for turn in STANDING_TURNS_DEG:
+                X_PO = about_z(np.radians(turn)) @ shown.X_PO
+                variant = f"turn {turn}" if turn else ""
+                out.append(
+                    self._made(dataclasses.replace(shown, X_PO=X_PO), i, variant)
+                )
+        return out
+
+
+class SidePinch(Presentation):
+    """The lateral pinch of the published method: the box on edge on a
+    narrow pedestal, pinched at its side edge, in the fitted frame and
+    turned a quarter about its thin axis."""
+
+    name = "side pinch"
+    grasp_type = GraspType.LATERAL_PINCH
+
+    def candidates(self, path, fits, ups):
+        fit = fits.as_kind("box")
+        if fit is None:
+            return []
+        return [self._made(m) for m in box_presentations(path, fit, top=False)]
+
+
+class TopPinch(Presentation):
+    """The lateral pinch at the box's top edge from above, for a box tall
+    and long enough (``presentation.takes_top_pinch``): its centre of mass
+    hangs under the thumb instead of half its length out."""
+
+    name = "top pinch"
+    grasp_type = GraspType.LATERAL_PINCH
+
+    def candidates(self, path, fits, ups):
+        fit = fits.as_kind("box")
+        if fit is None or not takes_top_pinch(fit.primitive.size):
+            return []
+        return [self._made(box_presentations(path, fit, top=True)[0])]
+
+
+class RimPinch(Presentation):
+    """A part: the rim of an open container (a cup, a bowl) pinched from
+    the top, the thumb inside (``presentation.present_rim``)."""
+
+    name = "rim pinch"
+    grasp_type = GraspType.LATERAL_PINCH
+
+    def candidates(self, path, fits, ups):
+        if not fits.fits:
+            return []
+        why = fits.error or FitError(fits.whole.reason, fits.fits)
+        shown = present_rim(path, why)
+        return [] if shown is None else [self._made(shown)]
+
+
+_REGISTRY: list[Presentation] = [
+    UprightBall(),
+    BallOnPedestal(),
+    LyingWrap(),
+    StandingWrap(),
+    SidePinch(),
+    TopPinch(),
+    RimPinch(),
+]
+
+
+def registered_presentations() -> tuple[Presentation, ...]:
+    """The presentations the pipeline tries, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def register_presentation(entry: Presentation) -> None:
+    """Adds ``entry`` to the registry (replacing one of the same name)."""
+    if not isinstance(entry, Presentation) or not entry.name:
+        raise TypeError(
+            f"register_presentation: expected a Presentation with a name, got {entry!r}"
+        )
+    unregister_presentation(entry.name)
+    _REGISTRY.append(entry)
+
+
+def unregister_presentation(name: str) -> None:
+    """Removes the registry's entry ``name`` (nothing when there is none)."""
+    _REGISTRY[:] = [p for p in _REGISTRY if p.name != name]
+
+
+def mesh_candidates(
+    path: str, fits: MeshFits | None = None, *, rests: int = CANDIDATE_RESTS
+) -> list[Candidate]:
+    """Every registered presentation's candidates for the mesh at ``path``
+    in its ``rests`` most probable resting poses."""
+    path = str(path)
+    fits = fits or fit_all(path)
+    ups = resting_ups(path)[:rests]
+    out: list[Candidate] = []
+    for entry in registered_presentations():
+        out += entry.candidates(path, fits, ups)
+    return out

@@ -1,0 +1,342 @@
+"""The choice of a grasp among a mesh's candidates.
+
+``choose(path)`` fits the mesh (``candidates.fit_all``), asks the registry
+for its candidates (``candidates.mesh_candidates``), plans each on its
+primitive, measures it on the mesh's points (``scoring.candidate_terms``)
+and ranks them by cost (``scoring.cost``). The best is then checked, in
+order, until one passes: it must stand on its support before the hand
+comes (``presentation.falls``, ``presentation.stands``: a short settle
+without the robot) and the arm must reach it (the station's IK). What
+decides is only what a robot would know: the fitted primitives, the
+points, the mass (given, else estimated from the points' volume), the
+robot and its fixtures; never a trial on the object.
+
+Frames (the package key): W world, P the primitive, O the object (its
+mesh's frame M).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import time
+
+import numpy as np
+
+from drake_vmc.objects.candidates import Candidate, MeshFits, fit_all, mesh_candidates
+from drake_vmc.objects.fitting import FitError
+from drake_vmc.objects.meshes import load_mesh, mesh_com, sample_surface
+from drake_vmc.objects.presentation import (
+    DEFAULT_RULES,
+    MeshPresentation,
+    PresentationRules,
+    falls,
+    present_by_rules,
+    presented_scenario,
+    stands,
+)
+from drake_vmc.objects.scoring import (
+    CandidateTerms,
+    ScoreWeights,
+    SurfaceDistance,
+    candidate_terms,
+    cost,
+)
+from drake_vmc.station.arm_ik import UnreachableError
+from drake_vmc.station.scenario import ValidationConfig
+from drake_vmc.station.station import build_station
+from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
+from drake_vmc.vmc.planning import plan_grasp
+
+# Surface points the terms are measured on: the fit's own sample size.
+SCORE_SAMPLES = 1500
+
+# The weights of the terms (per metre; ``load``, ``overhang``, ranks and
+# scores per unit): minus the log-odds that a candidate holds, fitted on
+# the tune halves of the development sets alone (``tools/candidate_table.py``
+# tries every candidate, ``tools/choice_weights.py`` fits them; each term's
+# reason is in ``scoring``). ``other_shape`` fitted with the wrong sign
+# (more of it helping) and was dropped.
+DEFAULT_WEIGHTS = ScoreWeights(
+    bulge=8.48,
+    hollow=23.4,
+    approach_hit=5.94,
+    com_arm=153.0,
+    load=26.3,
+    residual=321.0,
+    overhang=0.112,
+    rest_rank=0.0298,
+    fit_score=2.64,
+    other_shape=0.0,
+    grasp={"power_sphere": -6.30, "medium_wrap": -6.28, "lateral_pinch": -6.36},
+)
+
+
+@dataclasses.dataclass
+class RankedCandidate:
+    """A candidate with its plan, terms, cost and, once checked, whether it
+    stands and is reached ("" unchecked, else "ok" or why not)."""
+
+    candidate: Candidate
+    plan: GraspPlan | None
+    terms: CandidateTerms | None
+    cost: float
+    check: str = ""
+
+    def to_dict(self, *, poses: bool = False) -> dict:
+        """Its label, grasp, presentation, support, cost, check and terms;
+        with ``poses`` also the presented primitive (in P), the object's
+        pose in P and the hand's planned pose in P (4x4 nested lists)."""
+        shown = self.candidate.presentation
+        d = dict(
+            label=self.candidate.label,
+            grasp_type=self.candidate.grasp_type.value,
+            presented=shown.how,
+            support=shown.support.kind,
+            cost=self.cost if np.isfinite(self.cost) else None,
+            check=self.check,
+            terms=self.terms.to_dict() if self.terms is not None else None,
+        )
+        if poses:
+            d["primitive"] = primitive_to_dict(shown.primitive)
+            d["X_PO"] = shown.X_PO.GetAsMatrix4().tolist()
+            if self.plan is not None:
+                d["X_PH"] = self.plan.X_PH.GetAsMatrix4().tolist()
+        return d
+
+
+@dataclasses.dataclass
+class MeshChoice:
+    """The fits, every candidate ranked, and the chosen one (None when no
+    candidate passes: ``why`` says so)."""
+
+    fits: MeshFits
+    ranked: list[RankedCandidate]
+    chosen: RankedCandidate | None
+    why: str
+    wall_time: float
+    # Wall time (s) of each stage: fit, candidates, score (plans and
+    # terms), check (stands, reached).
+    stage_times: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def presentation(self) -> MeshPresentation | None:
+        if self.chosen is None:
+            return None
+        return dataclasses.replace(
+            self.chosen.candidate.presentation, plan=self.chosen.plan
+        )
+
+    def to_dict(self) -> dict:
+        return dict(
+            chosen=(
+                self.chosen.to_dict(poses=True) if self.chosen is not None else None
+            ),
+            candidates=[r.to_dict() for r in self.ranked],
+            why=self.why,
+            choice_wall_s=self.wall_time,
+            stage_wall_s=self.stage_times,
+        )
+
+
+def cached_plan(primitive, grasp_type, params=None, planner=None) -> GraspPlan:
+    """``plan_grasp`` of a primitive at P's origin, shared by the candidates
+    that present the same primitive (a ball in each of its rests, a
+    standing cylinder turned about its axis): the plan depends on the
+    primitive's sizes, the grasp and its parameters alone (a ``planner``
+    config of one's own is planned afresh)."""
+    if planner is not None:
+        return plan_grasp(primitive, grasp_type, params, config=planner)
+    key = (grasp_type.value, primitive.kind, _sizes(primitive), repr(params))
+    if key not in _PLANS:
+        if len(_PLANS) >= 64:
+            _PLANS.pop(next(iter(_PLANS)))
+        _PLANS[key] = plan_grasp(primitive, grasp_type, params)
+    return _PLANS[key]
+
+
+_PLANS: dict = {}
+
+
+def _sizes(primitive) -> tuple:
+    d = primitive_to_dict(primitive)
+    return tuple(
+        np.round(
+            np.atleast_1d(d.get("size", [d.get("radius"), d.get("length", 0.0)])), 12
+        )
+    )
+
+
+@functools.lru_cache(maxsize=64)
+def _points(path: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """(surface samples in O, their normals, the mesh's volume in m³)."""
+    mesh = load_mesh(path)
+    points, normals = sample_surface(mesh, SCORE_SAMPLES, seed=1)
+    return points, normals, float(abs(mesh.volume))
+
+
+def measure(
+    path: str,
+    candidate: Candidate,
+    *,
+    mass: float | None = None,
+    config: ValidationConfig | None = None,
+    fitted_kind: str | None = None,
+) -> RankedCandidate:
+    """``candidate`` planned on its primitive and measured on the mesh's
+    points (cost not yet weighed: 0). A plan that fails is an infinite
+    cost."""
+    config = config or ValidationConfig()
+    shown = candidate.presentation
+    points, normals, volume = _points(str(path))
+    mass = mass if mass else config.object_density * volume
+    try:
+        plan = shown.plan or cached_plan(shown.primitive, candidate.grasp_type)
+    except (RuntimeError, ValueError) as e:
+        return RankedCandidate(candidate, None, None, float("inf"), f"no plan: {e}")
+    X_PO = shown.X_PO
+    R_PO = X_PO.rotation().matrix()
+    surface = SurfaceDistance(
+        (R_PO @ points.T).T + X_PO.translation(), (R_PO @ normals.T).T
+    )
+    R_WP = None if shown.X_WP is None else shown.X_WP.rotation()
+    terms = candidate_terms(
+        plan,
+        surface,
+        X_PO @ mesh_com(str(path)),
+        mass=mass,
+        support_kind=shown.support.kind,
+        R_WP=R_WP,
+        config=config,
+    )
+    fit = shown.fit
+    terms = dataclasses.replace(
+        terms,
+        rest_rank=max(candidate.rest, 0),
+        fit_score=float(fit.chosen.score) if fit is not None else 0.0,
+        other_shape=int(
+            fitted_kind is not None and fit is not None and fit.kind != fitted_kind
+        ),
+    )
+    return RankedCandidate(candidate, plan, terms, 0.0)
+
+
+def check(
+    path: str,
+    ranked: RankedCandidate,
+    *,
+    mass: float | None = None,
+    config: ValidationConfig | None = None,
+) -> str:
+    """Why the candidate cannot be tried ("ok" when it can): it does not
+    stand on its support without the robot, or the arm cannot reach it
+    (the station's IK and its approach's clearance from the support, as
+    the trial builds them: ``station.build_station``)."""
+    shown = ranked.candidate.presentation
+    g = ranked.candidate.grasp_type
+    if shown.how in ("upright", "lying"):
+        if falls(path, shown):
+            return "falls off its fixture"
+    elif shown.how != "by its rim" and not stands(path, shown, g):
+        return "does not stand on its support"
+    scenario = presented_scenario(path, shown, mass=mass, config=config)
+    try:
+        build_station(scenario, None, plan=ranked.plan)
+    except UnreachableError as e:
+        return f"unreachable: {e}"
+    return "ok"
+
+
+def choose(
+    path: str,
+    *,
+    mass: float | None = None,
+    config: ValidationConfig | None = None,
+    weights: ScoreWeights = DEFAULT_WEIGHTS,
+    fits: MeshFits | None = None,
+) -> MeshChoice:
+    """The mesh's candidates ranked by ``weights``' cost, the first that
+    passes ``check`` chosen."""
+    t0 = time.perf_counter()
+    path = str(path)
+    fits = fits or fit_all(path)
+    t1 = time.perf_counter()
+    made = mesh_candidates(path, fits)
+    fitted = fits.whole.kind if fits.whole is not None else None
+    t2 = time.perf_counter()
+    ranked = []
+    for c in made:
+        r = measure(path, c, mass=mass, config=config, fitted_kind=fitted)
+        if r.terms is not None:
+            r.cost = cost(r.terms, c.grasp_type, weights, c.source)
+        ranked.append(r)
+    ranked.sort(key=lambda r: r.cost)
+    t3 = time.perf_counter()
+    chosen, why = None, ""
+    for r in ranked:
+        if not np.isfinite(r.cost):
+            break
+        r.check = check(path, r, mass=mass, config=config)
+        if r.check == "ok":
+            chosen = r
+            break
+    if chosen is None:
+        why = _no_grasp_reason(fits, ranked)
+    t4 = time.perf_counter()
+    stages = dict(fit=t1 - t0, candidates=t2 - t1, score=t3 - t2, check=t4 - t3)
+    return MeshChoice(fits, ranked, chosen, why, t4 - t0, stages)
+
+
+def _no_grasp_reason(fits: MeshFits, ranked: list[RankedCandidate]) -> str:
+    if not ranked:
+        sizes = "; ".join(
+            f"{k} {f.size * 100:.1f} cm{'' if f.graspable else ' (not graspable)'}"
+            for k, f in fits.fits.items()
+        )
+        base = str(fits.error) if fits.error is not None else sizes
+        return f"no presentation applies to the object: {base}"
+    return "no candidate stands and is reached: " + "; ".join(
+        f"{r.candidate.label}: {r.check or 'not planned'}" for r in ranked
+    )
+
+
+# How a mesh's presentation is chosen: "rules", the fixed rules
+# (``presentation.present_by_rules``), or "scored", the cheapest candidate
+# that stands and is reached (``choose``). The default stays "rules": on the
+# everyday meshes' test half the scored choice held fewer (see the
+# changelog); on the procedural shapes it holds more.
+STRATEGIES = ("rules", "scored")
+DEFAULT_STRATEGY = "rules"
+
+
+def present_object(
+    path: str,
+    *,
+    mass: float | None = None,
+    kind: str | None = None,
+    seed: int = 0,
+    rules: PresentationRules | None = None,
+    config: ValidationConfig | None = None,
+    strategy: str = DEFAULT_STRATEGY,
+) -> MeshPresentation:
+    """How the mesh at ``path`` (of ``mass`` kg; None: estimated) is put
+    before the hand, by ``strategy`` (``STRATEGIES``): "scored", the chosen
+    candidate (``choose``), its record in the presentation's ``choice``;
+    "rules", the fixed rules (``presentation.present_by_rules``), as also
+    when ``kind`` (force a primitive) or ``rules`` is given. Raises
+    FitError when nothing applies (scored: no candidate applies or none
+    stands and is reached; its message lists each candidate and why)."""
+    if strategy not in STRATEGIES:
+        raise ValueError(
+            f"present_object: strategy must be one of {', '.join(STRATEGIES)}, "
+            f"got {strategy!r}"
+        )
+    if kind is not None or rules is not None or strategy == "rules":
+        return present_by_rules(
+            str(path), kind=kind, seed=seed, rules=rules or DEFAULT_RULES
+        )
+    made = choose(path, mass=mass, config=config)
+    shown = made.presentation
+    if shown is None:
+        raise FitError(made.why, made.fits.fits)
+    return dataclasses.replace(shown, choice=made.to_dict())

@@ -1,0 +1,131 @@
+"""The grasp of an object the cameras see, chosen as a mesh's is: each
+graspable fit of the cloud is a candidate, planned and measured on the
+cloud's own points with the terms and weights of the mesh pipeline
+(``objects.scoring``, ``objects.choice.DEFAULT_WEIGHTS``), the cheapest
+chosen. The object stays where it is (the cameras cannot re-present it),
+so a candidate is a fit and its grasp at the fitted pose; its centre of
+mass is the points' centroid, its mass the one given or the density times
+the cloud's hull.
+
+Frames (the package key): W world, P the fitted primitive.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
+from drake_vmc.common.primitives import FlatBox, Primitive
+from drake_vmc.objects.choice import DEFAULT_WEIGHTS, cached_plan
+from drake_vmc.objects.fitting import PrimitiveFit, planning_primitive
+from drake_vmc.objects.presentation import takes_top_pinch, thumb_pad_shift
+from drake_vmc.objects.scoring import (
+    CandidateTerms,
+    ScoreWeights,
+    SurfaceDistance,
+    candidate_terms,
+    cost,
+)
+from drake_vmc.station.scenario import ValidationConfig
+from drake_vmc.vmc.plan import GraspPlan
+
+
+@dataclasses.dataclass
+class CloudCandidate:
+    """One fit of the cloud as a grasp: the fitted primitive in W in the
+    frame the grasp takes it (``prim``), the pose the hand approaches
+    (``X_WP``), the primitive planned at P's origin and its plan."""
+
+    kind: str
+    grasp_type: GraspType
+    params: GraspParams
+    prim: Primitive
+    X_WP: RigidTransform
+    planned: Primitive
+    plan: GraspPlan
+    terms: CandidateTerms
+    cost: float
+
+    def to_dict(self) -> dict:
+        return dict(
+            kind=self.kind,
+            grasp_type=self.grasp_type.value,
+            cost=self.cost,
+            terms=self.terms.to_dict(),
+        )
+
+
+def cloud_mass(points: np.ndarray, config: ValidationConfig) -> float:
+    """The density times the volume of the points' convex hull (kg): what
+    the cameras can tell of a mass nobody gave."""
+    from scipy.spatial import ConvexHull
+
+    try:
+        return config.object_density * float(ConvexHull(points).volume)
+    except Exception:  # noqa: BLE001 - flat or degenerate: a thin object
+        return 0.0
+
+
+def cloud_candidates(
+    fit: PrimitiveFit,
+    points: np.ndarray,
+    normals: np.ndarray,
+    *,
+    support_z: float,
+    support_kind: str,
+    present,
+    params: GraspParams | None = None,
+    mass: float | None = None,
+    config: ValidationConfig | None = None,
+    weights: ScoreWeights = DEFAULT_WEIGHTS,
+    strategy: str = "rules",
+) -> list[CloudCandidate]:
+    """Each graspable fit of ``fit`` as a candidate, cheapest first
+    (``strategy`` "rules": the fit's own choice alone, measured all the
+    same).
+    ``present(primitive_W, grasp_type, params)`` rests a fit on the
+    support at ``support_z`` and puts it in the frame its grasp takes it
+    (``unknown_object``'s ``rest_on_support`` and ``present_for_grasp``)."""
+    config = config or ValidationConfig()
+    mass = mass if mass else cloud_mass(points, config)
+    out = []
+    kinds = [fit.kind]
+    if strategy == "scored":
+        kinds += [k for k, f in fit.fits.items() if k != fit.kind and f.graspable]
+    for kind in kinds:
+        f = fit.fits[kind]
+        if f.primitive is None or not f.graspable:
+            continue
+        g = resolve_grasp_type(f.primitive, None)
+        p = params if params is not None and params.grasp_type is g else None
+        p = p or GraspParams.default(g)
+        prim = present(f.primitive, g, p, support_z)
+        X_WP = prim.X_WP
+        planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
+        try:
+            plan = cached_plan(planned, g, p)
+        except (RuntimeError, ValueError):
+            continue
+        if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):
+            # From the top, the thumb's pad over the fitted centre (the
+            # object's centre of mass as far as the cameras can tell).
+            X_WP = X_WP @ RigidTransform(-thumb_pad_shift(plan, np.zeros(3)))
+        X_PW = X_WP.inverse()
+        R = X_PW.rotation().matrix()
+        p_P = (R @ points.T).T + X_PW.translation()
+        terms = candidate_terms(
+            plan,
+            SurfaceDistance(p_P, (R @ normals.T).T),
+            p_P.mean(axis=0),
+            mass=mass,
+            support_kind=support_kind,
+            R_WP=X_WP.rotation(),
+            config=config,
+        )
+        c = cost(terms, g, weights, f"cloud {kind}")
+        out.append(CloudCandidate(kind, g, p, prim, X_WP, planned, plan, terms, c))
+    out.sort(key=lambda c: c.cost)
+    return out

@@ -1,0 +1,233 @@
+"""The candidates and the choice among them, on synthetic shapes whose right
+grasp is known: a standing can, a mug with a handle, a disc, a heavy bar,
+a box too thick to pinch, an object larger than the hand; and a
+presentation a user registers."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import trimesh
+
+from drake_vmc.common.grasps import GraspType
+from drake_vmc.objects.candidates import (
+    Presentation,
+    StandingWrap,
+    mesh_candidates,
+    register_presentation,
+    registered_presentations,
+    unregister_presentation,
+)
+from drake_vmc.objects.choice import choose, present_object
+from drake_vmc.objects.fitting import FitError
+from drake_vmc.objects.mesh_grasp import grasp_mesh
+
+
+def _export(mesh, tmp_path, name):
+    path = tmp_path / f"{name}.obj"
+    mesh.export(path)
+    return str(path)
+
+
+def can(tmp_path):
+    """A 6.6 cm can, 12 cm tall."""
+    return _export(
+        trimesh.creation.cylinder(radius=0.033, height=0.12, sections=48),
+        tmp_path,
+        "can",
+    )
+
+
+def mug(tmp_path):
+    """An 8 cm mug, 9.5 cm tall, its handle a 3 cm loop on +x."""
+    parts = [trimesh.creation.cylinder(radius=0.04, height=0.095, sections=48)]
+    for z in (-0.03, 0.03):
+        b = trimesh.creation.box([0.03, 0.012, 0.01])
+        b.apply_translation([0.054, 0.0, z])
+        parts.append(b)
+    v = trimesh.creation.box([0.01, 0.012, 0.07])
+    v.apply_translation([0.069, 0.0, 0.0])
+    parts.append(v)
+    return _export(trimesh.util.concatenate(parts), tmp_path, "mug")
+
+
+def test_every_builtin_presentation_is_registered():
+    names = {p.name for p in registered_presentations()}
+    assert names >= {
+        "ball upright",
+        "ball on pedestal",
+        "lying wrap",
+        "standing wrap",
+        "side pinch",
+        "top pinch",
+        "rim pinch",
+    }
+
+
+def test_a_standing_can_has_wraps_standing_and_lying(tmp_path):
+    """A can stands on either end and lies: the standing wrap in each
+    standing rest and each turn about its axis, the lying wrap."""
+    labels = [c.label for c in mesh_candidates(can(tmp_path))]
+    standing = [x for x in labels if x.startswith("standing wrap")]
+    assert len(standing) >= 4
+    assert any(x.startswith("lying wrap") for x in labels)
+
+
+def test_the_can_is_wrapped(tmp_path):
+    """A can is a cylinder: the chosen candidate is a wrap that stands and
+    is reached, and the trial holds it."""
+    got = grasp_mesh(can(tmp_path), strategy="scored")
+    chosen = got.presentation.choice["chosen"]
+    assert chosen["grasp_type"] == "medium_wrap", chosen
+    assert chosen["check"] == "ok"
+    assert got.outcome.success, got.outcome.reason
+
+
+def test_the_mugs_handle_is_kept_out_of_the_approach(tmp_path):
+    """Standing, the mug's handle meets the open hand on its way in when
+    it faces it; the turns that put it there cost more than those that
+    keep it away, and the chosen standing turn is one of the latter."""
+    path = mug(tmp_path)
+    made = choose(path)
+    standing = [r for r in made.ranked if r.candidate.source == "standing wrap"]
+    hits = {r.candidate.label: r.terms.approach_hit for r in standing}
+    assert max(hits.values()) > 0.005 > min(hits.values())
+    # The mug's handle is in the way at some turns, never at the best one.
+    best = min(standing, key=lambda r: r.cost)
+    assert best.terms.approach_hit < 0.002
+
+
+def test_a_disc_is_pinched_by_its_edge(tmp_path):
+    path = _export(
+        trimesh.creation.cylinder(radius=0.05, height=0.012, sections=64),
+        tmp_path,
+        "disc",
+    )
+    made = choose(path)
+    assert made.chosen is not None, made.why
+    assert made.chosen.candidate.grasp_type is GraspType.LATERAL_PINCH
+
+
+def test_a_heavy_bar_is_wrapped_at_its_centre_of_mass(tmp_path):
+    """A 25 cm bar of 1 kg: a wrap (the pinch's two digits would carry a
+    kilogram half the bar out), its centre of mass within 2 cm of the
+    grip's centre (the thumb closes off the fingers' middle along the bar),
+    and the load term a quarter of the grip's capacity or more."""
+    path = _export(trimesh.creation.box([0.03, 0.03, 0.25]), tmp_path, "bar")
+    made = choose(path, mass=1.0)
+    assert made.chosen is not None, made.why
+    assert made.chosen.candidate.grasp_type is GraspType.MEDIUM_WRAP
+    assert made.chosen.terms.com_arm < 0.02
+    assert made.chosen.terms.load > 0.25
+
+
+def test_a_box_too_thick_to_pinch_and_too_big_to_wrap_is_no_grasp(tmp_path):
+    """6 x 10 x 15 cm: too thick for the pinch, too wide for the wrap and
+    the ball. No candidate applies; the outcome is no_grasp with each fit
+    named, and no trial runs."""
+    path = _export(trimesh.creation.box([0.06, 0.10, 0.15]), tmp_path, "thick")
+    made = choose(path)
+    assert made.chosen is None and made.ranked == []
+    assert "box [6.0, 10.0, 15.0] cm" in made.why
+    got = grasp_mesh(path, strategy="scored")
+    assert got.outcome.reason == "no_grasp" and got.outcome.sim_time == 0.0
+    with pytest.raises(FitError, match="no presentation applies"):
+        present_object(path, strategy="scored")
+
+
+class _Standing45(Presentation):
+    """A user's own presentation: the standing wrap, turned 45 degrees."""
+
+    name = "standing wrap at 45"
+    grasp_type = GraspType.MEDIUM_WRAP
+
+    def candidates(self, path, fits, ups):
+        from drake_vmc.objects.orientation import about_z
+
+        out = []
+        for c in StandingWrap().candidates(path, fits, ups):
+            if c.variant:
+                continue
+            shown = dataclasses.replace(
+                c.presentation, X_PO=about_z(np.pi / 4) @ c.presentation.X_PO
+            )
+            out.append(self._made(shown, c.rest, "45"))
+        return out
+
+
+def test_a_registered_presentation_is_a_candidate_and_can_be_chosen(tmp_path):
+    """A presentation registered by the user joins every object's
+    candidates, is scored like the built-in ones, and, preferred by a
+    weight of its own, is chosen; unregistered, it is gone."""
+    from drake_vmc.objects.scoring import ScoreWeights
+
+    path = can(tmp_path)
+    register_presentation(_Standing45())
+    try:
+        labels = [c.label for c in mesh_candidates(path)]
+        assert any(x.startswith("standing wrap at 45") for x in labels)
+        made = choose(path)
+        ours = [r for r in made.ranked if r.candidate.source == "standing wrap at 45"]
+        assert ours and all(r.terms is not None for r in ours)
+        w = ScoreWeights(presentation={"standing wrap at 45": -10.0})
+        made = choose(path, weights=w)
+        assert made.chosen.candidate.source == "standing wrap at 45"
+        assert made.chosen.check == "ok"
+    finally:
+        unregister_presentation("standing wrap at 45")
+    assert "standing wrap at 45" not in {p.name for p in registered_presentations()}
+
+
+def test_register_presentation_refuses_what_is_not_one():
+    with pytest.raises(TypeError, match="Presentation with a name"):
+        register_presentation(object())
+
+
+def test_an_object_larger_than_the_hand_has_no_candidate(tmp_path):
+    path = _export(trimesh.creation.box([0.3, 0.3, 0.3]), tmp_path, "big")
+    made = choose(path)
+    assert made.chosen is None and not made.ranked
+    assert "no graspable primitive fits" in made.why
+
+
+def test_the_camera_scores_each_fit_of_its_cloud_as_the_mesh_pipeline_does():
+    """A cloud of a standing can's visible half: each graspable fit is a
+    candidate measured on the cloud's points, cheapest first; the can is
+    wrapped, and its cost is the mesh pipeline's weighing of its terms."""
+    from drake_vmc.objects.choice import DEFAULT_WEIGHTS
+    from drake_vmc.objects.fitting import fit_primitive
+    from drake_vmc.objects.scoring import cost
+    from drake_vmc.perception.cloud_choice import cloud_candidates
+    from drake_vmc.perception.unknown_object import _present_fit
+
+    rng = np.random.default_rng(0)
+    th = rng.uniform(-np.pi / 2, np.pi / 2, 3000)  # the half facing +x
+    z = rng.uniform(0.0, 0.12, 3000)
+    centre = np.array([0.75, 0.0, 0.2])
+    normals = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
+    points = centre + np.column_stack([0.033 * normals[:, :2], z])
+    fit = fit_primitive(points, normals=normals)
+    ranked = cloud_candidates(
+        fit,
+        points,
+        normals,
+        support_z=0.2,
+        support_kind="table",
+        present=_present_fit,
+    )
+    assert ranked[0].kind == "cylinder"
+    assert ranked[0].grasp_type is GraspType.MEDIUM_WRAP
+    costs = [c.cost for c in ranked]
+    assert costs == sorted(costs)
+    for c in ranked:
+        assert c.cost == pytest.approx(
+            cost(c.terms, c.grasp_type, DEFAULT_WEIGHTS, f"cloud {c.kind}")
+        )
+    # Its centre of mass is the points' centroid: a lever of the grasp's
+    # own offset, under the can's radius.
+    assert ranked[0].terms.com_arm < 0.033
+
+
+def test_present_object_refuses_an_unknown_strategy(tmp_path):
+    with pytest.raises(ValueError, match="strategy must be one of rules, scored"):
+        present_object(can(tmp_path), strategy="best")

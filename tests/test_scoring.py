@@ -1,0 +1,180 @@
+"""Each scoring term of a candidate grasp, on points whose answer is known:
+the primitive's own surface, the object larger or smaller than it, a bump
+in the open hand's way, the centre of mass off the grasp, a heavier
+object."""
+
+import numpy as np
+import pytest
+
+from drake_vmc.common.grasps import GraspType
+from drake_vmc.common.primitives import Cylinder, Sphere
+from drake_vmc.objects.hand_clearance import digit_of, hand_shapes
+from drake_vmc.objects.scoring import (
+    CandidateTerms,
+    ScoreWeights,
+    SurfaceDistance,
+    candidate_terms,
+    cost,
+    grip_centre,
+    primitive_samples,
+)
+from drake_vmc.station.scenario import ValidationConfig, grip_capacity
+from drake_vmc.vmc.planning import plan_grasp
+
+
+@pytest.fixture(scope="module")
+def wrap():
+    """The medium wrap planned on a 3 cm by 15 cm cylinder."""
+    return plan_grasp(Cylinder(radius=0.03, length=0.15))
+
+
+def _can(radius=0.03, length=0.15, n=3000):
+    """Points and outward normals on a cylinder of ``radius`` x ``length``."""
+    p = primitive_samples(Cylinder(radius=radius, length=length), n)
+    cap = np.isclose(np.abs(p[:, 2]), 0.5 * length)
+    nrm = np.column_stack([p[:, 0], p[:, 1], np.zeros(len(p))])
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-12)
+    nrm[cap] = np.column_stack([np.zeros((cap.sum(), 2)), np.sign(p[cap, 2])])
+    return p, nrm
+
+
+def _ball(centre, radius, n=400):
+    v = np.random.default_rng(1).normal(size=(n, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    return centre + radius * v, v
+
+
+def _terms(plan, surface, com=None, mass=0.1, support="table"):
+    com = np.zeros(3) if com is None else com
+    return candidate_terms(
+        plan, SurfaceDistance(*surface), com, mass=mass, support_kind=support
+    )
+
+
+def test_the_hand_shapes_are_signed_distances():
+    """A point on a fingertip's axis is a capsule radius inside it; the
+    digits are named from their bodies."""
+    hand = hand_shapes()
+    body, digit, X_BG, shape = next(
+        g for g in hand.geometries if g[0].name() == "rh_ffdistal"
+    )
+    assert digit == "ff" and digit_of("rh_lfmetacarpal") == "palm"
+    plan = plan_grasp(Sphere(radius=0.04))
+    q = plan.q_final
+    # The capsule's centre, in P, from the plant's own kinematics.
+    hand.distances(np.zeros((1, 3)), plan.X_PH, q)
+    X_HG = hand._plant.EvalBodyPoseInWorld(hand._plant_context, body) @ X_BG
+    p_P = plan.X_PH @ X_HG.translation()
+    d = hand.distances(p_P[None, :], plan.X_PH, q)["ff"]
+    assert d[0] == pytest.approx(-shape.radius(), abs=1e-9)
+
+
+def test_the_primitive_itself_neither_bulges_nor_is_hollow(wrap):
+    """Its own surface, sampled: the tangent planes make the depths exact
+    to a fraction of a millimetre, whatever the spacing of the points."""
+    terms = _terms(wrap, _can(n=1500))
+    assert terms.bulge < 0.0005 and terms.hollow < 0.0005
+    assert terms.touching == 5
+    assert terms.residual < 1e-9
+    assert terms.approach_hit < 0.001
+
+
+def test_an_object_larger_than_its_primitive_bulges_into_the_fingers(wrap):
+    """Scaled out radially by 4 mm, the object sits about 4 mm deeper in
+    each closed digit than the primitive: bulge ~4 mm, residual 4 mm."""
+    terms = _terms(wrap, _can(radius=0.034))
+    assert terms.bulge == pytest.approx(0.004, abs=0.001)
+    assert terms.residual == pytest.approx(0.004, abs=0.0015)
+    assert terms.hollow < 0.001
+
+
+def test_an_object_smaller_than_its_primitive_is_hollow_in_the_hand(wrap):
+    """Scaled in by 6 mm: the digits, closed onto the 3 cm primitive, reach
+    about 6 mm less deep into the object."""
+    terms = _terms(wrap, _can(radius=0.024))
+    assert terms.hollow == pytest.approx(0.006, abs=0.0015)
+    assert terms.bulge < 0.001
+
+
+def test_a_point_in_the_open_hands_way_is_an_approach_hit(wrap):
+    """A 15 mm lump on the primitive under the open index finger: the
+    open hand meets it on the way in, the primitive alone not."""
+    p, nrm = _can()
+    base = _terms(wrap, (p, nrm)).approach_hit
+    q0 = wrap.q_trajectory.value(0.0).ravel()
+    ff = np.vstack(
+        [pts for d, pts, _ in hand_shapes().probes(wrap.X_PH, q0) if d == "ff"]
+    )
+    near = ff[np.argmin(np.linalg.norm(ff[:, :2], axis=1))]
+    radial = np.array([near[0], near[1], 0.0]) / np.linalg.norm(near[:2])
+    q, qn = _ball(np.array([0, 0, near[2]]) + 0.03 * radial, 0.015)
+    hit = _terms(wrap, (np.vstack([p, q]), np.vstack([nrm, qn]))).approach_hit
+    assert hit > base + 0.005
+
+
+def test_the_centre_of_mass_lever_is_its_horizontal_distance(wrap):
+    """The wrap stands the cylinder upright: a centre of mass 3 cm up the
+    axis is no lever, 3 cm across it is (less the grasp's own offset)."""
+    p = _can(n=1000)
+    centre = grip_centre(wrap)
+    up = _terms(wrap, p, com=centre + [0, 0, 0.03]).com_arm
+    across = _terms(wrap, p, com=centre + [0.03, 0, 0]).com_arm
+    assert up == pytest.approx(0.0, abs=1e-9)
+    assert across == pytest.approx(0.03, abs=1e-9)
+
+
+def test_the_load_is_the_weight_over_the_grip_capacity(wrap):
+    p = _can(n=500)
+    light, heavy = _terms(wrap, p, mass=0.2), _terms(wrap, p, mass=0.4)
+    assert heavy.load == pytest.approx(2 * light.load)
+    assert light.load == pytest.approx(9.81 * 0.2 / grip_capacity(ValidationConfig()))
+
+
+def test_the_cost_weighs_each_term_and_the_grasp_prior():
+    t = CandidateTerms(
+        bulge=0.01,
+        hollow=0.002,
+        approach_hit=0.0,
+        com_arm=0.05,
+        load=0.5,
+        residual=0.001,
+        touching=5,
+    )
+    w = ScoreWeights(
+        bulge=100.0,
+        com_arm=10.0,
+        load=1.0,
+        grasp={"power_sphere": 2.0},
+        presentation={"mine": -1.0},
+    )
+    assert cost(t, GraspType.MEDIUM_WRAP, w) == pytest.approx(1.0 + 0.5 + 0.5)
+    assert cost(t, GraspType.POWER_SPHERE, w) == pytest.approx(4.0)
+    assert cost(t, GraspType.MEDIUM_WRAP, w, "mine") == pytest.approx(1.0)
+
+
+def test_a_ball_grasped_from_the_top_rests_on_the_fingertips():
+    """The power sphere from the top curls its fingertips under the ball's
+    equator, so that a pad pushes up on it (overhang under 1); the same
+    grasp turned upside down only presses down (overhang over 1)."""
+    from pydrake.math import RotationMatrix
+
+    from drake_vmc.station.object_placement import primitive_orientation
+
+    plan = plan_grasp(Sphere(radius=0.04))
+    v = np.random.default_rng(2).normal(size=(800, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    surface = SurfaceDistance(0.04 * v, v)
+    R_WP = primitive_orientation(GraspType.POWER_SPHERE, plan.X_PH)
+    kw = dict(mass=0.1, support_kind="post")
+    top = candidate_terms(plan, surface, np.zeros(3), R_WP=R_WP, **kw)
+    flipped = RotationMatrix.MakeXRotation(np.pi) @ R_WP
+    under = candidate_terms(plan, surface, np.zeros(3), R_WP=flipped, **kw)
+    assert top.overhang < 0.9
+    assert under.overhang > 1.0
+
+
+def test_a_standing_wrap_holds_by_friction_alone(wrap):
+    """The wrap of a standing cylinder presses on its side: no pad pushes
+    up on it (overhang 1)."""
+    terms = _terms(wrap, _can(n=1000))
+    assert terms.overhang == pytest.approx(1.0, abs=0.05)
