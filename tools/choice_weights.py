@@ -36,14 +36,14 @@ TERMS = (
 COUNTS = ("rest_rank", "fit_score", "overhang", "other_shape")
 GRASPS = ("power_sphere", "medium_wrap", "lateral_pinch")
 # The L2 penalty of the logistic fit (on weights per cm), chosen by a
-# two-fold split of the tune half (``--cv``): among 0.1, 1, 10 and 100 it
-# held the most of the fold it was not fitted on (tied with 100; the
-# lighter penalty keeps the fit nearer the data's own odds).
+# two-fold split of the tune halves (``--cv``): fitted on one fold and
+# counted on the other, 0.1 and 1 held 90 and 91 of 163, 10 and 100 fewer
+# (83, 75); the lighter of the two, one object apart, is kept.
 LAM = 0.1
 # One model per grasp type (each grasp's terms weighed for it alone), or
-# one for all. The two-fold split (``--cv``) held about as many with
-# either (91 and 89 of 163); per grasp, the everyday tune half held fewer
-# than the registry's order does, the shared model not: one for all.
+# one for all. The two-fold split (``--cv``) held as many with either (91
+# of 163 at best); per grasp, the everyday tune half held fewer than the
+# registry's order does, the shared model not: one for all.
 PER_GRASP = False
 
 
@@ -231,7 +231,9 @@ def _cross_validate(objects: dict, tune: list[str]) -> None:
     import hashlib
 
     def fold(key: str) -> int:
-        return hashlib.sha256((key + "/cv").encode()).digest()[0] % 2
+        # By the object's id alone: the folds do not depend on file names.
+        oid = key.split(":", 1)[1]
+        return hashlib.sha256((oid + "/cv").encode()).digest()[0] % 2
 
     a = [k for k in tune if fold(k) == 0]
     b = [k for k in tune if fold(k) == 1]

@@ -140,12 +140,17 @@ class Presentation(abc.ABC):
         return Candidate(shown, self.grasp_type, self.name, rest, variant)
 
 
-def _planned(fit: PrimitiveFit):
-    """(the primitive to plan on at P's origin, X_MP)."""
+def _planned(fits: MeshFits, kind: str):
+    """(the fit presented as its ``kind`` shape, the primitive to plan on at
+    P's origin, X_MP), None when that shape is not graspable."""
+    fit = fits.as_kind(kind)
+    if fit is None:
+        return None
     X_MP = fit.primitive.X_WP
-    return planning_primitive(
+    primitive = planning_primitive(
         dataclasses.replace(fit.primitive, X_WP=RigidTransform())
-    ), X_MP
+    )
+    return fit, primitive, X_MP
 
 
 class UprightBall(Presentation):
@@ -156,10 +161,10 @@ class UprightBall(Presentation):
     grasp_type = GraspType.POWER_SPHERE
 
     def candidates(self, path, fits, ups):
-        fit = fits.as_kind("sphere")
-        if fit is None:
+        shape = _planned(fits, "sphere")
+        if shape is None:
             return []
-        primitive, X_MP = _planned(fit)
+        fit, primitive, X_MP = shape
         R_PM = X_MP.rotation().inverse()
         return [
             self._made(present_ball(path, fit, primitive, X_MP, R_PM @ up), i)
@@ -203,10 +208,10 @@ class LyingWrap(Presentation):
     grasp_type = GraspType.MEDIUM_WRAP
 
     def candidates(self, path, fits, ups):
-        fit = fits.as_kind("cylinder")
-        if fit is None:
+        shape = _planned(fits, "cylinder")
+        if shape is None:
             return []
-        primitive, X_MP = _planned(fit)
+        fit, primitive, X_MP = shape
         R_PM = X_MP.rotation().inverse()
         out, rolls = [], []
         for i, up in enumerate(ups):
@@ -234,10 +239,10 @@ class StandingWrap(Presentation):
     grasp_type = GraspType.MEDIUM_WRAP
 
     def candidates(self, path, fits, ups):
-        fit = fits.as_kind("cylinder")
-        if fit is None:
+        shape = _planned(fits, "cylinder")
+        if shape is None:
             return []
-        primitive, X_MP = _planned(fit)
+        fit, primitive, X_MP = shape
         axis_M = X_MP.rotation().col(2)
         out = []
         for i, up in enumerate(ups):
