@@ -30,10 +30,9 @@ from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
     MeshPresentation,
     PresentationRules,
-    falls,
     present_by_rules,
     presented_scenario,
-    stands,
+    why_unstable,
 )
 from drake_vmc.objects.scoring import (
     CandidateTerms,
@@ -147,7 +146,13 @@ def cached_plan(primitive, grasp_type, params=None, planner=None) -> GraspPlan:
     config of one's own is planned afresh)."""
     if planner is not None:
         return plan_grasp(primitive, grasp_type, params, config=planner)
-    key = (grasp_type.value, primitive.kind, _sizes(primitive), repr(params))
+    key = (
+        grasp_type.value,
+        primitive.kind,
+        tuple(np.round(primitive.half_extents(), 12)),
+        tuple(np.round(primitive.X_WP.GetAsMatrix4().ravel(), 12)),
+        repr(params),
+    )
     if key not in _PLANS:
         if len(_PLANS) >= 64:
             _PLANS.pop(next(iter(_PLANS)))
@@ -156,15 +161,6 @@ def cached_plan(primitive, grasp_type, params=None, planner=None) -> GraspPlan:
 
 
 _PLANS: dict = {}
-
-
-def _sizes(primitive) -> tuple:
-    d = primitive_to_dict(primitive)
-    return tuple(
-        np.round(
-            np.atleast_1d(d.get("size", [d.get("radius"), d.get("length", 0.0)])), 12
-        )
-    )
 
 
 @functools.lru_cache(maxsize=64)
@@ -233,12 +229,9 @@ def check(
     (the station's IK and its approach's clearance from the support, as
     the trial builds them: ``station.build_station``)."""
     shown = ranked.candidate.presentation
-    g = ranked.candidate.grasp_type
-    if shown.how in ("upright", "lying"):
-        if falls(path, shown):
-            return "falls off its fixture"
-    elif shown.how != "by its rim" and not stands(path, shown, g):
-        return "does not stand on its support"
+    unstable = why_unstable(path, shown, ranked.candidate.grasp_type)
+    if unstable:
+        return unstable
     scenario = presented_scenario(path, shown, mass=mass, config=config)
     try:
         build_station(scenario, None, plan=ranked.plan)

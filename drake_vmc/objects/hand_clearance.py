@@ -99,15 +99,18 @@ class HandShapes:
                 )
             )
 
+    def _set_joints(self, q: np.ndarray) -> None:
+        positions = np.zeros(self._plant.num_positions())
+        positions[self._q_index] = q
+        self._plant.SetPositions(self._plant_context, positions)
+
     def distances(
         self, p_PQ: np.ndarray, X_PH: RigidTransform, q: np.ndarray
     ) -> dict[str, np.ndarray]:
         """Per digit ("ff" … "th", "palm"), each point's signed distance (m)
         to that digit's geometry with the hand base at X_PH and joints q
         (24, Shadow order)."""
-        positions = np.zeros(self._plant.num_positions())
-        positions[self._q_index] = q
-        self._plant.SetPositions(self._plant_context, positions)
+        self._set_joints(q)
         X_HP = X_PH.inverse()
         p_HQ = (X_HP.rotation().matrix() @ p_PQ.T).T + X_HP.translation()
         out: dict[str, np.ndarray] = {}
@@ -126,9 +129,7 @@ class HandShapes:
         sampled at PROBES_PER_AXIS points with its radius, a box's or a
         cylinder's centre with its smallest half-extent. A geometry is at
         least its radius deep in a body where a probe is that deep inside."""
-        positions = np.zeros(self._plant.num_positions())
-        positions[self._q_index] = q
-        self._plant.SetPositions(self._plant_context, positions)
+        self._set_joints(q)
         out = []
         for body, digit, X_BG, shape in self.geometries:
             X_PG = (

@@ -289,6 +289,18 @@ def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
     return None
 
 
+def why_unstable(path: str, m: MeshPresentation, grasp_type: GraspType) -> str:
+    """Why the mesh presented as ``m`` does not stay on its fixture before
+    the hand comes ("" when it does): a ball or a lying cylinder that drops
+    off its cradle (``falls``), an object on a table or a pedestal that
+    topples (``stands``). A rim's bowl stands on its base as it rests."""
+    if m.how in ("upright", "lying"):
+        return "falls off its fixture" if falls(path, m) else ""
+    if m.how == "by its rim" or stands(path, m, grasp_type):
+        return ""
+    return "does not stand on its support"
+
+
 def present_standing(
     primitive: Primitive, X_MP: RigidTransform, along: float, fit: PrimitiveFit
 ) -> MeshPresentation:

@@ -82,13 +82,16 @@ def cloud_candidates(
     config: ValidationConfig | None = None,
     weights: ScoreWeights = DEFAULT_WEIGHTS,
     strategy: str = "rules",
+    planner=None,
 ) -> list[CloudCandidate]:
     """Each graspable fit of ``fit`` as a candidate, cheapest first
     (``strategy`` "rules": the fit's own choice alone, measured all the
     same).
     ``present(primitive_W, grasp_type, params)`` rests a fit on the
     support at ``support_z`` and puts it in the frame its grasp takes it
-    (``unknown_object``'s ``rest_on_support`` and ``present_for_grasp``)."""
+    (``unknown_object``'s ``rest_on_support`` and ``present_for_grasp``).
+    ``planner``: a ``PlannerConfig`` of one's own (None: the default's,
+    whose plans the candidates share)."""
     config = config or ValidationConfig()
     mass = mass if mass else cloud_mass(points, config)
     out = []
@@ -106,7 +109,7 @@ def cloud_candidates(
         X_WP = prim.X_WP
         planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
         try:
-            plan = cached_plan(planned, g, p)
+            plan = cached_plan(planned, g, p, planner=planner)
         except (RuntimeError, ValueError):
             continue
         if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):

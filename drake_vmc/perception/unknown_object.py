@@ -71,7 +71,6 @@ from drake_vmc.station.verdict import GraspOutcome
 from drake_vmc.vmc.placement import default_X_PH
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planner_config import PlannerConfig
-from drake_vmc.vmc.planning import plan_grasp
 
 SNAP_TILT = 5.0
 
@@ -390,6 +389,7 @@ def grasp_unknown_object(
         mass=scenario.object.mass,
         config=scenario.validation,
         strategy=strategy,
+        planner=None if scenario.planner == PlannerConfig() else scenario.planner,
     )
     if not ranked:
         raise NoGraspError(
@@ -405,10 +405,6 @@ def grasp_unknown_object(
         best.planned,
     )
     plan = best.plan
-    if scenario.planner != PlannerConfig():
-        # A planner of the scenario's own: the candidates' plans were the
-        # default planner's.
-        plan = plan_grasp(planned, g, params, config=scenario.planner)
     t3 = time.perf_counter()
     X_PO = X_WP.inverse() @ truth.X_WO
     trial = dataclasses.replace(
