@@ -22,9 +22,17 @@ EXPECTED = {
         "held",
         "noise 2 mm",
     ],
+    "07_from_the_table.ipynb": [
+        "virtual_plane",
+        "with the plane: least pad height",
+        "probability",
+        "ball: found in rest",
+        "block: found in rest",
+        "fitted a sphere",
+    ],
 }
 # Notebooks with a depth camera (EGL rendering).
-NEEDS_RENDERING = {"06_unknown_object.ipynb"}
+NEEDS_RENDERING = {"06_unknown_object.ipynb", "07_from_the_table.ipynb"}
 STRICT = (
     "import warnings\n"
     "from pydrake.common.deprecation import DrakeDeprecationWarning\n"

@@ -7,7 +7,12 @@ import pytest
 from conftest import run_cli
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_vmc.common.grasps import GRASP_FOR_PRIMITIVE, GraspParams, GraspType
+from drake_vmc.common.grasps import (
+    GRASP_FOR_PRIMITIVE,
+    PUBLISHED_GRASPS,
+    GraspParams,
+    GraspType,
+)
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, make_primitive
 
 
@@ -63,7 +68,7 @@ TABLE_I = {
 }
 
 
-@pytest.mark.parametrize("g", list(GraspType))
+@pytest.mark.parametrize("g", PUBLISHED_GRASPS)
 def test_defaults_are_table_one(g):
     p = GraspParams.default(g)
     got = (p.k_s, p.c_max, p.k0, p.alpha, p.beta, p.c0, p.c1, p.d)

@@ -180,6 +180,7 @@ def _interface(prim, g, q0=None, plant=None):
         ("cylinder", GraspType.MEDIUM_WRAP),
         ("sphere", GraspType.POWER_SPHERE),
         ("box", GraspType.LATERAL_PINCH),
+        ("box", GraspType.TIP_PINCH),
     ],
 )
 def test_eq1_virtual_interface_force_is_minus_gradient(kind, g):

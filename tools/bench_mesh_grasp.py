@@ -4,7 +4,7 @@ terms), check (the best candidates' standing and reach, in order, until
 one passes), trial.
 
     python tools/bench_mesh_grasp.py [--mesh-dir ../shared/objects/meshes]
-        [--limit N]
+        [--limit N] [--support stand|table]
 
 Prints a table of each stage's median and largest wall time (s), of the
 fit and choice together, and of the whole grasp, in one process (the
@@ -27,12 +27,12 @@ DEFAULT = Path(__file__).resolve().parents[2] / "shared" / "objects" / "meshes"
 STAGES = ("fit", "candidates", "score", "check")
 
 
-def _stages(path: str, mass: float | None) -> dict[str, float]:
+def _stages(path: str, mass: float | None, support: str) -> dict[str, float]:
     from drake_vmc.objects.choice import choose
     from drake_vmc.objects.presentation import presented_scenario
     from drake_vmc.station.trial import run_trial
 
-    made = choose(path, mass=mass)
+    made = choose(path, mass=mass, disposition=support)
     out = dict(made.stage_times)
     if made.chosen is None:
         return out
@@ -49,6 +49,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--mesh-dir", type=Path, default=DEFAULT)
     ap.add_argument("--limit", type=int, default=0)
+    ap.add_argument(
+        "--support",
+        choices=("stand", "table"),
+        default="stand",
+        help="the stands' candidates, or the table's (each mesh found in the "
+        "resting pose seed 0 draws)",
+    )
     args = ap.parse_args(argv)
     files = sorted(args.mesh_dir.glob("*.obj"))[: args.limit or None]
     if not files:
@@ -56,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     catalog = args.mesh_dir.parent / "catalog.csv"
     masses = read_mass_catalog(catalog) if catalog.is_file() else {}
-    rows = [_stages(str(f), masses.get(f.stem)) for f in files][1:]
+    rows = [_stages(str(f), masses.get(f.stem), args.support) for f in files][1:]
     print("| stage | meshes | median (s) | max (s) |\n|---|---|---|---|")
     for stage in (*STAGES, "trial"):
         v = [r[stage] for r in rows if stage in r]

@@ -17,6 +17,12 @@ the candidate chosen for the whole mesh, on its fixture):
 Prints the success rates side by side (target: within 5 percentage
 points), the fit errors, and the render + fit wall time per object
 (target < 150 ms; the renderer's one-time EGL start-up excluded).
+
+``--support table``: E5's meshes found on a plain table instead (each in
+the resting pose seed 0 draws): ground truth is the whole mesh's choice
+among the table's candidates (``grasp_mesh(disposition="table")``), the
+camera ``grasp_unknown_mesh(disposition="table")`` with its camera fixed
+on the workspace (``drake-vmc auto --object-mesh``'s default).
 """
 
 import argparse
@@ -66,9 +72,11 @@ def _run(case) -> dict:
     from drake_vmc.vmc.planner import PlanningError
     from drake_vmc.vmc.planning import plan_grasp
 
-    where, kind, size, strategy = case
+    where, kind, size, strategy, support = case
     row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
     row["mass_kg" if where == "e5" else "size"] = size
+    if support == "table":
+        return _run_table(row, kind, size)
     try:
         if where == "set":
             obj = make_object(kind, size)
@@ -96,20 +104,48 @@ def _run(case) -> dict:
         got = grasp_unknown_object(
             scenario, mesh_as_planned=mesh_as_planned, strategy=strategy
         )
-        row.update(
-            camera=got.outcome.reason.value,
-            camera_success=got.outcome.success,
-            fitted=got.fit.kind,
-            kind_right=bool(got.error["kind_right"]),
-            size_error_m=got.error["size_m"],
-            centre_error_m=got.error["centre_m"],
-            sense_s=got.sense_wall_time,
-            fit_s=got.fit_wall_time,
-            choice_s=got.choice_wall_time,
-            chosen=got.grasp_type.value,
-        )
+        row.update(_camera_row(got))
     except (PerceptionError, PlanningError, ValueError) as e:
         row.update(camera="no_fit", camera_success=False, detail=str(e)[:200])
+    row["camera_wall_s"] = time.perf_counter() - t
+    return row
+
+
+def _camera_row(got) -> dict:
+    """A camera grasp's (``UnknownObjectGrasp``) fields of a row."""
+    return dict(
+        camera=got.outcome.reason.value,
+        camera_success=got.outcome.success,
+        fitted=got.fit.kind,
+        kind_right=bool(got.error["kind_right"]),
+        size_error_m=got.error["size_m"],
+        centre_error_m=got.error["centre_m"],
+        sense_s=got.sense_wall_time,
+        fit_s=got.fit_wall_time,
+        choice_s=got.choice_wall_time,
+        chosen=got.grasp_type.value,
+    )
+
+
+def _run_table(row: dict, path: str, mass: float) -> dict:
+    """The mesh found on the table: the whole mesh's choice and the
+    camera's, each tried."""
+    from drake_vmc.objects.mesh_grasp import grasp_mesh
+    from drake_vmc.perception.cameras import PerceptionError
+    from drake_vmc.perception.unknown_object import grasp_unknown_mesh
+
+    t = time.perf_counter()
+    whole = grasp_mesh(
+        path, mass=mass or None, strategy="scored", disposition="table", seed=0
+    )
+    row.update(truth=whole.outcome.reason.value, truth_success=whole.outcome.success)
+    row["truth_wall_s"] = time.perf_counter() - t
+    t = time.perf_counter()
+    try:
+        got = grasp_unknown_mesh(path, mass=mass or None, disposition="table", seed=0)
+        row.update(_camera_row(got), rest=got.rest)
+    except PerceptionError as e:
+        row.update(camera="no_grasp", camera_success=False, detail=str(e)[:200])
     row["camera_wall_s"] = time.perf_counter() - t
     return row
 
@@ -165,8 +201,19 @@ def main(argv=None) -> int:
         help="how E5's meshes are presented and the camera's fit is chosen "
         "(objects.choice.STRATEGIES)",
     )
+    ap.add_argument(
+        "--support",
+        choices=("stand", "table"),
+        default="stand",
+        help="E5's meshes on the published fixtures, or found on a plain table "
+        "(then the meshes alone)",
+    )
     args = ap.parse_args(argv)
-    cases = [(*c, args.choice) for c in _cases(args.mesh_dir)]
+    cases = [
+        (*c, args.choice, args.support)
+        for c in _cases(args.mesh_dir)
+        if args.support == "stand" or c[0] == "e5"
+    ]
     t0 = time.perf_counter()
     ctx = mp.get_context("spawn")
     with ctx.Pool(args.workers, initializer=_warm, initargs=(None,)) as pool:
@@ -211,6 +258,8 @@ def main(argv=None) -> int:
         "render + fit per object, alone (27-object set, one process): "
         + _alone_timing()
         + " (target < 150 ms)"
+        if args.support == "stand"
+        else ""
     )
     print("\ndisagreements (truth / camera):")
     for r in rows:

@@ -11,6 +11,9 @@ line per candidate; a mesh already in the output file is not run again.
     python tools/candidate_table.py ../shared/procedural_objects/meshes \
         --catalog ../shared/procedural_objects/catalog.csv --split tune \
         --out results/candidates_procedural.jsonl
+
+``--disposition table`` measures the table's candidates instead, each mesh
+found in the resting pose ``--seed`` draws.
 """
 
 from __future__ import annotations
@@ -23,7 +26,13 @@ from pathlib import Path
 
 
 def _one_mesh(
-    path: str, mass: float | None, split: str, try_all: bool, sources=()
+    path: str,
+    mass: float | None,
+    split: str,
+    try_all: bool,
+    sources=(),
+    disposition: str = "stand",
+    seed: int = 0,
 ) -> list[dict]:
     from drake_vmc.objects.candidates import fit_all, mesh_candidates
     from drake_vmc.objects.choice import check, measure
@@ -35,7 +44,7 @@ def _one_mesh(
     try:
         fits = fit_all(path)
         fitted = fits.whole.kind if fits.whole is not None else None
-        cands = mesh_candidates(path, fits)
+        cands = mesh_candidates(path, fits, disposition=disposition, seed=seed)
     except Exception as e:  # noqa: BLE001 - recorded, the table goes on
         return [dict(id=Path(path).stem, split=split, error=f"{type(e).__name__}: {e}")]
     if not cands:
@@ -52,6 +61,8 @@ def _one_mesh(
             grasp_type=c.grasp_type.value,
             presented=c.presentation.how,
         )
+        if disposition != "stand":
+            row.update(disposition=disposition, seed=seed)
         try:
             r = measure(path, c, mass=mass, fitted_kind=fitted)
             row["terms"] = r.terms.to_dict() if r.terms is not None else None
@@ -99,6 +110,14 @@ def main(argv=None) -> int:
         "the output file too: rows of other presentations are kept)",
     )
     ap.add_argument(
+        "--disposition",
+        choices=("stand", "table"),
+        default="stand",
+        help="the candidates of the stands, or of the table (each mesh in the "
+        "resting pose --seed draws)",
+    )
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
         "--try-all",
         action="store_true",
         help="run the trial of a candidate that fails its check too",
@@ -134,6 +153,8 @@ def main(argv=None) -> int:
                 split_of(m.stem),
                 args.try_all,
                 tuple(args.sources),
+                args.disposition,
+                args.seed,
             ): m
             for m in todo
         }

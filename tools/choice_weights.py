@@ -34,7 +34,7 @@ TERMS = (
 )
 # Terms that are not lengths: left unscaled in the fit.
 COUNTS = ("rest_rank", "fit_score", "overhang", "other_shape")
-GRASPS = ("power_sphere", "medium_wrap", "lateral_pinch")
+GRASPS = ("power_sphere", "medium_wrap", "lateral_pinch", "tip_pinch")
 # The L2 penalty of the logistic fit (on weights per cm), chosen by a
 # two-fold split of the tune halves (``--cv``): fitted on one fold and
 # counted on the other, 0.1 and 1 held 90 and 91 of 163, 10 and 100 fewer
@@ -255,6 +255,13 @@ def main(argv=None) -> int:
     ap.add_argument("--recompute", nargs="*", default=None, metavar="MESH_DIR")
     ap.add_argument("--save", default="", help="write the weights as JSON here")
     ap.add_argument(
+        "--lam",
+        type=float,
+        default=LAM,
+        help=f"the L2 penalty (default {LAM:g}, the stands' choice; --cv "
+        "chooses it for other tables)",
+    )
+    ap.add_argument(
         "--cv",
         action="store_true",
         help="choose the L2 penalty: fit on one half of the tune half, count "
@@ -277,13 +284,13 @@ def main(argv=None) -> int:
     tune = [k for (t, s), ids in halves.items() if s == "tune" for k in ids]
     if args.cv:
         _cross_validate(objects, tune)
-    w = fit_weights(objects, tune)
+    w = fit_weights(objects, tune, lam=args.lam)
     zero = {k: 0.0 for k in TERMS}
     variants = {"registry order (no score)": zero, "chosen weights": w}
     for k in TERMS:
         # Its effect: the weights refitted without it.
         variants[f"without {k}"] = fit_weights(
-            objects, tune, terms=[t for t in TERMS if t != k]
+            objects, tune, terms=[t for t in TERMS if t != k], lam=args.lam
         )
     oracle = {key: any(r.get("success") for r in rows) for key, rows in objects.items()}
     cols = sorted(halves)

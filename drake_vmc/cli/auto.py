@@ -1,5 +1,7 @@
 """``drake-vmc auto``: grasp an object the system has never seen, from a
-simulated depth camera (``perception.grasp_unknown_object``)."""
+simulated depth camera (``perception.grasp_unknown_object``); a mesh is
+found on a plain table by default (``--support table``), the published
+stands on request (``--support stand``)."""
 
 from __future__ import annotations
 
@@ -65,6 +67,12 @@ def _cmd_auto(args: argparse.Namespace) -> int:
     }
     camera = dataclasses.replace(camera or CameraConfig(), **given)
     meshcat = get_meshcat() if args.html else None
+    support = args.support or ("table" if args.object_mesh else "stand")
+    if support == "table" and not args.object_mesh:
+        raise ValueError(
+            "--support table finds a mesh where it came to rest on the table: give "
+            "--object-mesh (a primitive object is placed as its grasp wants it)"
+        )
     try:
         if args.object_mesh:
             got = grasp_unknown_mesh(
@@ -73,6 +81,8 @@ def _cmd_auto(args: argparse.Namespace) -> int:
                 mass=args.object_mass,
                 meshcat=meshcat,
                 strategy=args.choice,
+                disposition=support,
+                seed=camera.seed,
             )
         else:
             got = grasp_unknown_object(scenario, camera, meshcat=meshcat)
@@ -93,6 +103,11 @@ def _cmd_auto(args: argparse.Namespace) -> int:
         for k, v in f.items()
         if k not in ("kind", "X_WP")
     }
+    if got.rest is not None:
+        print(
+            f"found on the table in its resting pose {got.rest['index']} "
+            f"(probability {got.rest['probability']:.3f})"
+        )
     print(
         f"saw {got.cloud.num_points} points in {len(got.cloud.X_WD)} view(s) "
         f"({got.sense_wall_time:.2f} s); fitted a {f['kind']} "
@@ -167,7 +182,20 @@ def add_subcommands(sub) -> None:
     p.add_argument(
         "--views", type=integer("--views", 1, MAX_VIEWS), help="cameras (default 1)"
     )
-    p.add_argument("--seed", type=int, help="noise seed (default 0)")
+    p.add_argument(
+        "--support",
+        choices=("table", "stand"),
+        help="where the object is: table (a mesh found lying on a plain table in "
+        "a resting pose drawn by --seed, cameras fixed on the workspace; the "
+        "default for --object-mesh) or stand (the published evaluation's "
+        "fixtures, the camera aimed at the object; the default for --object)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        help="seed of the depth noise and, on the table, of the resting pose "
+        "(default 0)",
+    )
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     add_html_arg(p)
     p.set_defaults(func=_cmd_auto)

@@ -100,8 +100,9 @@ def _add_primitive_args(p: argparse.ArgumentParser, *, optional: bool = False):
     add_size_args(p)
     p.add_argument(
         "--grasp-type",
-        help="medium_wrap, power_sphere or lateral_pinch "
-        "(default: the primitive's pairing)",
+        help="medium_wrap, power_sphere or lateral_pinch (default: the "
+        "primitive's pairing); tip_pinch takes a box on the table from above "
+        "(its size: height, pinched width, length)",
     )
     p.add_argument(
         "--params", help="YAML file of GraspParams (overrides the grasp's defaults)"
@@ -235,12 +236,20 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
             if args.validation_config
             else None
         )
+        if args.support not in ("auto", "stand", "table"):
+            raise ValueError(
+                "with --object-mesh, --support is stand (the published "
+                "evaluation's fixtures, the default) or table (found on a plain "
+                f"table in a resting pose drawn by --seed), got {args.support!r}"
+            )
         got = grasp_mesh(
             args.object_mesh,
             mass=args.object_mass,
             config=config,
             meshcat=meshcat,
             strategy=args.choice,
+            disposition="table" if args.support == "table" else "stand",
+            seed=args.seed,
         )
         if got.plan is None:  # no grasp suits it
             return got.outcome, None, "", "mesh", None
@@ -432,7 +441,16 @@ def add_subcommands(sub) -> None:
         help="what the object rests on: auto (the grasp's), table, post, "
         "pedestal, lying (a cylinder lying on end cradles, wrapped from the "
         "top) or pedestal_top (a box on edge, pinched at its top edge from "
-        "above)",
+        "above); with --object-mesh: stand (the published fixtures, as auto) "
+        "or table (found lying on a plain table in a resting pose drawn by "
+        "--seed, its grasp chosen among the table's, the fingers stopping on "
+        "the table)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="with --object-mesh --support table: the seed of its resting pose",
     )
     p.add_argument("--json", action="store_true", help="print the outcome as JSON")
     add_view_args(p)

@@ -11,11 +11,17 @@ from drake_vmc.common.checks import YamlLoadable, check_numeric_fields
 
 
 class GraspType(enum.Enum):
-    """The grasp paired with each primitive (cylinder, sphere, flat box)."""
+    """The grasp paired with each primitive (cylinder, sphere, flat box),
+    and the tip pinch: a grasp of ours, not of the published method."""
 
     MEDIUM_WRAP = "medium_wrap"
     POWER_SPHERE = "power_sphere"
     LATERAL_PINCH = "lateral_pinch"
+    # The index and middle fingertips against the thumb tip, from above,
+    # across a box's narrow horizontal width: for a low box found lying
+    # on a table, whose sides the wrap's thumb and the lateral pinch's
+    # index cannot reach past the table (``GraspParams.default``).
+    TIP_PINCH = "tip_pinch"
 
     @classmethod
     def parse(cls, value: "GraspType | str") -> "GraspType":
@@ -36,8 +42,11 @@ GRASP_FOR_PRIMITIVE: dict[str, GraspType] = {
     "box": GraspType.LATERAL_PINCH,
 }
 PRIMITIVE_FOR_GRASP: dict[GraspType, str] = {
-    g: kind for kind, g in GRASP_FOR_PRIMITIVE.items()
+    **{g: kind for kind, g in GRASP_FOR_PRIMITIVE.items()},
+    GraspType.TIP_PINCH: "box",
 }
+# The published method's grasps (the experiments' default).
+PUBLISHED_GRASPS: tuple[GraspType, ...] = tuple(GRASP_FOR_PRIMITIVE.values())
 
 
 def resolve_grasp_type(primitive, grasp_type: GraspType | str | None) -> GraspType:
@@ -238,6 +247,8 @@ class GraspParams(YamlLoadable):
                 settle_hold_spring=1e-3,
                 squeeze_depth=0.015,
             )
+        if g is GraspType.TIP_PINCH:
+            return cls._tip_pinch()
         # Lateral pinch. Preshape THJ2 = -0.2, the rest 0: the reference's
         # THJ4 = 1.2 points the thumb down past the box, and swinging up it
         # strikes a supported box from below (seen in validation); from 0 the
@@ -261,6 +272,31 @@ class GraspParams(YamlLoadable):
             anchor_spring=0.01,
             preshape={"rh_THJ2": -0.2},
             squeeze_depth=0.022,
+        )
+
+    @classmethod
+    def _tip_pinch(cls) -> "GraspParams":
+        """The tip pinch (ours; no published row): the lateral pinch's
+        springs on the three pads it uses (α = β = 1: no finger is meant
+        to close first), its box elements (edge margins, anchor springs),
+        and the thumb's terminal tied opposite the fingers' (the corner
+        tie's stiffness and damping, ``VirtualInterface``), five times the
+        interface spring so that the thumb swings to it.
+        Preshape: index and middle bent down at the knuckle (J3 0.9, J2
+        0.3, J1 0.2), the thumb opposed (THJ4 1.2) and swung back (THJ5
+        -0.3), which opens the tips 10 cm apart along the fingers, room
+        for a 7 cm box and the approach; ring and little fingers curled
+        out of the way, held there by the idle-finger springs."""
+        curled = {"J3": 1.4, "J2": 1.5, "J1": 1.5}
+        down = {"J3": 0.9, "J2": 0.3, "J1": 0.2}
+        preshape = {f"rh_{f}{j}": q for f in ("FF", "MF") for j, q in down.items()}
+        preshape |= {f"rh_{f}{j}": q for f in ("RF", "LF") for j, q in curled.items()}
+        preshape |= {"rh_THJ4": 1.2, "rh_THJ5": -0.3}
+        return cls.default(GraspType.LATERAL_PINCH).replace(
+            corner_stiffness=0.5,
+            idle_finger_stiffness=0.01,
+            preshape=preshape,
+            squeeze_depth=0.015,
         )
 
     def replace(self, **changes) -> "GraspParams":

@@ -57,6 +57,7 @@ ANCHORS = {
     GraspType.MEDIUM_WRAP: ("ff_tip", "mf_tip", "rf_tip", "lf_tip", "th_tip"),
     GraspType.POWER_SPHERE: ("ff_tip", "mf_tip", "rf_tip", "lf_tip", "th_tip"),
     GraspType.LATERAL_PINCH: ("ff_middle", "ff_distal", "th_distal"),
+    GraspType.TIP_PINCH: ("ff_tip", "mf_tip", "th_tip"),
 }
 # Virtual duration of the executed reference (s); the station rescales it to
 # its close time. The anchored configuration is reached at CONTACT_FRACTION

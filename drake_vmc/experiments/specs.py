@@ -29,6 +29,7 @@ from drake_vmc.common.checks import YamlLoadable
 from drake_vmc.common.grasps import (
     GRASP_FOR_PRIMITIVE,
     PRIMITIVE_FOR_GRASP,
+    PUBLISHED_GRASPS,
     GraspParams,
     GraspType,
 )
@@ -84,13 +85,24 @@ def perturbation(axis: str, magnitude: float) -> RigidTransform:
 
 
 @functools.lru_cache(maxsize=256)
-def _presented(mesh: str, mass: float = 0.0, choice: str = "rules"):
+def _presented(
+    mesh: str,
+    mass: float = 0.0,
+    choice: str = "rules",
+    disposition: str = "stand",
+    seed: int = 0,
+):
     """How a mesh of ``mass`` (kg; 0: estimated) is put before the hand, by
-    the ``choice`` strategy (``choice.present_object``; deterministic:
-    seeded sampling)."""
+    the ``choice`` strategy, on stands or found on the table in the resting
+    pose ``seed`` draws (``choice.present_object``; deterministic: seeded
+    sampling)."""
     from drake_vmc.objects.choice import present_object
 
-    return present_object(mesh, mass=mass or None, strategy=choice)
+    if disposition == "stand":
+        return present_object(mesh, mass=mass or None, strategy=choice)
+    return present_object(
+        mesh, mass=mass or None, strategy=choice, disposition=disposition, seed=seed
+    )
 
 
 @dataclasses.dataclass(kw_only=True, frozen=True)
@@ -125,6 +137,15 @@ class TrialSpec:
     split: str = ""
     # How a mesh's presentation is chosen (``choice.STRATEGIES``).
     choice: str = "rules"
+    # Where a mesh is: on the published stands ("stand") or found on the
+    # table in the resting pose ``seed`` draws ("table";
+    # ``candidates.DISPOSITIONS``).
+    disposition: str = "stand"
+
+    def _shown(self):
+        return _presented(
+            self.mesh, self.mass, self.choice, self.disposition, self.seed
+        )
 
     @property
     def id(self) -> str:
@@ -154,11 +175,11 @@ class TrialSpec:
     def fit(self):
         """The primitive fitted to ``mesh`` that its presentation plans on
         (a ``fitting.PrimitiveFit``; ``choice.present_object``)."""
-        return _presented(self.mesh, self.mass, self.choice).fit
+        return self._shown().fit
 
     def primitive(self):
         if self.mesh:
-            return _presented(self.mesh, self.mass, self.choice).primitive
+            return self._shown().primitive
         return planning_primitives()[self.plan_size]
 
     def params(self) -> GraspParams:
@@ -179,38 +200,39 @@ class TrialSpec:
 
     def X_PO(self) -> RigidTransform:
         if self.mesh:
-            return _presented(self.mesh, self.mass, self.choice).X_PO
+            return self._shown().X_PO
         return perturbation(self.axis, self.magnitude)
 
     def X_WP(self) -> RigidTransform | None:
         """The planned primitive's pose in W when a mesh's presentation sets
         it (None: the grasp's placement)."""
-        return _presented(self.mesh, self.mass, self.choice).X_WP if self.mesh else None
+        return self._shown().X_WP if self.mesh else None
 
     def presented(self):
         """A mesh's presentation (``presentation.MeshPresentation``)."""
-        return _presented(self.mesh, self.mass, self.choice)
+        return self._shown()
 
     def presentation(self) -> str:
         """A mesh's presentation: "lying", "standing", "upright" (a ball),
         "from the top" (a large box), "by its rim" (an open container) or
         "as planned" ("" without a mesh)."""
-        return _presented(self.mesh, self.mass, self.choice).how if self.mesh else ""
+        return self._shown().how if self.mesh else ""
 
     def support(self) -> SupportSpec:
         """The object's support: a mesh's from its presentation, else the
         grasp's."""
-        return (
-            _presented(self.mesh, self.mass, self.choice).support
-            if self.mesh
-            else SupportSpec()
-        )
+        return self._shown().support if self.mesh else SupportSpec()
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         # Fields added since the first records are left out at their
         # defaults (the older records stay comparable field by field).
-        for k, default in (("mass", 0.0), ("split", ""), ("choice", "rules")):
+        for k, default in (
+            ("mass", 0.0),
+            ("split", ""),
+            ("choice", "rules"),
+            ("disposition", "stand"),
+        ):
             if d[k] == default:
                 del d[k]
         d["id"] = self.id
@@ -238,7 +260,7 @@ class ExperimentSpec(YamlLoadable):
     also: str = ""
     methods: list[str] = dataclasses.field(default_factory=lambda: ["vmc"])
     grasp_types: list[str] = dataclasses.field(
-        default_factory=lambda: [g.value for g in GraspType]
+        default_factory=lambda: [g.value for g in PUBLISHED_GRASPS]
     )
     # Names in primitives.planning_primitives(); empty: the three of each
     # grasp type.
@@ -268,6 +290,10 @@ class ExperimentSpec(YamlLoadable):
     # How each mesh's presentation is chosen: "rules" or "scored"
     # (``objects.choice.STRATEGIES``).
     choice: str = "rules"
+    # Where each mesh is: "stand" (the published evaluation's fixtures) or
+    # "table" (found on a plain table in a resting pose drawn by ``seed``
+    # with the poses' probabilities; the choice there is scored).
+    disposition: str = "stand"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -330,6 +356,11 @@ class ExperimentSpec(YamlLoadable):
             raise ValueError(
                 "ExperimentSpec.mesh_collision must be mesh, hull or both, got "
                 f"{self.mesh_collision!r}"
+            )
+        if self.disposition not in ("stand", "table"):
+            raise ValueError(
+                "ExperimentSpec.disposition must be stand or table, got "
+                f"{self.disposition!r}"
             )
         if self.choice not in ("rules", "scored"):
             raise ValueError(
@@ -395,6 +426,7 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             mass=masses.get(f.stem, 0.0),
             split=split_of(f.stem),
             choice=spec.choice,
+            disposition=spec.disposition,
         )
         for f in files
         for c in collisions
@@ -498,6 +530,8 @@ SHIPPED = (
     "e5_procedural",
     "e5_everyday_scored",
     "e5_procedural_scored",
+    "e5_everyday_table",
+    "e5_procedural_table",
 )
 
 

@@ -10,11 +10,20 @@ mesh's most probable resting poses. None is checked here to stand or be
 reached: the choice (``choice.choose``) scores them first and checks the
 best.
 
+Each presentation serves one or both *dispositions*: "stand", the published
+evaluation's (balls on cradles, cylinders upright or on end cradles, flat
+objects on pedestals), and "table", where a user's robot finds objects:
+lying on a plain table in the resting pose they came to, drawn by a seed
+with the poses' probabilities (``meshes.sampled_rest``), the table in the
+virtual mechanism as a plane the fingers stop on
+(``virtual_plane.VirtualPlane``).
+
 A user adds a presentation without editing the pipeline::
 
     class OnItsSide(Presentation):
         name = "on its side"
         grasp_type = GraspType.MEDIUM_WRAP
+        dispositions = ("stand",)
         def candidates(self, path, fits, ups): ...
 
     register_presentation(OnItsSide())
@@ -30,9 +39,10 @@ import dataclasses
 import numpy as np
 from pydrake.math import RigidTransform
 
-from drake_vmc.common.grasps import GraspType
+from drake_vmc.common.grasps import GraspParams, GraspType
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.objects.fitting import FitError, PrimitiveFit, planning_primitive
-from drake_vmc.objects.meshes import fit_mesh, resting_ups
+from drake_vmc.objects.meshes import fit_mesh, load_mesh, resting_ups, sampled_rest
 from drake_vmc.objects.orientation import about_z
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
@@ -44,8 +54,14 @@ from drake_vmc.objects.presentation import (
     present_standing,
     takes_top_pinch,
 )
-from drake_vmc.station.object_placement import is_standing_axis
+from drake_vmc.objects.tip_pinch import present_tip_pinch
+from drake_vmc.station.object_placement import (
+    is_lying_axis,
+    is_standing_axis,
+    primitive_orientation,
+)
 from drake_vmc.station.scenario import SupportSpec
+from drake_vmc.vmc.placement import default_X_PH
 
 # rad; two rolls of a lying cylinder this close are one presentation (the
 # wrap's fingers span about this much of its circumference between pads).
@@ -56,6 +72,9 @@ MIN_ACROSS = 0.2
 # deg; the turns about a standing cylinder's axis tried (a quarter apart:
 # the wrap's four fingers, the palm and the thumb each face a quarter).
 STANDING_TURNS_DEG = (0, 90, 180, 270)
+# Where the objects are: on the published evaluation's stands, or found on
+# a plain table.
+DISPOSITIONS = ("stand", "table")
 # The most probable resting poses a presentation is tried in: trimesh's
 # quasi-static probabilities fall fast after the first few (a lumpy shape
 # has dozens of rests, most of them on an edge a nudge topples).
@@ -128,6 +147,8 @@ class Presentation(abc.ABC):
 
     name: str = ""
     grasp_type: GraspType = GraspType.MEDIUM_WRAP
+    # The dispositions (DISPOSITIONS) whose objects it presents.
+    dispositions: tuple[str, ...] = ("stand",)
 
     @abc.abstractmethod
     def candidates(
@@ -237,6 +258,8 @@ class StandingWrap(Presentation):
 
     name = "standing wrap"
     grasp_type = GraspType.MEDIUM_WRAP
+    # On its table whether the stands are there or not.
+    dispositions = ("stand", "table")
 
     def candidates(self, path, fits, ups):
         shape = _planned(fits, "cylinder")
@@ -304,6 +327,103 @@ class RimPinch(Presentation):
         return [] if shown is None else [self._made(shown)]
 
 
+def on_the_table(
+    path: str, shown: MeshPresentation, grasp_type: GraspType, lying: bool
+) -> MeshPresentation:
+    """``shown`` (its primitive and the mesh's pose in P) on the plain
+    table instead of its fixture: P in the grasp's orientation (the lying
+    cylinder's for ``lying``), the mesh's lowest point on the table's top
+    (``SupportSpec`` "table": its height and position), and the table as
+    the plan's support plane (``SupportPlane.under``)."""
+    support = SupportSpec(kind="table")
+    params = GraspParams.default(grasp_type)
+    X_PH = default_X_PH(shown.primitive, grasp_type, params)
+    R_WP = primitive_orientation(grasp_type, X_PH, lying)
+    V_M = np.asarray(load_mesh(path).convex_hull.vertices, dtype=float)
+    V_W = (R_WP.matrix() @ (shown.X_PO.rotation().matrix() @ V_M.T)).T + (
+        R_WP.matrix() @ shown.X_PO.translation()
+    )
+    xy = support.primitive_position
+    X_WP = RigidTransform(R_WP, [xy[0], xy[1], support.height - V_W[:, 2].min()])
+    return dataclasses.replace(
+        shown,
+        support=support,
+        X_WP=X_WP,
+        support_plane=SupportPlane.under(X_WP, support.height),
+        plan=None,
+    )
+
+
+class BallFromTable(UprightBall):
+    """The sphere's power grasp from the top of an object lying on the
+    table as it came to rest: its fingers close round it and stop on the
+    table (the support plane), under its equator where the table leaves
+    room. The hand starts clear of the table (``placement.clear_of_plane``)."""
+
+    name = "ball from the table"
+    dispositions = ("table",)
+
+    def candidates(self, path, fits, ups):
+        return [
+            dataclasses.replace(
+                c,
+                presentation=on_the_table(path, c.presentation, self.grasp_type, False),
+                source=self.name,
+            )
+            for c in super().candidates(path, fits, ups)
+        ]
+
+
+class LyingWrapFromTable(LyingWrap):
+    """The medium wrap from the top of a cylinder lying on the table as it
+    came to rest (a resting pose whose fitted axis lies): the digits that
+    would reach into the table start curled (``placement.
+    curled_for_plane``), close round it and stop on the table (the support
+    plane) beside it."""
+
+    name = "lying wrap from the table"
+    dispositions = ("table",)
+
+    def candidates(self, path, fits, ups):
+        shape = _planned(fits, "cylinder")
+        if shape is None:
+            return []
+        axis_M = shape[2].rotation().col(2)
+        lying = [i for i, u in enumerate(ups) if is_lying_axis(float(u @ axis_M))]
+        return [
+            dataclasses.replace(
+                c,
+                presentation=on_the_table(path, c.presentation, self.grasp_type, True),
+                source=self.name,
+            )
+            for c in super().candidates(path, fits, ups)
+            if c.rest in lying
+        ]
+
+
+class TipPinchFromTable(Presentation):
+    """The tip pinch (ours) from the top of a box lying on the table as it
+    came to rest, seen as the box round its footprint and as its fitted
+    box where that stands (variants "footprint", "box fit"): the index and
+    middle tips against the thumb's across its narrow side, stopping on
+    the table (``tip_pinch.present_tip_pinch``). For a low box the wrap's
+    thumb ends on its top and the lateral pinch's index cannot pass the
+    table; the pads take it by its sides."""
+
+    name = "tip pinch from the table"
+    grasp_type = GraspType.TIP_PINCH
+    dispositions = ("table",)
+
+    def candidates(self, path, fits, ups):
+        V_M = np.asarray(load_mesh(path).convex_hull.vertices, dtype=float)
+        out = []
+        for i, up in enumerate(ups):
+            for variant, shown in present_tip_pinch(V_M, up, fits.fits):
+                shown = on_the_table(path, shown, self.grasp_type, False)
+                out.append(self._made(shown, i, variant))
+        return out
+
+
 _REGISTRY: list[Presentation] = [
     UprightBall(),
     BallOnPedestal(),
@@ -312,6 +432,9 @@ _REGISTRY: list[Presentation] = [
     SidePinch(),
     TopPinch(),
     RimPinch(),
+    BallFromTable(),
+    LyingWrapFromTable(),
+    TipPinchFromTable(),
 ]
 
 
@@ -336,14 +459,35 @@ def unregister_presentation(name: str) -> None:
 
 
 def mesh_candidates(
-    path: str, fits: MeshFits | None = None, *, rests: int = CANDIDATE_RESTS
+    path: str,
+    fits: MeshFits | None = None,
+    *,
+    rests: int = CANDIDATE_RESTS,
+    disposition: str = "stand",
+    seed: int = 0,
 ) -> list[Candidate]:
     """Every registered presentation's candidates for the mesh at ``path``
-    in its ``rests`` most probable resting poses."""
+    of the ``disposition`` (DISPOSITIONS): on stands, in its ``rests`` most
+    probable resting poses; on the table, in the one it is found in
+    (``meshes.sampled_rest`` of ``seed``)."""
+    if disposition not in DISPOSITIONS:
+        raise ValueError(
+            f"disposition must be one of {', '.join(DISPOSITIONS)}, got {disposition!r}"
+        )
     path = str(path)
     fits = fits or fit_all(path)
-    ups = resting_ups(path)[:rests]
+    if disposition == "table":
+        # Only the rest it was found in (numbered as among all its rests).
+        k, up, _ = sampled_rest(path, seed)
+        ups = (up,)
+    else:
+        k, ups = 0, resting_ups(path)[:rests]
     out: list[Candidate] = []
     for entry in registered_presentations():
-        out += entry.candidates(path, fits, ups)
+        if disposition not in entry.dispositions:
+            continue
+        out += [
+            c if c.rest < 0 else dataclasses.replace(c, rest=c.rest + k)
+            for c in entry.candidates(path, fits, ups)
+        ]
     return out

@@ -23,9 +23,16 @@ import time
 
 import numpy as np
 
-from drake_vmc.objects.candidates import Candidate, MeshFits, fit_all, mesh_candidates
+from drake_vmc.common.grasps import GraspType
+from drake_vmc.objects.candidates import (
+    DISPOSITIONS,
+    Candidate,
+    MeshFits,
+    fit_all,
+    mesh_candidates,
+)
 from drake_vmc.objects.fitting import FitError
-from drake_vmc.objects.meshes import load_mesh, mesh_com, sample_surface
+from drake_vmc.objects.meshes import load_mesh, mesh_com, sample_surface, sampled_rest
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
     MeshPresentation,
@@ -44,6 +51,13 @@ from drake_vmc.objects.scoring import (
 from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.station.station import build_station
+from drake_vmc.vmc.placement import (
+    TABLE_HAND_CLEARANCE,
+    clear_of_plane,
+    curled_for_plane,
+    default_params,
+    default_X_PH,
+)
 from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -67,8 +81,42 @@ DEFAULT_WEIGHTS = ScoreWeights(
     rest_rank=0.0298,
     fit_score=2.64,
     other_shape=0.0,
+    # The tip pinch is never a stand's candidate.
     grasp={"power_sphere": -6.30, "medium_wrap": -6.28, "lateral_pinch": -6.36},
 )
+
+
+# The table's weights: fitted as the stands' are, on the tune halves of
+# the table's candidate tables alone (every candidate of an object found
+# on the table in seed 0's rest, tried), with the L2 penalty (10) that a
+# two-fold split of those tune halves chose. The stands' weights were
+# fitted where no object lay on a table and no tip pinch was tried; on
+# the table's tune halves they chose candidates holding 62 of 163, these
+# 73 (``results/table/``).
+TABLE_WEIGHTS = ScoreWeights(
+    bulge=12.3,
+    hollow=95.2,
+    approach_hit=10.1,
+    com_arm=40.2,
+    load=6.23,
+    residual=0.0,
+    overhang=0.0,
+    rest_rank=0.0,
+    fit_score=0.252,
+    other_shape=0.0,
+    grasp={
+        "power_sphere": -0.642,
+        "medium_wrap": -0.305,
+        "lateral_pinch": 0.0,
+        "tip_pinch": -0.790,
+    },
+)
+
+
+def weights_for(disposition: str) -> ScoreWeights:
+    """The scoring weights of the ``disposition``'s candidates: the
+    table's (TABLE_WEIGHTS) or the stands' (DEFAULT_WEIGHTS)."""
+    return TABLE_WEIGHTS if disposition == "table" else DEFAULT_WEIGHTS
 
 
 @dataclasses.dataclass
@@ -89,6 +137,7 @@ class RankedCandidate:
         shown = self.candidate.presentation
         d = dict(
             label=self.candidate.label,
+            presentation=self.candidate.source,
             grasp_type=self.candidate.grasp_type.value,
             presented=shown.how,
             support=shown.support.kind,
@@ -101,6 +150,10 @@ class RankedCandidate:
             d["X_PO"] = shown.X_PO.GetAsMatrix4().tolist()
             if self.plan is not None:
                 d["X_PH"] = self.plan.X_PH.GetAsMatrix4().tolist()
+            if shown.X_WP is not None:
+                d["X_WP"] = shown.X_WP.GetAsMatrix4().tolist()
+            if shown.support_plane is not None:
+                d["support_plane"] = shown.support_plane.to_dict()
         return d
 
 
@@ -117,6 +170,11 @@ class MeshChoice:
     # Wall time (s) of each stage: fit, candidates, score (plans and
     # terms), check (stands, reached).
     stage_times: dict = dataclasses.field(default_factory=dict)
+    # Where the object was ("stand" or "table") and, on the table, the
+    # resting pose it was found in: its index among the mesh's stable
+    # poses (most probable first), its up in M and its probability.
+    disposition: str = "stand"
+    rest: dict | None = None
 
     @property
     def presentation(self) -> MeshPresentation | None:
@@ -135,28 +193,58 @@ class MeshChoice:
             why=self.why,
             choice_wall_s=self.wall_time,
             stage_wall_s=self.stage_times,
+            disposition=self.disposition,
+            rest=self.rest,
         )
 
 
-def cached_plan(primitive, grasp_type, params=None, planner=None) -> GraspPlan:
+def cached_plan(
+    primitive, grasp_type, params=None, planner=None, plane=None
+) -> GraspPlan:
     """``plan_grasp`` of a primitive at P's origin, shared by the candidates
     that present the same primitive (a ball in each of its rests, a
     standing cylinder turned about its axis): the plan depends on the
-    primitive's sizes, the grasp and its parameters alone (a ``planner``
-    config of one's own is planned afresh)."""
+    primitive's sizes, the grasp, its parameters and the support ``plane``
+    (a ``SupportPlane`` in P; None: the published mechanism) alone (a
+    ``planner`` config of one's own is planned afresh). With a plane the
+    hand starts clear of it: the wrap's fingers, which reach down beside a
+    lying object past its bottom, curl until they clear the table, the
+    palm kept where the grasp wants it (``placement.curled_for_plane``);
+    the power sphere's, which come down over the ball, stay open and the
+    hand rises (``placement.clear_of_plane``), as it does for what curling
+    leaves."""
+    X_PH = None
+    if plane is not None:
+        params = params or default_params(primitive, grasp_type)
+        X_PH = default_X_PH(primitive, grasp_type, params)
+        if grasp_type is GraspType.MEDIUM_WRAP:
+            params = curled_for_plane(params, X_PH, plane, TABLE_HAND_CLEARANCE)
+        X_PH = clear_of_plane(X_PH, params, plane, TABLE_HAND_CLEARANCE)
     if planner is not None:
-        return plan_grasp(primitive, grasp_type, params, config=planner)
+        return plan_grasp(
+            primitive,
+            grasp_type,
+            params,
+            X_PH=X_PH,
+            config=planner,
+            support_plane=plane,
+        )
     key = (
         grasp_type.value,
         primitive.kind,
         tuple(np.round(primitive.half_extents(), 12)),
         tuple(np.round(primitive.X_WP.GetAsMatrix4().ravel(), 12)),
         repr(params),
+        None
+        if plane is None
+        else (tuple(np.round(plane.normal_P, 9)), round(plane.offset, 9)),
     )
     if key not in _PLANS:
         if len(_PLANS) >= 64:
             _PLANS.pop(next(iter(_PLANS)))
-        _PLANS[key] = plan_grasp(primitive, grasp_type, params)
+        _PLANS[key] = plan_grasp(
+            primitive, grasp_type, params, X_PH=X_PH, support_plane=plane
+        )
     return _PLANS[key]
 
 
@@ -187,7 +275,9 @@ def measure(
     points, normals, volume = _points(str(path))
     mass = mass if mass else config.object_density * volume
     try:
-        plan = shown.plan or cached_plan(shown.primitive, candidate.grasp_type)
+        plan = shown.plan or cached_plan(
+            shown.primitive, candidate.grasp_type, plane=shown.support_plane
+        )
     except (RuntimeError, ValueError) as e:
         return RankedCandidate(candidate, None, None, float("inf"), f"no plan: {e}")
     X_PO = shown.X_PO
@@ -245,16 +335,21 @@ def choose(
     *,
     mass: float | None = None,
     config: ValidationConfig | None = None,
-    weights: ScoreWeights = DEFAULT_WEIGHTS,
+    weights: ScoreWeights | None = None,
     fits: MeshFits | None = None,
+    disposition: str = "stand",
+    seed: int = 0,
 ) -> MeshChoice:
-    """The mesh's candidates ranked by ``weights``' cost, the first that
-    passes ``check`` chosen."""
+    """The mesh's candidates of ``disposition`` (``candidates.
+    DISPOSITIONS``; on the table, in the resting pose ``seed`` draws)
+    ranked by ``weights``' cost (None: ``weights_for`` the disposition),
+    the first that passes ``check`` chosen."""
+    weights = weights or weights_for(disposition)
     t0 = time.perf_counter()
     path = str(path)
     fits = fits or fit_all(path)
     t1 = time.perf_counter()
-    made = mesh_candidates(path, fits)
+    made = mesh_candidates(path, fits, disposition=disposition, seed=seed)
     fitted = fits.whole.kind if fits.whole is not None else None
     t2 = time.perf_counter()
     ranked = []
@@ -277,7 +372,13 @@ def choose(
         why = _no_grasp_reason(fits, ranked)
     t4 = time.perf_counter()
     stages = dict(fit=t1 - t0, candidates=t2 - t1, score=t3 - t2, check=t4 - t3)
-    return MeshChoice(fits, ranked, chosen, why, t4 - t0, stages)
+    rest = None
+    if disposition == "table":
+        k, up, prob = sampled_rest(path, seed)
+        rest = dict(index=k, up_M=up.tolist(), probability=prob)
+    return MeshChoice(
+        fits, ranked, chosen, why, t4 - t0, stages, disposition=disposition, rest=rest
+    )
 
 
 def _no_grasp_reason(fits: MeshFits, ranked: list[RankedCandidate]) -> str:
@@ -311,24 +412,40 @@ def present_object(
     rules: PresentationRules | None = None,
     config: ValidationConfig | None = None,
     strategy: str = DEFAULT_STRATEGY,
+    disposition: str = "stand",
 ) -> MeshPresentation:
     """How the mesh at ``path`` (of ``mass`` kg; None: estimated) is put
     before the hand, by ``strategy`` (``STRATEGIES``): "scored", the chosen
     candidate (``choose``), its record in the presentation's ``choice``;
     "rules", the fixed rules (``presentation.present_by_rules``), as also
-    when ``kind`` (force a primitive) or ``rules`` is given. Raises
-    FitError when nothing applies (scored: no candidate applies or none
-    stands and is reached; its message lists each candidate and why)."""
+    when ``kind`` (force a primitive) or ``rules`` is given. ``disposition``
+    "table" (``candidates.DISPOSITIONS``) finds the object on a plain
+    table in the resting pose ``seed`` draws, its candidates the table's:
+    the rules know only the stands, so that the choice there is scored.
+    Raises FitError when nothing applies (scored: no candidate applies or
+    none stands and is reached; its message lists each candidate and
+    why)."""
     if strategy not in STRATEGIES:
         raise ValueError(
             f"present_object: strategy must be one of {', '.join(STRATEGIES)}, "
             f"got {strategy!r}"
         )
-    if kind is not None or rules is not None or strategy == "rules":
+    if disposition not in DISPOSITIONS:
+        raise ValueError(
+            f"present_object: disposition must be one of {', '.join(DISPOSITIONS)}, "
+            f"got {disposition!r}"
+        )
+    on_stands = disposition == "stand"
+    if not on_stands and (kind is not None or rules is not None):
+        raise ValueError(
+            "present_object: kind and rules are the stands' fixed rules; on the "
+            "table the choice is scored among the table's candidates"
+        )
+    if on_stands and (kind is not None or rules is not None or strategy == "rules"):
         return present_by_rules(
             str(path), kind=kind, seed=seed, rules=rules or DEFAULT_RULES
         )
-    made = choose(path, mass=mass, config=config)
+    made = choose(path, mass=mass, config=config, disposition=disposition, seed=seed)
     shown = made.presentation
     if shown is None:
         raise FitError(made.why, made.fits.fits)

@@ -40,6 +40,7 @@ def grasp_mesh(
     collision: str = "mesh",
     rules: PresentationRules | None = None,
     strategy: str = DEFAULT_STRATEGY,
+    disposition: str = "stand",
 ) -> MeshGrasp:
     """Fits, plans and validates a grasp of the mesh at ``path`` (``mass``
     None: the validation's density x its volume; ``kind`` forces the
@@ -47,8 +48,10 @@ def grasp_mesh(
     the mesh itself). The presentation is chosen by ``strategy``
     (``choice.present_object``: "rules", the fixed rules, ``rules`` their
     options; "scored", the cheapest of the registry's candidates that
-    stands and is reached). When nothing applies, the outcome is
-    ``no_grasp`` with the reasons, and no trial runs."""
+    stands and is reached). ``disposition`` "table" finds it on a plain
+    table, in the resting pose ``seed`` draws (``choice.present_object``).
+    When nothing applies, the outcome is ``no_grasp`` with the reasons,
+    and no trial runs."""
     config = config or ValidationConfig()
     try:
         shown = present_object(
@@ -59,6 +62,7 @@ def grasp_mesh(
             rules=rules,
             config=config,
             strategy=strategy,
+            disposition=disposition,
         )
     except FitError as e:
         return MeshGrasp(None, None, no_trial(Reason.NO_GRASP, str(e), config))

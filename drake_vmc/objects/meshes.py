@@ -8,6 +8,8 @@ Frames (the package key): M the mesh's own frame (its file's).
 from __future__ import annotations
 
 import functools
+import zlib
+from pathlib import Path
 
 import numpy as np
 
@@ -36,14 +38,38 @@ def sample_surface(mesh, n: int = 3000, seed: int = 0) -> tuple[np.ndarray, np.n
 
 
 @functools.lru_cache(maxsize=256)
-def resting_ups(path: str) -> tuple[np.ndarray, ...]:
-    """The world's up direction in the mesh's frame M in each stable pose
-    of the mesh on a plane, most probable first (trimesh's quasi-static
-    ``compute_stable_poses``, uniform density)."""
+def resting_poses(path: str) -> tuple[tuple[np.ndarray, float], ...]:
+    """(the world's up direction in the mesh's frame M, its probability) of
+    each stable pose of the mesh on a plane, most probable first (trimesh's
+    quasi-static ``compute_stable_poses``, uniform density: the chance
+    that the mesh, dropped in a random orientation, comes to rest so)."""
     import trimesh
 
-    transforms, _ = trimesh.poses.compute_stable_poses(load_mesh(path))
-    return tuple(np.asarray(T[2, :3], dtype=float) for T in transforms)
+    transforms, probs = trimesh.poses.compute_stable_poses(load_mesh(path))
+    return tuple(
+        (np.asarray(T[2, :3], dtype=float), float(p))
+        for T, p in zip(transforms, probs, strict=True)
+    )
+
+
+def resting_ups(path: str) -> tuple[np.ndarray, ...]:
+    """The world's up direction in M in each stable pose, most probable
+    first (``resting_poses``)."""
+    return tuple(up for up, _ in resting_poses(path))
+
+
+def sampled_rest(path: str, seed: int) -> tuple[int, np.ndarray, float]:
+    """(index, up in M, probability) of the resting pose in which the mesh
+    is found on a table, drawn by ``seed`` with the poses' probabilities
+    (``resting_poses``): as it would come to rest where it was put down.
+    The draw is seeded by ``seed`` and the file's name together, so that
+    the meshes of a set are drawn independently."""
+    poses = resting_poses(path)
+    p = np.array([q for _, q in poses], dtype=float)
+    p = p / p.sum() if p.sum() > 0 else np.full(len(p), 1.0 / len(p))
+    rng = np.random.default_rng([int(seed), zlib.crc32(Path(path).stem.encode())])
+    k = int(rng.choice(len(poses), p=p))
+    return k, poses[k][0], float(poses[k][1])
 
 
 def resting_up(path: str) -> np.ndarray:

@@ -31,6 +31,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GRASP_FOR_PRIMITIVE, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.objects.fitting import (
     FitError,
     PrimitiveFit,
@@ -165,6 +166,10 @@ class MeshPresentation:
     # How it was chosen (``choice.MeshChoice.to_dict``: the chosen candidate
     # and the runner-ups with their terms and costs); None by the rules.
     choice: dict | None = None
+    # The support as a plane in P, for a plan whose fingers stop on it (an
+    # object found on a table: ``virtual_plane.VirtualPlane``); None: the
+    # published mechanism.
+    support_plane: SupportPlane | None = None
 
 
 def present_mesh(

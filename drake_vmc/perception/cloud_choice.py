@@ -15,10 +15,11 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import FlatBox, Primitive
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.objects.choice import DEFAULT_WEIGHTS, cached_plan
 from drake_vmc.objects.fitting import PrimitiveFit, planning_primitive
 from drake_vmc.objects.presentation import takes_top_pinch, thumb_pad_shift
@@ -29,7 +30,9 @@ from drake_vmc.objects.scoring import (
     candidate_terms,
     cost,
 )
+from drake_vmc.objects.tip_pinch import fit_footprints, takes_tip_pinch
 from drake_vmc.station.scenario import ValidationConfig
+from drake_vmc.vmc.placement import default_params
 from drake_vmc.vmc.plan import GraspPlan
 
 
@@ -83,6 +86,7 @@ def cloud_candidates(
     weights: ScoreWeights = DEFAULT_WEIGHTS,
     strategy: str = "rules",
     planner=None,
+    found_on_table: bool = False,
 ) -> list[CloudCandidate]:
     """Each graspable fit of ``fit`` as a candidate, cheapest first
     (``strategy`` "rules": the fit's own choice alone, measured all the
@@ -91,11 +95,17 @@ def cloud_candidates(
     support at ``support_z`` and puts it in the frame its grasp takes it
     (``unknown_object``'s ``rest_on_support`` and ``present_for_grasp``).
     ``planner``: a ``PlannerConfig`` of one's own (None: the default's,
-    whose plans the candidates share)."""
+    whose plans the candidates share). ``found_on_table``: the object lies
+    on a plain table where it was found (``candidates.DISPOSITIONS``), the
+    table each plan's support plane, its fingers stopping on it
+    (``choice.cached_plan``), and the box no lateral pinch's candidate
+    (it takes a flat object on edge, which no table holds so) but the tip
+    pinch's (``_tip_pinches``, with ``strategy`` "scored")."""
     config = config or ValidationConfig()
     mass = mass if mass else cloud_mass(points, config)
+    on_table = found_on_table and np.isfinite(support_z)
     out = []
-    kinds = [fit.kind]
+    kinds = [fit.kind] if fit.kind else []
     if strategy == "scored":
         kinds += [k for k, f in fit.fits.items() if k != fit.kind and f.graspable]
     for kind in kinds:
@@ -103,32 +113,86 @@ def cloud_candidates(
         if f.primitive is None or not f.graspable:
             continue
         g = resolve_grasp_type(f.primitive, None)
+        if on_table and g is GraspType.LATERAL_PINCH:
+            continue
         p = params if params is not None and params.grasp_type is g else None
         p = p or GraspParams.default(g)
         prim = present(f.primitive, g, p, support_z)
         X_WP = prim.X_WP
         planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
+        plane = SupportPlane.under(X_WP, support_z) if on_table else None
         try:
-            plan = cached_plan(planned, g, p, planner=planner)
+            plan = cached_plan(planned, g, p, planner=planner, plane=plane)
         except (RuntimeError, ValueError):
             continue
         if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):
             # From the top, the thumb's pad over the fitted centre (the
             # object's centre of mass as far as the cameras can tell).
             X_WP = X_WP @ RigidTransform(-thumb_pad_shift(plan, np.zeros(3)))
-        X_PW = X_WP.inverse()
-        R = X_PW.rotation().matrix()
-        p_P = (R @ points.T).T + X_PW.translation()
-        terms = candidate_terms(
-            plan,
-            SurfaceDistance(p_P, (R @ normals.T).T),
-            p_P.mean(axis=0),
-            mass=mass,
-            support_kind=support_kind,
-            R_WP=X_WP.rotation(),
-            config=config,
-        )
+        terms = _terms(plan, points, normals, X_WP, mass, support_kind, config)
         c = cost(terms, g, weights, f"cloud {kind}")
         out.append(CloudCandidate(kind, g, p, prim, X_WP, planned, plan, terms, c))
+    if on_table and strategy == "scored":
+        out += _tip_pinches(
+            fit, points, normals, support_z, mass, config, weights, planner
+        )
     out.sort(key=lambda c: c.cost)
+    return out
+
+
+def _terms(plan, points, normals, X_WP, mass, support_kind, config) -> CandidateTerms:
+    """``scoring.candidate_terms`` of a plan at X_WP on the cloud's points
+    and normals (in W), its centre of mass their centroid."""
+    X_PW = X_WP.inverse()
+    R = X_PW.rotation().matrix()
+    p_P = (R @ points.T).T + X_PW.translation()
+    return candidate_terms(
+        plan,
+        SurfaceDistance(p_P, (R @ normals.T).T),
+        p_P.mean(axis=0),
+        mass=mass,
+        support_kind=support_kind,
+        R_WP=X_WP.rotation(),
+        config=config,
+    )
+
+
+def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner):
+    """The tip pinch's candidates of a cloud on the table: the box round
+    the footprint of the shape fitted to it (``tip_pinch.fit_footprints``;
+    of each shape when none is graspable: the cloud's own footprint stops
+    where the camera's view does), each box standing on the table (its bottom at
+    ``support_z``: the lowest points the cameras see are above it) and
+    turned half round the vertical if need be so that the fingers
+    point away from the robot (+x) rather than at it, as the hand's
+    canonical pose (``object_placement.hand_orientation``); planned with
+    ``planner`` as the fits' candidates are."""
+    g = GraspType.TIP_PINCH
+    out = []
+    # The shape the fit chose for the cloud stands for its far side best;
+    # where none is graspable, every shape's box is a candidate.
+    shapes = {fit.kind: fit.fits[fit.kind]} if fit.kind else fit.fits
+    for variant, X_WP, dims in fit_footprints(shapes, [0.0, 0.0, 1.0]):
+        R = X_WP.rotation().matrix()
+        if R[0, 1] < 0:
+            R = R @ np.diag([1.0, -1.0, -1.0])
+        h, w, length = dims
+        top = X_WP.translation()[2] + 0.5 * h
+        h = top - support_z
+        if not takes_tip_pinch((h, w, length)):
+            continue
+        centre = np.array([*X_WP.translation()[:2], support_z + 0.5 * h])
+        X_WP = RigidTransform(RotationMatrix(R), centre)
+        planned = FlatBox(size=(h, w, length))
+        plane = SupportPlane.under(X_WP, support_z)
+        p = default_params(planned, g)
+        try:
+            plan = cached_plan(planned, g, p, planner=planner, plane=plane)
+        except (RuntimeError, ValueError):
+            continue
+        terms = _terms(plan, points, normals, X_WP, mass, "table", config)
+        kind = f"box {variant}"
+        c = cost(terms, g, weights, f"cloud tip pinch {variant}")
+        prim = dataclasses.replace(planned, X_WP=X_WP)
+        out.append(CloudCandidate(kind, g, p, prim, X_WP, planned, plan, terms, c))
     return out

@@ -33,13 +33,13 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
-from drake_vmc.objects.choice import present_object
+from drake_vmc.objects.choice import present_object, weights_for
 from drake_vmc.objects.fitting import (
     FitError,
     PrimitiveFit,
     fit_primitive,
 )
-from drake_vmc.objects.meshes import fit_mesh
+from drake_vmc.objects.meshes import fit_mesh, sampled_rest
 from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
     presented_scenario,
@@ -64,6 +64,8 @@ from drake_vmc.station.real_objects import (
 from drake_vmc.station.scenario import (
     ObjectSpec,
     PrimitiveSpec,
+    SupportSpec,
+    ValidationConfig,
     ValidationScenario,
 )
 from drake_vmc.station.trial import run_trial
@@ -262,6 +264,9 @@ class UnknownObjectGrasp:
     # (``cloud_choice.cloud_candidates``), and the choice's wall time (s).
     candidates: list = dataclasses.field(default_factory=list)
     choice_wall_time: float = 0.0
+    # The resting pose a mesh found on the table was in (index, up in M,
+    # probability); None on the stands.
+    rest: dict | None = None
 
     def to_dict(self) -> dict:
         return dict(
@@ -278,6 +283,7 @@ class UnknownObjectGrasp:
             choice_wall_s=self.choice_wall_time,
             candidates=[c.to_dict() for c in self.candidates],
             outcome=self.outcome.to_dict(),
+            rest=self.rest,
         )
 
 
@@ -347,6 +353,8 @@ def grasp_unknown_object(
     meshcat=None,
     mesh_as_planned: bool = False,
     strategy: str = "rules",
+    found_on_table: bool = False,
+    look_at: np.ndarray | None = None,
 ) -> UnknownObjectGrasp:
     """Sense → fit → choose the grasp → plan (VMC) → approach → close →
     lift → hold, for the real object of ``scenario`` (``true_placement``);
@@ -363,20 +371,17 @@ def grasp_unknown_object(
     ``mesh_as_planned``: see ``true_placement``. ``strategy`` "scored":
     every graspable fit of the cloud is a candidate and the cheapest is
     grasped (``cloud_choice.cloud_candidates``); "rules": the fit's choice.
+    ``found_on_table``: the object lies on the plain table where it was
+    found, the table in each plan as the fingers' support plane (the choice
+    then scored). ``look_at``: where the cameras aim, a fixed point of the
+    workspace (None: the object's centre, as a camera aimed at a stand).
     """
     camera = camera or CameraConfig()
     truth = true_placement(scenario, mesh_as_planned=mesh_as_planned)
     t0 = time.perf_counter()
-    cloud = truth.sense(camera)
+    cloud = truth.sense(camera, look_at=look_at)
     t1 = time.perf_counter()
-    try:
-        fit = fit_primitive(cloud.points, normals=cloud.normals, seed=camera.seed)
-    except FitError as e:
-        lo, hi = cloud.points.min(axis=0), cloud.points.max(axis=0)
-        raise NoGraspError(
-            f"the cameras saw {cloud.num_points} points of the object, spanning "
-            f"{np.round((hi - lo) * 100, 1).tolist()} cm: {e}"
-        ) from None
+    fit = _fit_cloud(cloud, camera, found_on_table)
     t2 = time.perf_counter()
     ranked = cloud_candidates(
         fit,
@@ -388,8 +393,10 @@ def grasp_unknown_object(
         params=scenario.params,
         mass=scenario.object.mass,
         config=scenario.validation,
-        strategy=strategy,
+        strategy="scored" if found_on_table else strategy,
         planner=None if scenario.planner == PlannerConfig() else scenario.planner,
+        found_on_table=found_on_table,
+        weights=weights_for("table" if found_on_table else "stand"),
     )
     if not ranked:
         raise NoGraspError(
@@ -434,6 +441,24 @@ def grasp_unknown_object(
     )
 
 
+def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFit:
+    """The cloud's ``fit_primitive``. Where nothing graspable fits it, a
+    NoGraspError saying what the cameras saw, except on the table, where
+    the tip pinch takes the points' box graspable fit or not
+    (``cloud_choice``): a fit of no kind, with every shape's report."""
+    try:
+        return fit_primitive(cloud.points, normals=cloud.normals, seed=camera.seed)
+    except FitError as e:
+        lo, hi = cloud.points.min(axis=0), cloud.points.max(axis=0)
+        why = (
+            f"the cameras saw {cloud.num_points} points of the object, spanning "
+            f"{np.round((hi - lo) * 100, 1).tolist()} cm: {e}"
+        )
+        if not found_on_table:
+            raise NoGraspError(why) from None
+        return PrimitiveFit("", None, e.fits, "", why)
+
+
 def mesh_scenario(
     path: str, *, mass: float | None = None, config=None, strategy: str = "rules"
 ) -> ValidationScenario:
@@ -446,6 +471,34 @@ def mesh_scenario(
     return presented_scenario(path, shown, mass=mass, config=config)
 
 
+def table_scenario(
+    path: str, *, mass: float | None = None, seed: int = 0, config=None
+) -> tuple[ValidationScenario, dict]:
+    """(the world of a mesh found on a plain table, its rest): the mesh in
+    the resting pose ``seed`` draws with the poses' probabilities
+    (``meshes.sampled_rest``), at the table's ``primitive_position``, its
+    lowest point on the table; the rest's index, up (in M) and
+    probability."""
+    k, up, prob = sampled_rest(str(path), seed)
+    R_WM = RotationMatrix.MakeFromOneVector(np.asarray(up, dtype=float), 2).inverse()
+    scenario = ValidationScenario(
+        object=ObjectSpec(
+            kind="mesh", mesh=str(path), mass=mass, X_PO=Transform(RigidTransform(R_WM))
+        ),
+        support=SupportSpec(kind="table"),
+        validation=config or ValidationConfig(),
+    )
+    return scenario, dict(index=k, up_M=np.asarray(up).tolist(), probability=prob)
+
+
+def workspace_point(support: SupportSpec) -> np.ndarray:
+    """Where a fixed camera aims: the middle of the workspace on the table
+    (``support.primitive_position`` at its height), not the object, whose
+    place it does not know."""
+    xy = support.primitive_position
+    return np.array([xy[0], xy[1], support.height])
+
+
 def grasp_unknown_mesh(
     path: str,
     camera: CameraConfig | None = None,
@@ -453,10 +506,32 @@ def grasp_unknown_mesh(
     mass: float | None = None,
     meshcat=None,
     strategy: str = "rules",
+    disposition: str = "stand",
+    seed: int = 0,
 ) -> UnknownObjectGrasp:
     """``grasp_unknown_object`` of the mesh at ``path`` laid out as E5 lays
     it out (``mesh_scenario``): the one camera pipeline of ``drake-vmc auto
-    --object-mesh`` and the camera benchmark."""
+    --object-mesh`` and the camera benchmark. ``disposition`` "table": the
+    mesh found on a plain table in the resting pose ``seed`` draws
+    (``table_scenario``), seen by cameras aimed at the workspace
+    (``workspace_point``), its grasp chosen among the table's
+    (``found_on_table``); the rest is in the result's ``rest``."""
+    if disposition == "table":
+        scenario, rest = table_scenario(path, mass=mass, seed=seed)
+        got = grasp_unknown_object(
+            scenario,
+            camera,
+            meshcat=meshcat,
+            found_on_table=True,
+            look_at=workspace_point(scenario.support),
+        )
+        got.rest = rest
+        return got
+    if disposition != "stand":
+        raise ValueError(
+            f"grasp_unknown_mesh: disposition must be stand or table, got "
+            f"{disposition!r}"
+        )
     return grasp_unknown_object(
         mesh_scenario(path, mass=mass, strategy=strategy),
         camera,

@@ -39,6 +39,7 @@ SUPPORT_FOR_GRASP = {
     GraspType.MEDIUM_WRAP: "table",
     GraspType.POWER_SPHERE: "post",
     GraspType.LATERAL_PINCH: "pedestal",
+    GraspType.TIP_PINCH: "table",
 }
 
 
@@ -51,11 +52,13 @@ SUPPORT_FOR_GRASP = {
 # index rubs along a box's face all the way; along the palm normal the
 # abducted thumb sweeps through the object). Power sphere: down the palm
 # normal, tilted towards the fingers so that the ball clears the hand
-# until the grasp.
+# until the grasp. Tip pinch: straight down the palm normal, the box
+# entering between the open tips from above.
 APPROACH_H = {
     GraspType.MEDIUM_WRAP: np.array([0.0, -0.5, 1.0]),
     GraspType.POWER_SPHERE: np.array([0.0, -1.0, 0.2]),
     GraspType.LATERAL_PINCH: np.array([0.2, 0.0, 1.0]),
+    GraspType.TIP_PINCH: np.array([0.0, -1.0, 0.0]),
 }
 
 # Waypoints of the approach path solved by IK (the joint path between them

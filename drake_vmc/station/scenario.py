@@ -24,6 +24,7 @@ from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.limits import MAX_OBJECT_MASS, check_range
 from drake_vmc.common.primitives import Primitive, make_primitive
 from drake_vmc.station.real_objects import MeshObject, RealObject
+from drake_vmc.vmc.placement import default_params
 from drake_vmc.vmc.planner_config import PlannerConfig
 
 # m; an object farther than this from its planned pose on any axis is out
@@ -362,8 +363,8 @@ class ValidationScenario:
 
     # The primitive the grasp is planned on.
     primitive: PrimitiveSpec = dataclasses.field(default_factory=PrimitiveSpec)
-    # "medium_wrap", "power_sphere", "lateral_pinch"; "": the primitive's
-    # pairing.
+    # "medium_wrap", "power_sphere", "lateral_pinch" or "tip_pinch" (a
+    # box's); "": the primitive's pairing.
     grasp_type: str = ""
     # The virtual mechanism's parameters; None: the grasp's defaults (in
     # YAML, the fields given override the grasp's Table I row).
@@ -423,9 +424,11 @@ class ValidationScenario:
         return resolve_grasp_type(self.make_primitive(), self.grasp_type or None)
 
     def make_params(self) -> GraspParams:
+        """``params``, or the grasp's defaults for the primitive
+        (``placement.default_params``: the tip pinch opened for its box)."""
         if self.params is not None:
             return self.params
-        return GraspParams.default(self.make_grasp_type())
+        return default_params(self.make_primitive(), self.make_grasp_type())
 
 
 def load_scenario(path: str | Path) -> ValidationScenario:

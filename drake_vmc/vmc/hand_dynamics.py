@@ -60,14 +60,19 @@ def joint_springs(
     the power sphere, J4 springs that keep the fingers spread: FF, RF and LF
     abduct away from MF by ``spread_angle`` (their J4 < 0 spreads), MF to 0;
     for the lateral pinch, posture springs holding the unused middle, ring
-    and little fingers at the preshape (``idle_finger_stiffness``).
+    and little fingers at the preshape (``idle_finger_stiffness``); for the
+    tip pinch, the ring and little fingers.
     """
     n = len(HAND_JOINT_NAMES)
     k, q_rest = np.zeros(n), np.zeros(n)
     idx = {name: i for i, name in enumerate(HAND_JOINT_NAMES)}
-    if grasp_type is GraspType.LATERAL_PINCH:
+    idle = {
+        GraspType.LATERAL_PINCH: ("MF", "RF", "LF"),
+        GraspType.TIP_PINCH: ("RF", "LF"),
+    }.get(grasp_type, ())
+    if idle:
         for name in HAND_JOINT_NAMES:
-            if name[3:5] in ("MF", "RF", "LF"):
+            if name[3:5] in idle:
                 k[idx[name]] = params.idle_finger_stiffness
                 q_rest[idx[name]] = params.preshape.get(name, 0.0)
     for name in ("rh_WRJ2", "rh_WRJ1"):
@@ -133,6 +138,7 @@ class HandDynamics(LeafSystem):
         input_ports:
         - virtual_object_force
         - virtual_interface_force
+        - virtual_support_force
         output_ports:
         - hand_state
         - hand_position_reference
@@ -143,7 +149,9 @@ class HandDynamics(LeafSystem):
 
         (M + h D + h² K) Δv = h (u − h K v),  v⁺ = v + Δv,  q⁺ = q + h v⁺,
 
-    where ``u = Σ Jᵀ F`` (Eq. 1) sums the two ``GeneralizedForce`` inputs and
+    where ``u = Σ Jᵀ F`` (Eq. 1) sums the ``GeneralizedForce`` inputs (the
+    support's, ``virtual_support_force``, only when connected: a
+    ``virtual_plane.VirtualPlane``) and
     the replica's own joint elements (ReLU dead-zone springs at the joint
     limits, grasp joint springs, joint damping), and D, K are their damping
     and stiffness matrices. The dead-zone springs enter K for the joints
@@ -194,6 +202,7 @@ class HandDynamics(LeafSystem):
         zero = AbstractValue.Make(GeneralizedForce.Zero(n))
         self._vo_port = self.DeclareAbstractInputPort("virtual_object_force", zero)
         self._vi_port = self.DeclareAbstractInputPort("virtual_interface_force", zero)
+        self._vs_port = self.DeclareAbstractInputPort("virtual_support_force", zero)
         self._state_port = self.DeclareStateOutputPort("hand_state", self._state)
         self._ref_port = self.DeclareVectorOutputPort(
             "hand_position_reference",
@@ -213,6 +222,9 @@ class HandDynamics(LeafSystem):
 
     def get_virtual_interface_force_input_port(self):
         return self._vi_port
+
+    def get_virtual_support_force_input_port(self):
+        return self._vs_port
 
     def get_hand_state_output_port(self):
         return self._state_port
@@ -246,10 +258,15 @@ class HandDynamics(LeafSystem):
         prm, h = self._prm, self._h
         A0 = self._plant.CalcMassMatrix(self._ctx)
         K = fo.K + fi.K
-        A0 += h * (fo.D + fi.D)
+        D = fo.D + fi.D
+        f = fo.f + fi.f
+        if self._vs_port.HasValue(context):
+            fs = self._vs_port.Eval(context)
+            K, D, f = K + fs.K, D + fs.D, f + fs.f
+        A0 += h * D
         A0 += (h * h) * K
         A0.flat[:: len(q) + 1] += self._diag_h
-        u = fo.f + fi.f - self._k_joint * (q - self._q_rest) - prm.joint_damping * v
+        u = f - self._k_joint * (q - self._q_rest) - prm.joint_damping * v
         rhs0 = h * (u - h * (K @ v + self._k_joint * v))
         # Joint limits: their dead-zone springs enter the solve for the
         # joints that end the step beyond a limit.

@@ -48,6 +48,16 @@ KNUCKLE_DROP = 0.01
 # trial with the ball 0.5–0.8 mm inside the palm edge (an approach that
 # would strike the ball); 0.023 leaves ~1 mm.
 SPHERE_PALM_OFFSET = 0.023
+# m; a hand placed over a table starts with its preshape's points (less
+# their pad radii) this far above it: the station's approach keeps
+# ``support_clearance`` (2 mm) from the support, and the points miss the
+# capsules' ends by a few millimetres.
+TABLE_HAND_CLEARANCE = 0.005
+# m; the tip pinch's fingertips start this far below the box's top (or at
+# its mid-height, when lower): deep enough that the pads press on its side
+# faces rather than slide off the top edge, high enough that the object's
+# centre of mass (at mid-height for a box) hangs at or below the grip.
+TIP_PINCH_DEPTH = 0.025
 
 
 def preshape_vector(params: GraspParams) -> np.ndarray:
@@ -125,7 +135,9 @@ def default_X_PH(
             raise ValueError("power_sphere placement needs a Sphere primitive")
         return RigidTransform([0.0, primitive.radius + SPHERE_PALM_OFFSET, -0.33])
     if not isinstance(primitive, FlatBox):
-        raise ValueError("lateral_pinch placement needs a FlatBox primitive")
+        raise ValueError(f"{grasp_type.value} placement needs a FlatBox primitive")
+    if grasp_type is GraspType.TIP_PINCH:
+        return _tip_pinch_X_PH(primitive, params)
     k = primitive.thin_axis
     R = np.zeros((3, 3))
     R[0, k] = R[1, (k + 1) % 3] = R[2, (k + 2) % 3] = 1.0
@@ -133,3 +145,167 @@ def default_X_PH(
     t = primitive.half_thickness
     p_HP = np.array([0.042 + t, -0.03, max(0.37, 0.335 + h[(k + 2) % 3])])
     return RigidTransform(RotationMatrix(R), p_HP).inverse()
+
+
+def _tip_pinch_X_PH(primitive: FlatBox, params: GraspParams) -> RigidTransform:
+    """The tip pinch's hand over the box (P: x up, y the pinched width, z
+    the length; ``virtual_interface.TIP_PINCH_AXIS``): P's axes along H's
+    palm-normal-up (y), fingers (z) and thumb side (x), as the wrap's are,
+    its centre midway between the preshaped thumb and finger tips across
+    it and under the fingers' tips along it (where the thumb's tie puts
+    the thumb, ``VirtualInterface``: the grip then centres on the box),
+    the tips TIP_PINCH_DEPTH below its top (at mid-height for a low box)."""
+    p = _hand_points_at(preshape_vector(params), ["rh_fftip", "rh_mftip", "rh_thtip"])
+    fingers = 0.5 * (p["rh_fftip"] + p["rh_mftip"])
+    tips = 0.5 * (fingers + p["rh_thtip"])
+    h_up = 0.5 * primitive.size[0]
+    depth = min(h_up, TIP_PINCH_DEPTH)
+    p_HP = np.array([fingers[0], tips[1] + depth - h_up, tips[2]])
+    R_HP = RotationMatrix(np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float))
+    return RigidTransform(R_HP, p_HP).inverse()
+
+
+# m; the tip pinch's open pads clear the box by this much on each side
+# (the approach's error, the pads' compliant layer).
+TIP_PINCH_MARGIN = 0.015
+# rad; the tip pinch's aperture family, from its preshape (s = 0) to its
+# widest (s = 1): index and middle less bent at the knuckle, the thumb
+# swung back towards its THJ5 limit.
+TIP_PINCH_WIDEST = {"rh_FFJ3": 0.5, "rh_MFJ3": 0.5, "rh_THJ5": -1.0}
+
+
+def tip_pinch_gap(params: GraspParams) -> float:
+    """The gap between the tip pinch's open pads along the fingers (m):
+    the index-middle tips' mean to the thumb tip, less both pad radii."""
+    p = _hand_points_at(preshape_vector(params), ["rh_fftip", "rh_mftip", "rh_thtip"])
+    fingers = 0.5 * (p["rh_fftip"] + p["rh_mftip"])
+    rho = {q.name: q.rho for q in HAND_POINTS}
+    return float(fingers[2] - p["rh_thtip"][2] - rho["ff_distal"] - rho["th_distal"])
+
+
+def _aperture(params: GraspParams, s: float) -> GraspParams:
+    pre = dict(params.preshape)
+    for name, wide in TIP_PINCH_WIDEST.items():
+        q0 = pre.get(name, 0.0)
+        pre[name] = q0 + s * (wide - q0)
+    return params.replace(preshape=pre)
+
+
+def opened_for_width(params: GraspParams, width: float) -> GraspParams:
+    """The tip pinch's ``params`` opened (along ``TIP_PINCH_WIDEST``, by
+    the least fraction, found by bisection) until its pads clear a box
+    ``width`` wide by TIP_PINCH_MARGIN on each side, as a hand's aperture
+    scales with what it reaches for; fully open when even that does not
+    (``widest_tip_pinch``). The default preshape, when it is wide enough."""
+    need = width + 2.0 * TIP_PINCH_MARGIN
+    if tip_pinch_gap(params) >= need:
+        return params
+    if tip_pinch_gap(_aperture(params, 1.0)) < need:
+        return _aperture(params, 1.0)
+    lo, hi = 0.0, 1.0
+    for _ in range(12):
+        mid = 0.5 * (lo + hi)
+        if tip_pinch_gap(_aperture(params, mid)) >= need:
+            hi = mid
+        else:
+            lo = mid
+    return _aperture(params, hi)
+
+
+@functools.lru_cache(maxsize=1)
+def widest_tip_pinch() -> float:
+    """The widest box the tip pinch takes (m): its widest aperture's gap
+    less the margins."""
+    wide = _aperture(GraspParams.default(GraspType.TIP_PINCH), 1.0)
+    return tip_pinch_gap(wide) - 2.0 * TIP_PINCH_MARGIN
+
+
+def default_params(primitive: Primitive, grasp_type: GraspType) -> GraspParams:
+    """The grasp's default parameters for ``primitive``: Table I's
+    (``GraspParams.default``), the tip pinch's opened for the box's
+    pinched width (``opened_for_width``)."""
+    params = GraspParams.default(grasp_type)
+    if grasp_type is GraspType.TIP_PINCH and isinstance(primitive, FlatBox):
+        params = opened_for_width(params, primitive.size[1])
+    return params
+
+
+def clear_of_plane(
+    X_PH: RigidTransform, params: GraspParams, plane, clearance: float
+) -> RigidTransform:
+    """X_PH moved along the support ``plane``'s normal (a
+    ``support_plane.SupportPlane`` in P) just far enough that the preshaped
+    hand's points (less their pad radii) are ``clearance`` above it: a hand
+    placed for an object on a stand reaches below the object's bottom, and
+    on a table it would start in the table. Unchanged when it is clear."""
+    q = preshape_vector(params)
+    p_HQ = _hand_point_kinematics().CalcFromState(q, np.zeros_like(q)).p
+    rho = np.array([p.rho for p in HAND_POINTS])
+    low = float((plane.heights(X_PH.multiply(p_HQ.T).T) - rho).min())
+    need = clearance - low
+    if need <= 0:
+        return X_PH
+    n = np.asarray(plane.normal_P, dtype=float)
+    return RigidTransform(X_PH.rotation(), X_PH.translation() + need * n)
+
+
+# rad; how each digit curls from its preshape to clear a support plane, at
+# the full curl (s = 1): the fingers' middle and distal joints (J2, J1)
+# most, their knuckles (J3) less, as a hand coming down on a table curls
+# its fingers; the thumb's distal joints likewise.
+CURL = {
+    "ff": {"rh_FFJ3": 0.5, "rh_FFJ2": 1.2, "rh_FFJ1": 1.2},
+    "mf": {"rh_MFJ3": 0.5, "rh_MFJ2": 1.2, "rh_MFJ1": 1.2},
+    "rf": {"rh_RFJ3": 0.5, "rh_RFJ2": 1.2, "rh_RFJ1": 1.2},
+    "lf": {"rh_LFJ3": 0.5, "rh_LFJ2": 1.2, "rh_LFJ1": 1.2},
+    "th": {"rh_THJ2": 0.5, "rh_THJ1": 1.2},
+}
+
+
+def curled_for_plane(
+    params: GraspParams, X_PH: RigidTransform, plane, clearance: float
+) -> GraspParams:
+    """``params`` with each digit's preshape curled (``CURL``, by the least
+    fraction, found by bisection, that does it) so that its points (less
+    their pad radii) are ``clearance`` above the support ``plane`` with
+    the hand at X_PH: a hand over a table keeps its palm where the grasp
+    wants it and curls the fingers that would reach into the table,
+    instead of rising off the object. A digit that even fully curled does
+    not clear it is left fully curled (``clear_of_plane`` then raises the
+    hand)."""
+    rho = np.array([p.rho for p in HAND_POINTS])
+    kin = _hand_point_kinematics()
+    base = dict(params.preshape)
+    idx = {name: i for i, name in enumerate(HAND_JOINT_NAMES)}
+
+    def lowest(pre: dict, digit: str) -> float:
+        q = np.zeros(len(HAND_JOINT_NAMES))
+        for name, v in pre.items():
+            q[idx[name]] = v
+        p_HQ = kin.CalcFromState(q, np.zeros_like(q)).p
+        mine = [i for i, p in enumerate(HAND_POINTS) if p.name.startswith(digit)]
+        h = plane.heights(X_PH.multiply(p_HQ[mine].T).T) - rho[mine]
+        return float(h.min())
+
+    def curled(pre: dict, digit: str, s: float) -> dict:
+        out = dict(pre)
+        for name, full in CURL[digit].items():
+            out[name] = base.get(name, 0.0) + s * full
+        return out
+
+    pre = dict(base)
+    for digit in CURL:
+        if lowest(pre, digit) >= clearance:
+            continue
+        if lowest(curled(pre, digit, 1.0), digit) < clearance:
+            pre = curled(pre, digit, 1.0)
+            continue
+        lo, hi = 0.0, 1.0
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            if lowest(curled(pre, digit, mid), digit) >= clearance:
+                hi = mid
+            else:
+                lo = mid
+        pre = curled(pre, digit, hi)
+    return params.replace(preshape=pre)

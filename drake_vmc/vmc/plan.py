@@ -15,6 +15,7 @@ from drake_vmc.common.checks import load_yaml_config
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Primitive, as_rigid_transform, make_primitive
 from drake_vmc.common.robots import HAND_JOINT_NAMES, coupled_reference
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.vmc.closure_replay import closure_samples
 
 # Bumped when the file layout changes; load() refuses other versions.
@@ -85,6 +86,9 @@ class GraspPlan:
     digit_arrival_times: dict[str, float]
     # Newton steps of the energy minimisation (0 when integrated).
     settle_iterations: int = 0
+    # The support plane (in P) the mechanism had, None for the published
+    # mechanism (``virtual_plane.VirtualPlane``).
+    support_plane: SupportPlane | None = None
 
     @property
     def squeeze_depth(self) -> float:
@@ -146,6 +150,9 @@ class GraspPlan:
             max_penetration_m=self.max_penetration,
             attractor_depth_error_m=self.attractor_depth_error,
             max_limit_violation_rad=self.max_limit_violation,
+            support_plane=None
+            if self.support_plane is None
+            else self.support_plane.to_dict(),
         )
 
     def save(self, path: str | Path) -> Path:
@@ -174,6 +181,9 @@ class GraspPlan:
             max_limit_violation=self.max_limit_violation,
             settle_iterations=self.settle_iterations,
             digit_arrival_times=self.digit_arrival_times,
+            support_plane=None
+            if self.support_plane is None
+            else self.support_plane.to_dict(),
         )
         with path.open("wb") as f:
             np.savez(
@@ -236,6 +246,7 @@ class GraspPlan:
             digit_arrival_times={
                 d: float(t) for d, t in meta["digit_arrival_times"].items()
             },
+            support_plane=SupportPlane.from_dict(meta.get("support_plane")),
         )
 
 

@@ -32,12 +32,14 @@ from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.meshcat_view import look_at_grasp
 from drake_vmc.common.primitives import Primitive, as_rigid_transform
 from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.vmc.hand_dynamics import HandDynamics, make_virtual_hand_plant
-from drake_vmc.vmc.placement import default_X_PH, preshape_vector
+from drake_vmc.vmc.placement import default_params, default_X_PH, preshape_vector
 from drake_vmc.vmc.planner_config import PlannerConfig
 from drake_vmc.vmc.terminal_visualizer import TerminalVisualizer
 from drake_vmc.vmc.virtual_interface import VirtualInterface, active_attractors
 from drake_vmc.vmc.virtual_object import VirtualObject
+from drake_vmc.vmc.virtual_plane import VirtualPlane
 
 
 class PlanningError(RuntimeError):
@@ -47,7 +49,7 @@ class PlanningError(RuntimeError):
 def _validate_inputs(primitive, grasp_type, params, X_PH):
     g = resolve_grasp_type(primitive, grasp_type)
     if params is None:
-        params = GraspParams.default(g)
+        params = default_params(primitive, g)
     elif not isinstance(params, GraspParams):
         raise ValueError(f"params must be GraspParams, got {type(params).__name__}")
     X = (
@@ -70,12 +72,15 @@ def MakeGraspPlanner(
     draw_springs: bool = False,
     start_time: float = 0.0,
     hold_positions: np.ndarray | None = None,
+    support_plane: SupportPlane | None = None,
 ) -> Diagram:
     """Builds the grasp planner diagram.
 
     Systems (named): ``hand_dynamics``, ``virtual_object``,
     ``virtual_interface``, ``scene_graph``, ``to_geometry_pose`` (and
-    ``meshcat_visualizer``, ``terminal_visualizer`` with ``meshcat``).
+    ``meshcat_visualizer``, ``terminal_visualizer`` with ``meshcat``; and
+    ``virtual_plane`` with ``support_plane``: the support the fingers stop
+    on, ``virtual_plane.VirtualPlane``; None: the published mechanism).
     Exported outputs: ``hand_position_reference`` (24, Shadow order),
     ``hand_state`` (48), ``terminal_positions`` (3 per terminal, in P).
     With ``meshcat`` the virtual hand, the primitive and the terminals are
@@ -128,6 +133,8 @@ def MakeGraspPlanner(
         vi.get_generalized_force_output_port(),
         hand.get_virtual_interface_force_input_port(),
     )
+    if support_plane is not None:
+        _add_virtual_plane(builder, hand, support_plane, params)
     to_pose = builder.AddNamedSystem(
         "to_geometry_pose", MultibodyPositionToGeometryPose(plant)
     )
@@ -150,6 +157,18 @@ def MakeGraspPlanner(
     diagram = builder.Build()
     diagram.set_name("grasp_planner")
     return diagram
+
+
+def _add_virtual_plane(builder, hand, plane: SupportPlane, params) -> None:
+    """The support ``plane`` as the hand's ``virtual_support_force``."""
+    vp = builder.AddNamedSystem("virtual_plane", VirtualPlane(plane, params))
+    builder.Connect(
+        hand.get_point_kinematics_output_port(), vp.get_point_kinematics_input_port()
+    )
+    builder.Connect(
+        vp.get_generalized_force_output_port(),
+        hand.get_virtual_support_force_input_port(),
+    )
 
 
 def _draw_in_meshcat(

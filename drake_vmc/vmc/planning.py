@@ -19,6 +19,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Primitive
 from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.vmc.hand_points import HAND_POINTS
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.plan_diagnostics import (
@@ -89,6 +90,11 @@ def _settle_by_energy(
         time_step=h,
         hold_positions=p_T.reshape(-1, 3),
     )
+    supports = (
+        (diagram.GetSubsystemByName("virtual_plane"),)
+        if diagram.HasSubsystemNamed("virtual_plane")
+        else ()
+    )
     res = settle_to_equilibrium(
         hand,
         vo,
@@ -98,6 +104,7 @@ def _settle_by_energy(
         max_joint_step=config.max_joint_speed * h,
         max_terminal_step=config.max_terminal_speed * h,
         max_iterations=config.max_settle_iterations,
+        supports=supports,
     )
     x_eq = np.concatenate([res.q, np.zeros(n)])
     hand_ctx = hand.GetMyMutableContextFromRoot(root_context)
@@ -117,7 +124,9 @@ def _settle_by_energy(
     )
 
 
-def _settle_by_integration(primitive, g, params, X_PH, x, x_T, t_closure, config):
+def _settle_by_integration(
+    primitive, g, params, X_PH, x, x_T, t_closure, config, support_plane=None
+):
     """Settles by integrating the same mechanism at ``settle_time_step``
     from the closure's end state (the reference the energy solve is tested
     against)."""
@@ -129,6 +138,7 @@ def _settle_by_integration(primitive, g, params, X_PH, x, x_T, t_closure, config
         config=config,
         settle=True,
         hold_positions=x_T[: x_T.size // 2].reshape(-1, 3),
+        support_plane=support_plane,
     )
     s_sim = Simulator(settle)
     s_ctx = s_sim.get_mutable_context()
@@ -183,7 +193,9 @@ class _Closure:
     samples: np.ndarray
 
 
-def _run_closure(primitive, g, params, X_PH, config, meshcat, draw_springs):
+def _run_closure(
+    primitive, g, params, X_PH, config, meshcat, draw_springs, support_plane=None
+):
     """The closure: the planner diagram integrated at ``config.time_step``
     until every joint slows below ``closure_joint_speed``, the hand's state
     logged (a state output: no Python callback per sample) and its q
@@ -201,6 +213,7 @@ def _run_closure(primitive, g, params, X_PH, config, meshcat, draw_springs):
             config=config,
             meshcat=meshcat,
             draw_springs=draw_springs,
+            support_plane=support_plane,
         ),
     )
     logger = LogVectorOutput(
@@ -276,8 +289,13 @@ def plan_grasp(
     config: PlannerConfig | None = None,
     meshcat: Meshcat | None = None,
     draw_springs: bool = False,
+    support_plane: SupportPlane | None = None,
 ) -> GraspPlan:
     """Plans a grasp: runs the planner diagram to its equilibrium.
+
+    ``support_plane`` (in P) is the support the object rests on, as a
+    repulsive plane in the mechanism (``virtual_plane.VirtualPlane``): the
+    fingers stop above it; None plans the published mechanism.
 
     The closure phase is recorded in ``q_trajectory`` (and in ``meshcat``
     when given, with the interface springs when ``draw_springs``); the
@@ -288,14 +306,29 @@ def plan_grasp(
     g, params, X_PH = _validate_inputs(primitive, grasp_type, params, X_PH)
     config = config or PlannerConfig()
     wall0 = time.perf_counter()
-    closure = _run_closure(primitive, g, params, X_PH, config, meshcat, draw_springs)
+    if support_plane is not None and not isinstance(support_plane, SupportPlane):
+        raise ValueError(
+            "support_plane must be a SupportPlane or None, got "
+            f"{type(support_plane).__name__}"
+        )
+    closure = _run_closure(
+        primitive, g, params, X_PH, config, meshcat, draw_springs, support_plane
+    )
     diagram, t_closure = closure.diagram, closure.t_end
     if config.settle_method == "energy":
         settled = _settle_by_energy(diagram, closure.context, closure.x, config)
         t = t_closure
     else:
         settled = _settle_by_integration(
-            primitive, g, params, X_PH, closure.x, closure.x_T, t_closure, config
+            primitive,
+            g,
+            params,
+            X_PH,
+            closure.x,
+            closure.x_T,
+            t_closure,
+            config,
+            support_plane,
         )
         t = settled.time
     hand = diagram.GetSubsystemByName("hand_dynamics")
@@ -333,6 +366,7 @@ def plan_grasp(
         penetrations=depths,
         max_limit_violation=violation,
         digit_arrival_times={},
+        support_plane=support_plane,
     )
     # When the plan is made: the replay on the real hand re-times each
     # digit by them (vmc.closure_replay).

@@ -26,8 +26,10 @@ integrator's own criterion: a step moves no joint farther than
 (a Newton step is longer than the damped step from the same state, so the
 integrator would stop there too).
 
-Every force, stiffness and energy comes from the three LeafSystems' own
-methods (one implementation of each equation).
+Every force, stiffness and energy comes from the LeafSystems' own methods
+(one implementation of each equation); a support plane
+(``virtual_plane.VirtualPlane``), when the mechanism has one, adds its
+spring like the virtual object's.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ import dataclasses
 
 import numpy as np
 
+from drake_vmc.vmc.forces import GeneralizedForce
 from drake_vmc.vmc.hand_dynamics import HandDynamics, solve_with_limit_springs
 from drake_vmc.vmc.virtual_interface import VirtualInterface
 from drake_vmc.vmc.virtual_object import VirtualObject
@@ -63,7 +66,7 @@ class SettledMechanism:
     converged: bool
 
 
-def _newton_model(hand, vo, vi, q, kin, p_T, K_T, h: float):
+def _newton_model(hand, vo, vi, q, kin, p_T, K_T, h: float, supports=()):
     """(u, g, H, metric) at q: the generalized force, −∇V (with the limit
     springs' force: their stiffness enters each solve for the joints it
     ends beyond a limit), the Gauss-Newton Hessian and the damping metric
@@ -71,6 +74,9 @@ def _newton_model(hand, vo, vi, q, kin, p_T, K_T, h: float):
     idx = vi.point_idx
     nq = len(q)
     fo = vo.CalcForce(kin)
+    for s in supports:
+        fs = s.CalcForce(kin)
+        fo = GeneralizedForce(fo.f + fs.f, fo.D + fs.D, fo.K + fs.K)
     c, F_Q = vi.CalcSpringTerms(kin, p_T, np.zeros((vi.num_terminals, 3)))
     fi = vi.CalcHandForce(kin, c, F_Q)
     f_joint, k_joint = hand.CalcJointSpringForce(q)
@@ -96,6 +102,7 @@ def settle_to_equilibrium(
     max_joint_step: float,
     max_terminal_step: float,
     max_iterations: int = 200,
+    supports: tuple = (),
 ) -> SettledMechanism:
     """The mechanism's potential-energy minimum nearest (downhill of) q0.
 
@@ -103,7 +110,8 @@ def settle_to_equilibrium(
     reproduces; the solve stops when a step moves every joint less than
     ``max_joint_step`` (rad) and every terminal less than
     ``max_terminal_step`` (m), or after ``max_iterations`` steps
-    (``converged`` False).
+    (``converged`` False). ``supports`` are the mechanism's support planes
+    (``VirtualPlane``), whose springs join the virtual object's.
     """
     vo, vi = virtual_object, virtual_interface
     idx = vi.point_idx
@@ -114,6 +122,7 @@ def settle_to_equilibrium(
         p_T, K_T = vi.RestingTerminals(p_Q)
         V = (
             vo.PotentialEnergyAt(kin.p)
+            + sum(s.PotentialEnergyAt(kin.p) for s in supports)
             + vi.PotentialEnergyAt(p_Q, p_T)
             + hand.PotentialEnergyAt(q)
         )
@@ -128,7 +137,7 @@ def settle_to_equilibrium(
     it = 0
     while it < max_iterations and not converged:
         it += 1
-        u, g, H, metric = _newton_model(hand, vo, vi, q, kin, p_T, K_T, h)
+        u, g, H, metric = _newton_model(hand, vo, vi, q, kin, p_T, K_T, h, supports)
         while True:
             dq = solve_with_limit_springs(
                 H + mu * metric, u, q, 1.0, k_lim, lo, hi, max_iterations=6

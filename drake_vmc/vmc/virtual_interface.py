@@ -56,13 +56,36 @@ def active_attractors(grasp_type: GraspType) -> tuple[int, ...]:
     if grasp_type is GraspType.LATERAL_PINCH:
         names = ("ff_distal", "ff_middle", "ff_proximal", "th_distal", "th_middle")
         return tuple(POINT_INDEX[n] for n in names)
+    if grasp_type is GraspType.TIP_PINCH:
+        # Only the pads that pinch: a tip pinch touches nothing else.
+        return tuple(POINT_INDEX[n] for n in ("ff_distal", "mf_distal", "th_distal"))
     return ATTRACTORS
+
+
+# The tip pinch's box is presented with its pinched width along P's y (up
+# along P's x, its length along P's z: ``placement.default_X_PH``).
+TIP_PINCH_AXIS = 1
+
+
+def pinch_axis(primitive: FlatBox, grasp_type: GraspType) -> int:
+    """The axis of P across which a box is pinched: its thickness for the
+    lateral pinch, P's y (``TIP_PINCH_AXIS``) for the tip pinch."""
+    if grasp_type is GraspType.TIP_PINCH:
+        return TIP_PINCH_AXIS
+    return primitive.thin_axis
 
 
 class TerminalSurfaces:
     """Where each terminal slides, with projections onto it (vectorised)."""
 
-    def __init__(self, primitive: Primitive, point_idx, params: GraspParams, p0):
+    def __init__(
+        self,
+        primitive: Primitive,
+        point_idx,
+        params: GraspParams,
+        p0,
+        axis: int | None = None,
+    ):
         self.primitive = primitive
         pts = tuple(HAND_POINTS[k] for k in point_idx)
         # Terminals lie at the rest depth of their point: the pad surface of
@@ -70,7 +93,12 @@ class TerminalSurfaces:
         self.R = rest_lengths(primitive, pts, params.squeeze_depth)
         self.n = len(pts)
         if isinstance(primitive, FlatBox):
-            k = primitive.thin_axis
+            # ``axis``: the faces pinched (default the thickness's); on a
+            # face across another axis the rest depth counts from it.
+            k = primitive.thin_axis if axis is None else int(axis)
+            if k != primitive.thin_axis:
+                t = primitive.half_thickness
+                self.R = self.R - t + primitive.half_extents()[k]
             self.axis = k
             # Each terminal slides on the face on its point's side; in a
             # lateral pinch the thumb presses the face opposite the index.
@@ -153,8 +181,11 @@ class VirtualInterface(LeafSystem):
     kept ``edge_margin`` inside the edges by dead-zone springs; in the lateral
     pinch the index proximal and tip terminals are tied to opposite corners
     of the index face (``corner_stiffness``, ``corner_damping``) to maximise
-    the span. Terminal state: positions then velocities (3 each, in P),
-    updated every ``time_step`` by a linearly implicit Euler step.
+    the span; in the tip pinch (index, middle and thumb pads on the faces
+    across P's y) the thumb's terminal is tied, with the same stiffness,
+    opposite the fingers' (``_setup_opposition``). Terminal state:
+    positions then velocities (3 each, in P), updated every ``time_step``
+    by a linearly implicit Euler step.
     """
 
     def __init__(
@@ -185,7 +216,13 @@ class VirtualInterface(LeafSystem):
             ]
         )
         self.surfaces = TerminalSurfaces(
-            primitive, self.point_idx, params, p0_attractors
+            primitive,
+            self.point_idx,
+            params,
+            p0_attractors,
+            pinch_axis(primitive, grasp_type)
+            if isinstance(primitive, FlatBox)
+            else None,
         )
         self.p_T0 = self.surfaces.project(np.asarray(p0_attractors, dtype=float))
         n = len(self.point_idx)
@@ -198,7 +235,10 @@ class VirtualInterface(LeafSystem):
         self._corner_k = np.zeros(n)
         self._corner_c = np.zeros(n)
         if isinstance(primitive, FlatBox) and params.corner_stiffness > 0:
-            self._setup_corners(pts)
+            if grasp_type is GraspType.TIP_PINCH:
+                self._setup_opposition(pts)
+            else:
+                self._setup_corners(pts)
         # Settling holds (GraspParams.settle_hold_spring) to where the
         # closure left the terminals.
         self._hold_k = np.zeros(n)
@@ -250,6 +290,23 @@ class VirtualInterface(LeafSystem):
 
     def get_terminal_state_output_port(self):
         return self._state_port
+
+    def _setup_opposition(self, pts):
+        """Tip pinch: the thumb's terminal tied (``corner_stiffness``) to
+        the point of its face opposite the fingers' terminals' centroid,
+        so that the pads press along one line through the object; offset
+        along the face, as the hand's anatomy starts them (the thumb's
+        root is 3-5 cm from the fingers' along the length), the grip
+        would be a couple that turns the object in the hand."""
+        s = self.surfaces
+        names = [p.name for p in pts]
+        i_th = names.index("th_distal")
+        fingers = [i for i, n in enumerate(names) if not n.startswith("th")]
+        target = self.p_T0[fingers].mean(axis=0)
+        target[s.axis] = s.side[i_th] * s.R[i_th]
+        self._corner_targets[i_th] = target
+        self._corner_k[i_th] = self._prm.corner_stiffness
+        self._corner_c[i_th] = self._prm.corner_damping
 
     def _setup_corners(self, pts):
         s = self.surfaces

@@ -1,0 +1,155 @@
+"""An object found lying on a table, presented to the tip pinch as a box
+pinched across its narrow horizontal side: the box a camera over the table
+would see (its footprint's smallest rectangle, the points projected on the
+table, and its height), or its fitted box where that stands upright (its
+main body). P (``placement.default_X_PH``): x up, y the
+pinched width, z the length, origin at the box's centre.
+
+Frames (the package key): M the mesh's (or the points') frame, P the
+primitive's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_vmc.common.primitives import FlatBox
+from drake_vmc.objects.fitting import PrimitiveFit
+from drake_vmc.objects.presentation import MeshPresentation
+from drake_vmc.objects.scoring import primitive_samples
+from drake_vmc.station.scenario import SupportSpec
+from drake_vmc.vmc.placement import widest_tip_pinch
+
+# m; the lowest object: the pads' centres stop 12 mm above the table (the
+# virtual plane's clearance plus the pad radius); on a lower one the pads
+# touch it below their equators, where they press it into the table
+# instead of gripping its sides.
+TIP_PINCH_MIN_HEIGHT = 0.015
+# deg; a fitted box is pinched in a rest where one of its edges is within
+# this of vertical (else it rests on an edge, its sides slanted under the
+# pads).
+TIP_PINCH_UPRIGHT_DEG = 20.0
+
+
+def footprint_box(
+    points_M: np.ndarray, up_M: np.ndarray
+) -> tuple[RigidTransform, tuple]:
+    """(X_MP, (height, width, length)) of the box that bounds ``points_M``
+    (n x 3, in M) standing on the table whose up in M is ``up_M``: the
+    smallest-area rectangle round the points' projection on the table
+    (``trimesh.bounds.oriented_bounds_2D``), P's y along its narrow side,
+    x along up, from the points' lowest to their highest."""
+    up = np.asarray(up_M, dtype=float)
+    up = up / np.linalg.norm(up)
+    e1 = np.cross(up, np.eye(3)[int(np.argmin(np.abs(up)))])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(up, e1)
+    pts = np.asarray(points_M, dtype=float)
+    T, extents = trimesh.bounds.oriented_bounds_2D(
+        np.column_stack([pts @ e1, pts @ e2])
+    )
+    # T takes the projected points to the rectangle's frame, centred.
+    R2 = np.asarray(T)[:2, :2]
+    centre2 = np.linalg.solve(R2, -np.asarray(T)[:2, 2])
+    k = int(np.argmin(extents))
+    y = R2[k, 0] * e1 + R2[k, 1] * e2
+    h = pts @ up
+    centre = centre2[0] * e1 + centre2[1] * e2 + 0.5 * (h.min() + h.max()) * up
+    R_MP = RotationMatrix(np.column_stack([up, y, np.cross(up, y)]))
+    dims = (float(h.max() - h.min()), float(extents[k]), float(extents[1 - k]))
+    return RigidTransform(R_MP, centre), dims
+
+
+def fit_footprints(
+    fits: dict, up_M: np.ndarray
+) -> list[tuple[str, RigidTransform, tuple]]:
+    """(name, X_MP, dims) of ``footprint_box`` round each fitted shape of
+    ``fits`` (``fitting.ShapeFit`` by kind, in M; its surface sampled): for
+    a cloud seen from one side, whose own footprint stops where the
+    camera's view does, the fit is what the planner knows of the far side
+    (a ball's, a lying cylinder's)."""
+    out = []
+    for kind, f in fits.items():
+        prim = getattr(f, "primitive", None)
+        if prim is None:
+            continue
+        X = prim.X_WP
+        s_P = primitive_samples(prim, 500)
+        s_M = (X.rotation().matrix() @ s_P.T).T + X.translation()
+        out.append((f"{kind} fit", *footprint_box(s_M, up_M)))
+    return out
+
+
+def takes_tip_pinch(dims: tuple) -> bool:
+    """Whether a box on the table, (height, width, length), suits the tip
+    pinch: its width within the pads' widest opening less the margins
+    (``placement.widest_tip_pinch``), tall enough for the pads."""
+    height, width, _ = dims
+    return width <= widest_tip_pinch() and height >= TIP_PINCH_MIN_HEIGHT
+
+
+def fitted_box_upright(fit, up_M: np.ndarray) -> tuple[RigidTransform, tuple] | None:
+    """(X_MP, (height, width, length)) of the fitted box ``fit`` (a
+    ``fitting.ShapeFit`` or ``PrimitiveFit`` of a ``FlatBox`` in M) in the
+    rest whose up in M is ``up_M``, P as ``footprint_box``'s; None when no
+    edge of it stands within TIP_PINCH_UPRIGHT_DEG of vertical. The fit
+    takes an object's main body (a handle or a knob left out), where the
+    footprint bounds all of it."""
+    box = getattr(fit, "primitive", None)
+    if not isinstance(box, FlatBox):
+        return None
+    R_MB = box.X_WP.rotation().matrix()
+    size = np.asarray(box.size, dtype=float)
+    up = np.asarray(up_M, dtype=float) / np.linalg.norm(up_M)
+    along = R_MB.T @ up
+    a_up = int(np.argmax(np.abs(along)))
+    if abs(along[a_up]) < np.cos(np.radians(TIP_PINCH_UPRIGHT_DEG)):
+        return None
+    a_w, a_l = sorted((a for a in range(3) if a != a_up), key=lambda a: size[a])
+    x = R_MB[:, a_up] * np.sign(along[a_up])
+    y = R_MB[:, a_w]
+    R_MP = RotationMatrix(np.column_stack([x, y, np.cross(x, y)]))
+    dims = (float(size[a_up]), float(size[a_w]), float(size[a_l]))
+    return RigidTransform(R_MP, box.X_WP.translation()), dims
+
+
+def present_tip_pinch(
+    points_M: np.ndarray, up_M: np.ndarray, fits: dict | None = None
+) -> list[tuple[str, MeshPresentation]]:
+    """The object of ``points_M`` in the rest whose up in M is ``up_M``,
+    presented to the tip pinch on the table (its support and plane are set
+    by ``candidates.on_the_table``) as each box that suits
+    (``takes_tip_pinch``), with its name: "footprint" (``footprint_box``)
+    and "box fit" (``fitted_box_upright`` of ``fits["box"]``, when given).
+    ``fits``: the shape fits they are reported with."""
+    fits = dict(fits or {})
+    boxes = [("footprint", footprint_box(points_M, up_M))]
+    if "box" in fits:
+        boxes.append(("box fit", fitted_box_upright(fits["box"], up_M)))
+    out = []
+    for name, shown in boxes:
+        if shown is None or not takes_tip_pinch(shown[1]):
+            continue
+        X_MP, dims = shown
+        fit = PrimitiveFit(
+            "box",
+            FlatBox(size=dims, X_WP=X_MP),
+            fits,
+            "",
+            f"the box of its {name} on the table, pinched at the tips",
+        )
+        out.append(
+            (
+                name,
+                MeshPresentation(
+                    FlatBox(size=dims),
+                    X_MP.inverse(),
+                    SupportSpec(kind="table"),
+                    "from the top",
+                    fit,
+                ),
+            )
+        )
+    return out

@@ -1,0 +1,142 @@
+"""The tip pinch: its plan on a box on the table, its presentation of a
+box found lying, and a box taken off the table by it."""
+
+import numpy as np
+import pytest
+import trimesh
+from pydrake.math import RotationMatrix
+
+from drake_vmc.common.grasps import PUBLISHED_GRASPS, GraspParams, GraspType
+from drake_vmc.common.primitives import FlatBox
+from drake_vmc.common.support_plane import SupportPlane
+from drake_vmc.experiments.specs import ExperimentSpec
+from drake_vmc.objects.mesh_grasp import grasp_mesh
+from drake_vmc.objects.tip_pinch import TIP_PINCH_MIN_HEIGHT, present_tip_pinch
+from drake_vmc.vmc.hand_points import HAND_POINTS, POINT_INDEX
+from drake_vmc.vmc.placement import (
+    TIP_PINCH_MARGIN,
+    _hand_point_kinematics,
+    opened_for_width,
+    tip_pinch_gap,
+    widest_tip_pinch,
+)
+from drake_vmc.vmc.planning import plan_grasp
+
+
+def _points_in_P(plan) -> np.ndarray:
+    kin = _hand_point_kinematics()
+    q = plan.q_final
+    p_HQ = kin.CalcFromState(q, np.zeros_like(q)).p
+    return plan.X_PH.multiply(p_HQ.T).T
+
+
+@pytest.mark.parametrize("size", [(0.03, 0.05, 0.15), (0.05, 0.05, 0.05)])
+def test_tip_pinch_plan_presses_the_sides_above_the_table(size):
+    """On a box resting on the table (P's x up, y the pinched width), the
+    plan ends with the index and middle pads on one side face and the
+    thumb's on the other, squeezed in by about the squeeze depth, the
+    thumb opposite the fingers along the length, and every hand point's
+    pad above the table."""
+    box = FlatBox(size=size)
+    h, w = 0.5 * size[0], 0.5 * size[1]
+    plane = SupportPlane((1.0, 0.0, 0.0), -h)
+    params = GraspParams.default(GraspType.TIP_PINCH)
+    plan = plan_grasp(box, GraspType.TIP_PINCH, support_plane=plane)
+    p = _points_in_P(plan)
+    rho = np.array([q.rho for q in HAND_POINTS])
+    assert (plane.heights(p) - rho).min() > 0.001
+    ff, mf, th = (p[POINT_INDEX[n]] for n in ("ff_distal", "mf_distal", "th_distal"))
+    pad = HAND_POINTS[POINT_INDEX["ff_distal"]].rho
+    for f in (ff, mf):
+        # The pad's centre rests rho − squeeze outside the face, give or
+        # take the few millimetres the closure leaves (fingers on +y).
+        assert f[1] == pytest.approx(w + pad - params.squeeze_depth, abs=0.006)
+    assert th[1] < -w + 0.006
+    # The terminals slide on the two faces across the pinched width, at
+    # their points' rest depth: w + rho − squeeze from the mid-plane.
+    rest = [HAND_POINTS[POINT_INDEX[n]].rho for n in ("ff_distal", "mf_distal")]
+    rest.append(HAND_POINTS[POINT_INDEX["th_distal"]].rho)
+    R = w + np.array(rest) - params.squeeze_depth
+    np.testing.assert_allclose(
+        plan.terminal_positions.reshape(-1, 3)[:, 1], R * [1, 1, -1], atol=1e-9
+    )
+    assert abs(th[2] - 0.5 * (ff[2] + mf[2])) < 0.01
+    # The pads are on the sides, below the top.
+    assert max(ff[0], mf[0], th[0]) < h
+
+
+def _corners(size, R: RotationMatrix, p) -> np.ndarray:
+    h = 0.5 * np.asarray(size)
+    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * h
+    return (R.matrix() @ c.T).T + p
+
+
+def test_present_tip_pinch_bounds_the_footprint():
+    """The box round a block's points in its rest: height along the
+    rest's up (P's x), the footprint's narrow side P's y (the pinched
+    width), its centre the block's; too wide or too low an object is not
+    presented."""
+    R = RotationMatrix.MakeZRotation(0.3)
+    p = np.array([0.01, 0.02, 0.03])
+    ((name, shown),) = present_tip_pinch(
+        _corners((0.15, 0.05, 0.03), R, p), [0, 0, -1.0]
+    )
+    assert name == "footprint"
+    assert shown.primitive.size == pytest.approx((0.03, 0.05, 0.15))
+    X_MP = shown.X_PO.inverse()
+    assert X_MP.rotation().col(0) @ [0, 0, -1.0] == pytest.approx(1.0)
+    assert abs(X_MP.rotation().col(1) @ R.col(1)) == pytest.approx(1.0)
+    assert X_MP.translation() == pytest.approx(p)
+    wide = widest_tip_pinch() + 0.005
+    assert not present_tip_pinch(_corners((0.15, wide, 0.03), R, p), [0, 0, 1.0])
+    low = TIP_PINCH_MIN_HEIGHT - 0.003
+    assert not present_tip_pinch(_corners((0.15, 0.05, low), R, p), [0, 0, 1.0])
+
+
+def test_tip_pinch_opens_for_the_width():
+    """The preshape opens as wide as the box needs and no wider: the open
+    pads clear it by the margin on each side, up to the widest aperture."""
+    base = GraspParams.default(GraspType.TIP_PINCH)
+    assert opened_for_width(base, 0.03) == base
+    for w in (0.07, 0.09, 0.11):
+        gap = tip_pinch_gap(opened_for_width(base, w))
+        assert gap == pytest.approx(w + 2 * TIP_PINCH_MARGIN, abs=5e-4)
+    assert widest_tip_pinch() > 0.1
+
+
+def test_a_low_box_is_pinched_off_the_table(tmp_path):
+    """A 3 x 5 x 13 cm block (120 g) lying flat on the table, which the
+    wrap's thumb would meet on its top, is taken by the tip pinch and
+    held through the lift and the hold."""
+    path = tmp_path / "block.obj"
+    trimesh.creation.box([0.13, 0.05, 0.03]).export(path)
+    got = grasp_mesh(
+        str(path), mass=0.12, strategy="scored", disposition="table", seed=0
+    )
+    chosen = got.presentation.choice["chosen"]
+    assert chosen["presentation"] == "tip pinch from the table"
+    assert chosen["grasp_type"] == "tip_pinch"
+    o = got.outcome
+    assert o.success, o.to_dict()
+    assert o.contacts["th"] >= 1 and o.contacts["ff"] + o.contacts["mf"] >= 1
+
+
+def test_experiments_default_to_the_published_grasps():
+    """The tip pinch is ours: sweeps over grasp types run the published
+    three unless a spec names it."""
+    assert ExperimentSpec().grasp_types == [g.value for g in PUBLISHED_GRASPS]
+    assert GraspType.TIP_PINCH not in PUBLISHED_GRASPS
+
+
+def test_the_camera_pinches_a_low_box_off_the_table(tmp_path):
+    """The same block, seen by the fixed camera (no graspable fit of its
+    cloud: too thick for the lateral pinch, too flat for the wrap), is
+    taken by the tip pinch on the box of the points it sees, and held."""
+    from drake_vmc.perception.unknown_object import grasp_unknown_mesh
+
+    path = tmp_path / "block.obj"
+    trimesh.creation.box([0.13, 0.05, 0.03]).export(path)
+    got = grasp_unknown_mesh(str(path), mass=0.12, disposition="table", seed=0)
+    assert got.grasp_type is GraspType.TIP_PINCH
+    assert got.candidates[0].kind.startswith("box")
+    assert got.outcome.success, got.outcome.to_dict()
