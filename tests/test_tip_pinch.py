@@ -10,10 +10,18 @@ from drake_vmc.common.grasps import PUBLISHED_GRASPS, GraspParams, GraspType
 from drake_vmc.common.primitives import FlatBox
 from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.experiments.specs import ExperimentSpec
+from drake_vmc.objects import candidates
 from drake_vmc.objects.mesh_grasp import grasp_mesh
-from drake_vmc.objects.tip_pinch import TIP_PINCH_MIN_HEIGHT, present_tip_pinch
+from drake_vmc.objects.tip_pinch import (
+    PAD_BAND,
+    TIP_PINCH_MIN_HEIGHT,
+    footprint_box,
+    pinch_site,
+    present_tip_pinch,
+)
 from drake_vmc.vmc.hand_points import HAND_POINTS, POINT_INDEX
 from drake_vmc.vmc.placement import (
+    TIP_PINCH_DEPTH,
     TIP_PINCH_MARGIN,
     _hand_point_kinematics,
     opened_for_width,
@@ -91,6 +99,82 @@ def test_present_tip_pinch_bounds_the_footprint():
     assert not present_tip_pinch(_corners((0.15, wide, 0.03), R, p), [0, 0, 1.0])
     low = TIP_PINCH_MIN_HEIGHT - 0.003
     assert not present_tip_pinch(_corners((0.15, 0.05, low), R, p), [0, 0, 1.0])
+
+
+def _pads_height(dims) -> float:
+    """Where placement's rule puts the pads' centres on a box (P's x, from
+    its centre): TIP_PINCH_DEPTH below its top, or at mid-height."""
+    return 0.5 * dims[0] - min(TIP_PINCH_DEPTH, 0.5 * dims[0])
+
+
+def test_pinch_site_of_a_straight_sided_box_is_the_box():
+    """On a block's surface the pads meet its two side faces wherever they
+    stop: the pinch site is the footprint's box itself, pads at
+    placement's height."""
+    mesh = trimesh.creation.box([0.12, 0.05, 0.06])
+    S, _ = trimesh.sample.sample_surface(mesh, 3000, seed=0)
+    X, dims = footprint_box(mesh.vertices, [0, 0, 1.0])
+    X2, dims2 = pinch_site(S, X, dims)
+    assert dims2 == pytest.approx(dims, abs=0.002)
+    assert X2.translation() == pytest.approx(X.translation(), abs=0.002)
+
+
+def test_pinch_site_puts_the_pads_under_a_round_side():
+    """On a can lying on the table the pads stop a pad band under its axis
+    (the widest section: above it the side slopes in, and the squeeze
+    would push the can down out of them), the box as wide as the can is
+    within a pad's reach of them (its diameter), and its top where
+    placement's rule then puts the pads."""
+    r = 0.025
+    mesh = trimesh.creation.cylinder(radius=r, height=0.08, sections=48)
+    mesh.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    mesh.apply_translation([0, 0, r])
+    S, _ = trimesh.sample.sample_surface(mesh, 3000, seed=0)
+    X, dims = footprint_box(mesh.vertices, [0, 0, 1.0])
+    X2, dims2 = pinch_site(S, X, dims)
+    pads_z = X2.translation()[2] + _pads_height(dims2)
+    assert pads_z == pytest.approx(r - PAD_BAND, abs=0.004)
+    assert dims2[1] == pytest.approx(2 * r, abs=0.002)
+    assert X2.translation()[2] - 0.5 * dims2[0] == pytest.approx(0.0, abs=1e-3)
+
+
+def test_pinch_site_needs_something_under_the_pads():
+    """Two blocks 10 cm apart along the footprint's length (a dumbbell
+    without its bar): the pads, at the footprint's centre, would close on
+    nothing, and no pinch is presented there."""
+    a = trimesh.creation.box([0.04, 0.04, 0.04])
+    a.apply_translation([0.07, 0, 0.02])
+    b = a.copy()
+    b.apply_translation([-0.14, 0, 0])
+    mesh = trimesh.util.concatenate([a, b])
+    S, _ = trimesh.sample.sample_surface(mesh, 3000, seed=0)
+    X, dims = footprint_box(mesh.vertices, [0, 0, 1.0])
+    assert pinch_site(S, X, dims) is None
+
+
+def test_a_lying_can_is_pinched_under_its_widest(tmp_path, monkeypatch):
+    """A 5 cm can (130 g) lying on the table (the rest seed 1 draws),
+    taken by the tip pinch alone (the other candidates left out), is
+    lifted and held: the pads meet it under its axis. (Pinched at its
+    axis, the pads' contacts sit above it and the can slides down out of
+    them as it is lifted: dropped.)"""
+    monkeypatch.setattr(
+        candidates,
+        "_REGISTRY",
+        [e for e in candidates._REGISTRY if e.name == "tip pinch from the table"],
+    )
+    path = tmp_path / "can.obj"
+    trimesh.creation.cylinder(radius=0.025, height=0.08, sections=32).export(path)
+    got = grasp_mesh(
+        str(path), mass=0.13, strategy="scored", disposition="table", seed=1
+    )
+    chosen = got.presentation.choice["chosen"]
+    assert chosen["grasp_type"] == "tip_pinch"
+    box = chosen["primitive"]["size"]
+    # Lying (its length along the box's), the pads below its axis.
+    assert box[2] == pytest.approx(0.08, abs=0.002)
+    assert _pads_height(box) + 0.5 * box[0] < 0.025 - 0.5 * PAD_BAND
+    assert got.outcome.success, got.outcome.to_dict()
 
 
 def test_tip_pinch_opens_for_the_width():

@@ -42,7 +42,13 @@ from pydrake.math import RigidTransform
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.objects.fitting import FitError, PrimitiveFit, planning_primitive
-from drake_vmc.objects.meshes import fit_mesh, load_mesh, resting_ups, sampled_rest
+from drake_vmc.objects.meshes import (
+    fit_mesh,
+    load_mesh,
+    resting_ups,
+    sample_surface,
+    sampled_rest,
+)
 from drake_vmc.objects.orientation import about_z
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
@@ -54,7 +60,7 @@ from drake_vmc.objects.presentation import (
     present_standing,
     takes_top_pinch,
 )
-from drake_vmc.objects.tip_pinch import present_tip_pinch
+from drake_vmc.objects.tip_pinch import PINCH_SITE_SAMPLES, present_tip_pinch
 from drake_vmc.station.object_placement import (
     is_lying_axis,
     is_standing_axis,
@@ -415,10 +421,12 @@ class TipPinchFromTable(Presentation):
     dispositions = ("table",)
 
     def candidates(self, path, fits, ups):
-        V_M = np.asarray(load_mesh(path).convex_hull.vertices, dtype=float)
+        mesh = load_mesh(path)
+        V_M = np.asarray(mesh.convex_hull.vertices, dtype=float)
+        S_M, _ = sample_surface(mesh, PINCH_SITE_SAMPLES, seed=1)
         out = []
         for i, up in enumerate(ups):
-            for variant, shown in present_tip_pinch(V_M, up, fits.fits):
+            for variant, shown in present_tip_pinch(V_M, up, fits.fits, S_M):
                 shown = on_the_table(path, shown, self.grasp_type, False)
                 out.append(self._made(shown, i, variant))
         return out

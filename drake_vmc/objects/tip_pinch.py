@@ -20,7 +20,11 @@ from drake_vmc.objects.fitting import PrimitiveFit
 from drake_vmc.objects.presentation import MeshPresentation
 from drake_vmc.objects.scoring import primitive_samples
 from drake_vmc.station.scenario import SupportSpec
-from drake_vmc.vmc.placement import widest_tip_pinch
+from drake_vmc.vmc.placement import (
+    TIP_PINCH_DEPTH,
+    TIP_PINCH_MARGIN,
+    widest_tip_pinch,
+)
 
 # m; the lowest object: the pads' centres stop 12 mm above the table (the
 # virtual plane's clearance plus the pad radius); on a lower one the pads
@@ -31,6 +35,28 @@ TIP_PINCH_MIN_HEIGHT = 0.015
 # this of vertical (else it rests on an edge, its sides slanted under the
 # pads).
 TIP_PINCH_UPRIGHT_DEG = 20.0
+# m; the pads' reach along the box's length about its centre: the index
+# and middle tips 11 mm either side of it (the preshape), and a pad's
+# radius beyond.
+PAD_REACH = 0.02
+# m; the pads meet the object within this of their centres' height: a
+# pad's radius.
+PAD_BAND = 0.008
+# m; below its widest section an object's surface faces up over the pads
+# and rests on them as it is lifted, above it slides down out of them:
+# the pads' centres stop a pad band (their contact sits that far above
+# them on a curved side) under the widest section, ...
+# m; ... within this of the widest counts as widest (sampling's noise),
+WIDEST_TOLERANCE = 0.002
+# m; ... and no lower than this above the table (TIP_PINCH_MIN_HEIGHT's
+# pad clearance).
+PAD_LOWEST = 0.012
+# The fewest surface points the pads must meet on each side of the pinch
+# for it to be measured (fewer: the pads would close on nothing there).
+PAD_MIN_POINTS = 3
+# Surface samples of a mesh the pinch site is measured on (about one every
+# 3 mm on a 10 cm object: several under each pad).
+PINCH_SITE_SAMPLES = 3000
 
 
 def footprint_box(
@@ -64,12 +90,12 @@ def footprint_box(
 
 def fit_footprints(
     fits: dict, up_M: np.ndarray
-) -> list[tuple[str, RigidTransform, tuple]]:
-    """(name, X_MP, dims) of ``footprint_box`` round each fitted shape of
-    ``fits`` (``fitting.ShapeFit`` by kind, in M; its surface sampled): for
-    a cloud seen from one side, whose own footprint stops where the
-    camera's view does, the fit is what the planner knows of the far side
-    (a ball's, a lying cylinder's)."""
+) -> list[tuple[str, RigidTransform, tuple, np.ndarray]]:
+    """(name, X_MP, dims, samples) of ``footprint_box`` round each fitted
+    shape of ``fits`` (``fitting.ShapeFit`` by kind, in M) and the surface
+    samples (n x 3, in M) it bounds: for a cloud seen from one side, whose
+    own footprint stops where the camera's view does, the fit is what the
+    planner knows of the far side (a ball's, a lying cylinder's)."""
     out = []
     for kind, f in fits.items():
         prim = getattr(f, "primitive", None)
@@ -78,7 +104,7 @@ def fit_footprints(
         X = prim.X_WP
         s_P = primitive_samples(prim, 500)
         s_M = (X.rotation().matrix() @ s_P.T).T + X.translation()
-        out.append((f"{kind} fit", *footprint_box(s_M, up_M)))
+        out.append((f"{kind} fit", *footprint_box(s_M, up_M), s_M))
     return out
 
 
@@ -115,19 +141,93 @@ def fitted_box_upright(fit, up_M: np.ndarray) -> tuple[RigidTransform, tuple] | 
     return RigidTransform(R_MP, box.X_WP.translation()), dims
 
 
+def pinch_site(
+    surface_M: np.ndarray, X_MP: RigidTransform, dims: tuple
+) -> tuple[RigidTransform, tuple] | None:
+    """The box (X_MP, (height, width, length)) the pads will close on,
+    from the object's surface points ``surface_M`` (n x 3, in M) about a
+    box (X_MP, dims; P as ``footprint_box``'s) standing on the table: the
+    pads come down in the column PAD_REACH either side of its centre along
+    its length and within their opening across it (its width and
+    TIP_PINCH_MARGIN each side), stop TIP_PINCH_DEPTH below the column's
+    highest point (at mid-height for a low one, ``placement``'s rule), and
+    meet what lies within PAD_BAND of that height. The box spans the
+    table to that top and, across, the points they meet there, centred on
+    them. A fitted box stands for the object's body, its footprint bounds
+    all of it; neither is what the pads meet when the object narrows,
+    widens or stops under them, and a box wider than that leaves the pads
+    short of it, a narrower one drives them into it. None when the pads
+    would meet fewer than PAD_MIN_POINTS points on a side."""
+    height, width, length = dims
+    X_PM = X_MP.inverse()
+    p = (X_PM.rotation().matrix() @ np.asarray(surface_M, float).T).T
+    p += X_PM.translation()
+    bottom = -0.5 * height
+    column = p[
+        (np.abs(p[:, 2]) <= PAD_REACH)
+        & (np.abs(p[:, 1]) <= 0.5 * width + TIP_PINCH_MARGIN)
+        & (p[:, 0] >= bottom)
+    ]
+    if len(column) == 0:
+        return None
+    top = float(column[:, 0].max())
+    pads = top - min(TIP_PINCH_DEPTH, 0.5 * (top - bottom))
+    widest = _widest_height(column, bottom, top)
+    if widest is not None:
+        pads = max(min(pads, widest - PAD_BAND), bottom + PAD_LOWEST)
+    met = column[np.abs(column[:, 0] - pads) <= PAD_BAND]
+    if min(np.sum(met[:, 1] <= 0), np.sum(met[:, 1] >= 0)) < PAD_MIN_POINTS:
+        return None
+    y0, y1 = float(met[:, 1].min()), float(met[:, 1].max())
+    # The box whose top puts the pads there (``placement``'s rule).
+    top = pads + min(TIP_PINCH_DEPTH, pads - bottom)
+    centre_P = np.array([0.5 * (bottom + top), 0.5 * (y0 + y1), 0.0])
+    X_MS = X_MP.multiply(RigidTransform(centre_P))
+    return RigidTransform(X_MP.rotation(), X_MS.translation()), (
+        top - bottom,
+        y1 - y0,
+        length,
+    )
+
+
+def _widest_height(column: np.ndarray, bottom: float, top: float) -> float | None:
+    """The height (P's x) of the column's widest section across the pinch
+    (its points' extent along P's y, in slices of PAD_BAND), the middle of
+    those within WIDEST_TOLERANCE of the widest; None for a straight side
+    (that band more than half the column's height), where the pads' height
+    does not matter."""
+    edges = np.arange(bottom, top + PAD_BAND, PAD_BAND)
+    widths = []
+    for lo in edges[:-1]:
+        y = column[(column[:, 0] >= lo) & (column[:, 0] < lo + PAD_BAND), 1]
+        widths.append(float(y.max() - y.min()) if len(y) >= 2 else 0.0)
+    widths = np.array(widths)
+    band = np.flatnonzero(widths >= widths.max() - WIDEST_TOLERANCE)
+    if (band[-1] - band[0] + 1) * PAD_BAND > 0.5 * (top - bottom):
+        return None
+    return float(edges[band].mean() + 0.5 * PAD_BAND)
+
+
 def present_tip_pinch(
-    points_M: np.ndarray, up_M: np.ndarray, fits: dict | None = None
+    points_M: np.ndarray,
+    up_M: np.ndarray,
+    fits: dict | None = None,
+    surface_M: np.ndarray | None = None,
 ) -> list[tuple[str, MeshPresentation]]:
     """The object of ``points_M`` in the rest whose up in M is ``up_M``,
     presented to the tip pinch on the table (its support and plane are set
     by ``candidates.on_the_table``) as each box that suits
     (``takes_tip_pinch``), with its name: "footprint" (``footprint_box``)
     and "box fit" (``fitted_box_upright`` of ``fits["box"]``, when given).
-    ``fits``: the shape fits they are reported with."""
+    ``fits``: the shape fits they are reported with. ``surface_M``: the
+    object's surface points, where given each box is the one the pads meet
+    (``pinch_site``)."""
     fits = dict(fits or {})
     boxes = [("footprint", footprint_box(points_M, up_M))]
     if "box" in fits:
         boxes.append(("box fit", fitted_box_upright(fits["box"], up_M)))
+    if surface_M is not None:
+        boxes = [(n, b and pinch_site(surface_M, *b)) for n, b in boxes]
     out = []
     for name, shown in boxes:
         if shown is None or not takes_tip_pinch(shown[1]):

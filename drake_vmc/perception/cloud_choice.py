@@ -30,7 +30,11 @@ from drake_vmc.objects.scoring import (
     candidate_terms,
     cost,
 )
-from drake_vmc.objects.tip_pinch import fit_footprints, takes_tip_pinch
+from drake_vmc.objects.tip_pinch import (
+    fit_footprints,
+    pinch_site,
+    takes_tip_pinch,
+)
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.vmc.placement import default_params
 from drake_vmc.vmc.plan import GraspPlan
@@ -165,24 +169,31 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
     ``support_z``: the lowest points the cameras see are above it) and
     turned half round the vertical if need be so that the fingers
     point away from the robot (+x) rather than at it, as the hand's
-    canonical pose (``object_placement.hand_orientation``); planned with
-    ``planner`` as the fits' candidates are."""
+    canonical pose (``object_placement.hand_orientation``), then cut to
+    what the pads meet of the fit's samples and the cloud's points
+    (``tip_pinch.pinch_site``); planned with ``planner`` as the fits'
+    candidates are."""
     g = GraspType.TIP_PINCH
     out = []
     # The shape the fit chose for the cloud stands for its far side best;
     # where none is graspable, every shape's box is a candidate.
     shapes = {fit.kind: fit.fits[fit.kind]} if fit.kind else fit.fits
-    for variant, X_WP, dims in fit_footprints(shapes, [0.0, 0.0, 1.0]):
+    for variant, X_WP, dims, samples in fit_footprints(shapes, [0.0, 0.0, 1.0]):
         R = X_WP.rotation().matrix()
         if R[0, 1] < 0:
             R = R @ np.diag([1.0, -1.0, -1.0])
         h, w, length = dims
         top = X_WP.translation()[2] + 0.5 * h
         h = top - support_z
-        if not takes_tip_pinch((h, w, length)):
-            continue
         centre = np.array([*X_WP.translation()[:2], support_z + 0.5 * h])
-        X_WP = RigidTransform(RotationMatrix(R), centre)
+        site = pinch_site(
+            np.vstack([samples, points]),
+            RigidTransform(RotationMatrix(R), centre),
+            (h, w, length),
+        )
+        if site is None or not takes_tip_pinch(site[1]):
+            continue
+        X_WP, (h, w, length) = site
         planned = FlatBox(size=(h, w, length))
         plane = SupportPlane.under(X_WP, support_z)
         p = default_params(planned, g)
