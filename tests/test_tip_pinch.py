@@ -29,6 +29,7 @@ from drake_vmc.vmc.placement import (
     widest_tip_pinch,
 )
 from drake_vmc.vmc.planning import plan_grasp
+from drake_vmc.vmc.virtual_object import rest_lengths
 
 
 def _points_in_P(plan) -> np.ndarray:
@@ -59,12 +60,21 @@ def test_tip_pinch_plan_presses_the_sides_above_the_table(size):
         # The pad's centre rests rho − squeeze outside the face, give or
         # take the few millimetres the closure leaves (fingers on +y).
         assert f[1] == pytest.approx(w + pad - params.squeeze_depth, abs=0.006)
-    assert th[1] < -w + 0.006
+    rho_th = HAND_POINTS[POINT_INDEX["th_distal"]].rho
+    assert th[1] < -(w + rho_th - params.squeeze_depth) + 0.006
     # The terminals slide on the two faces across the pinched width, at
     # their points' rest depth: w + rho − squeeze from the mid-plane.
-    rest = [HAND_POINTS[POINT_INDEX[n]].rho for n in ("ff_distal", "mf_distal")]
-    rest.append(HAND_POINTS[POINT_INDEX["th_distal"]].rho)
-    R = w + np.array(rest) - params.squeeze_depth
+    names = ("ff_distal", "mf_distal", "th_distal")
+    # (The squeeze no deeper than the virtual object's: its rest lengths,
+    # counted from the box's core, keep the pads' floor.)
+    t = box.half_thickness
+    R = (
+        rest_lengths(
+            box, tuple(HAND_POINTS[POINT_INDEX[n]] for n in names), params.squeeze_depth
+        )
+        - t
+        + w
+    )
     np.testing.assert_allclose(
         plan.terminal_positions.reshape(-1, 3)[:, 1], R * [1, 1, -1], atol=1e-9
     )
@@ -150,6 +160,46 @@ def test_pinch_site_needs_something_under_the_pads():
     S, _ = trimesh.sample.sample_surface(mesh, 3000, seed=0)
     X, dims = footprint_box(mesh.vertices, [0, 0, 1.0])
     assert pinch_site(S, X, dims) is None
+
+
+def test_pinch_site_passes_a_rod_too_thin_to_get_under():
+    """A 1.6 cm rod lying on the table is widest 8 mm up, below where the
+    pads' centres stop (PAD_LOWEST): their contacts would sit above its
+    axis and squeeze it out, and no pinch is presented; a 1.6 cm square
+    bar (straight sides) is."""
+    rod = trimesh.creation.cylinder(radius=0.008, height=0.15, sections=32)
+    rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0, 1, 0]))
+    rod.apply_translation([0, 0, 0.008])
+    bar = trimesh.creation.box([0.15, 0.016, 0.016])
+    bar.apply_translation([0, 0, 0.008])
+    for mesh, held in ((rod, False), (bar, True)):
+        S, _ = trimesh.sample.sample_surface(mesh, 3000, seed=0)
+        X, dims = footprint_box(mesh.vertices, [0, 0, 1.0])
+        assert (pinch_site(S, X, dims) is not None) == held
+
+
+def test_a_long_piece_is_also_pinched_through_its_centre_of_mass():
+    """A 20 cm handle with a 4 cm block at one end, lying on the table:
+    besides its footprint's centre, it is pinched through its centre of
+    mass (where its weight makes no couple about the pinch), the box
+    there as long as the piece reaches both ways."""
+    handle = trimesh.creation.box([0.2, 0.02, 0.02])
+    handle.apply_translation([0, 0, 0.01])
+    head = trimesh.creation.box([0.04, 0.04, 0.04])
+    head.apply_translation([0.1, 0, 0.02])
+    mesh = trimesh.util.concatenate([handle, head])
+    S, _ = trimesh.sample.sample_surface(mesh, 3000, seed=0)
+    com = mesh.center_mass
+    shown = dict(present_tip_pinch(mesh.vertices, [0, 0, 1.0], None, S, com))
+    assert set(shown) == {"footprint", "footprint at its centre of mass"}
+    X = shown["footprint at its centre of mass"].X_PO.inverse()
+    box = shown["footprint at its centre of mass"].primitive.size
+    assert X.translation()[0] == pytest.approx(com[0], abs=0.002)
+    reach = min(com[0] - mesh.bounds[0, 0], mesh.bounds[1, 0] - com[0])
+    assert box[2] == pytest.approx(2 * reach, abs=0.004)
+    assert shown["footprint"].X_PO.inverse().translation()[0] == pytest.approx(
+        mesh.bounds.mean(axis=0)[0], abs=0.002
+    )
 
 
 def test_a_lying_can_is_pinched_under_its_widest(tmp_path, monkeypatch):

@@ -286,7 +286,12 @@ class GraspParams(YamlLoadable):
         0.3, J1 0.2), the thumb opposed (THJ4 1.2) and swung back (THJ5
         -0.3), which opens the tips 10 cm apart along the fingers, room
         for a 7 cm box and the approach; ring and little fingers curled
-        out of the way, held there by the idle-finger springs."""
+        out of the way, held there by the idle-finger springs. Squeeze
+        2 cm, deeper than the published grasps' 1.5: the pads close on
+        what they meet of a piece whose side is not its box's, and the
+        depth is the margin for a side narrower than the box
+        (``squeeze_depth``); deeper still, their push slides the piece in
+        the fingers as it is lifted."""
         curled = {"J3": 1.4, "J2": 1.5, "J1": 1.5}
         down = {"J3": 0.9, "J2": 0.3, "J1": 0.2}
         preshape = {f"rh_{f}{j}": q for f in ("FF", "MF") for j, q in down.items()}
@@ -296,7 +301,7 @@ class GraspParams(YamlLoadable):
             corner_stiffness=0.5,
             idle_finger_stiffness=0.01,
             preshape=preshape,
-            squeeze_depth=0.015,
+            squeeze_depth=0.02,
         )
 
     def replace(self, **changes) -> "GraspParams":

@@ -45,6 +45,7 @@ from drake_vmc.objects.fitting import FitError, PrimitiveFit, planning_primitive
 from drake_vmc.objects.meshes import (
     fit_mesh,
     load_mesh,
+    mesh_com,
     resting_ups,
     sample_surface,
     sampled_rest,
@@ -426,7 +427,9 @@ class TipPinchFromTable(Presentation):
         S_M, _ = sample_surface(mesh, PINCH_SITE_SAMPLES, seed=1)
         out = []
         for i, up in enumerate(ups):
-            for variant, shown in present_tip_pinch(V_M, up, fits.fits, S_M):
+            for variant, shown in present_tip_pinch(
+                V_M, up, fits.fits, S_M, mesh_com(path)
+            ):
                 shown = on_the_table(path, shown, self.grasp_type, False)
                 out.append(self._made(shown, i, variant))
         return out

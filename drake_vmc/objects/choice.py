@@ -88,27 +88,26 @@ DEFAULT_WEIGHTS = ScoreWeights(
 
 # The table's weights: fitted as the stands' are, on the tune halves of
 # the table's candidate tables alone (every candidate of an object found
-# on the table in seed 0's rest, tried), with the L2 penalty (10) that a
+# on the table in seed 0's rest, tried), with the L2 penalty (100) that a
 # two-fold split of those tune halves chose. The stands' weights were
-# fitted where no object lay on a table and no tip pinch was tried; on
-# the table's tune halves they chose candidates holding 62 of 163, these
-# 73 (``results/table/``).
+# fitted where no object lay on a table and no tip pinch was tried; the
+# two sets compared on the table's tune halves: ``results/table/``.
 TABLE_WEIGHTS = ScoreWeights(
-    bulge=12.3,
-    hollow=95.2,
-    approach_hit=10.1,
-    com_arm=40.2,
-    load=6.23,
-    residual=0.0,
+    bulge=0.0,
+    hollow=1.54,
+    approach_hit=6.20,
+    com_arm=20.3,
+    load=0.0,
+    residual=3.45,
     overhang=0.0,
     rest_rank=0.0,
-    fit_score=0.252,
+    fit_score=0.0105,
     other_shape=0.0,
     grasp={
-        "power_sphere": -0.642,
-        "medium_wrap": -0.305,
+        "power_sphere": -0.0101,
+        "medium_wrap": 0.0517,
         "lateral_pinch": 0.0,
-        "tip_pinch": -0.790,
+        "tip_pinch": -0.238,
     },
 )
 

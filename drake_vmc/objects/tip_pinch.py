@@ -48,12 +48,19 @@ PAD_BAND = 0.008
 # them on a curved side) under the widest section, ...
 # m; ... within this of the widest counts as widest (sampling's noise),
 WIDEST_TOLERANCE = 0.002
+# ... a side within it over more than this fraction of its height is
+# straight (a cylinder's band is sqrt(tolerance / radius) of it: half for
+# a 1.6 cm rod, a quarter for a 6 cm can), ...
+STRAIGHT_SIDE = 0.75
 # m; ... and no lower than this above the table (TIP_PINCH_MIN_HEIGHT's
 # pad clearance).
 PAD_LOWEST = 0.012
 # The fewest surface points the pads must meet on each side of the pinch
 # for it to be measured (fewer: the pads would close on nothing there).
 PAD_MIN_POINTS = 3
+# m; a box is also pinched through the centre of mass when that is this
+# far or more from its centre along its length (a pad's radius).
+COM_SHIFT = 0.01
 # Surface samples of a mesh the pinch site is measured on (about one every
 # 3 mm on a 10 cm object: several under each pad).
 PINCH_SITE_SAMPLES = 3000
@@ -142,29 +149,33 @@ def fitted_box_upright(fit, up_M: np.ndarray) -> tuple[RigidTransform, tuple] | 
 
 
 def pinch_site(
-    surface_M: np.ndarray, X_MP: RigidTransform, dims: tuple
+    surface_M: np.ndarray, X_MP: RigidTransform, dims: tuple, along: float = 0.0
 ) -> tuple[RigidTransform, tuple] | None:
     """The box (X_MP, (height, width, length)) the pads will close on,
     from the object's surface points ``surface_M`` (n x 3, in M) about a
-    box (X_MP, dims; P as ``footprint_box``'s) standing on the table: the
-    pads come down in the column PAD_REACH either side of its centre along
-    its length and within their opening across it (its width and
-    TIP_PINCH_MARGIN each side), stop TIP_PINCH_DEPTH below the column's
-    highest point (at mid-height for a low one, ``placement``'s rule), and
-    meet what lies within PAD_BAND of that height. The box spans the
-    table to that top and, across, the points they meet there, centred on
-    them. A fitted box stands for the object's body, its footprint bounds
-    all of it; neither is what the pads meet when the object narrows,
-    widens or stops under them, and a box wider than that leaves the pads
-    short of it, a narrower one drives them into it. None when the pads
-    would meet fewer than PAD_MIN_POINTS points on a side."""
+    box (X_MP, dims; P as ``footprint_box``'s) standing on the table, at
+    ``along`` from its centre along its length (m): the pads come down in
+    the column PAD_REACH either side of there and within their opening
+    across it (its width and TIP_PINCH_MARGIN each side), stop
+    TIP_PINCH_DEPTH below the column's highest point (at mid-height for a
+    low one, ``placement``'s rule) or a pad band under its widest section
+    if that is lower, and meet what lies within PAD_BAND of that height.
+    The box spans the table to the top that puts the pads there and,
+    across, the points they meet, centred on them; along, the column's
+    points. A fitted box stands for the object's body, its footprint
+    bounds all of it; neither is what the pads meet when the object
+    narrows, widens or stops under them, and a box wider than that leaves
+    the pads short of it, a narrower one drives them into it. None when
+    the pads would meet fewer than PAD_MIN_POINTS points on a side, or
+    when they cannot get under the widest section (it is lower than
+    PAD_LOWEST: a thin rod)."""
     height, width, length = dims
     X_PM = X_MP.inverse()
     p = (X_PM.rotation().matrix() @ np.asarray(surface_M, float).T).T
     p += X_PM.translation()
     bottom = -0.5 * height
     column = p[
-        (np.abs(p[:, 2]) <= PAD_REACH)
+        (np.abs(p[:, 2] - along) <= PAD_REACH)
         & (np.abs(p[:, 1]) <= 0.5 * width + TIP_PINCH_MARGIN)
         & (p[:, 0] >= bottom)
     ]
@@ -174,15 +185,21 @@ def pinch_site(
     pads = top - min(TIP_PINCH_DEPTH, 0.5 * (top - bottom))
     widest = _widest_height(column, bottom, top)
     if widest is not None:
+        if widest < bottom + PAD_LOWEST:
+            return None
         pads = max(min(pads, widest - PAD_BAND), bottom + PAD_LOWEST)
     met = column[np.abs(column[:, 0] - pads) <= PAD_BAND]
     if min(np.sum(met[:, 1] <= 0), np.sum(met[:, 1] >= 0)) < PAD_MIN_POINTS:
         return None
     y0, y1 = float(met[:, 1].min()), float(met[:, 1].max())
+    z0, z1 = (float(f(column[:, 2] - along)) for f in (np.min, np.max))
     # The box whose top puts the pads there (``placement``'s rule).
     top = pads + min(TIP_PINCH_DEPTH, pads - bottom)
-    centre_P = np.array([0.5 * (bottom + top), 0.5 * (y0 + y1), 0.0])
+    centre_P = np.array([0.5 * (bottom + top), 0.5 * (y0 + y1), along])
     X_MS = X_MP.multiply(RigidTransform(centre_P))
+    if along:
+        # The box about the column as far as the object reaches both ways.
+        length = max(length - 2 * abs(along), z1 - z0)
     return RigidTransform(X_MP.rotation(), X_MS.translation()), (
         top - bottom,
         y1 - y0,
@@ -192,20 +209,21 @@ def pinch_site(
 
 def _widest_height(column: np.ndarray, bottom: float, top: float) -> float | None:
     """The height (P's x) of the column's widest section across the pinch
-    (its points' extent along P's y, in slices of PAD_BAND), the middle of
-    those within WIDEST_TOLERANCE of the widest; None for a straight side
-    (that band more than half the column's height), where the pads' height
-    does not matter."""
-    edges = np.arange(bottom, top + PAD_BAND, PAD_BAND)
+    (its points' extent along P's y, in slices of half a PAD_BAND), the
+    middle of those within WIDEST_TOLERANCE of the widest; None for a
+    straight side (that band more than STRAIGHT_SIDE of the column's
+    height), where the pads' height does not matter."""
+    dz = 0.5 * PAD_BAND
+    edges = np.arange(bottom, top + dz, dz)
     widths = []
     for lo in edges[:-1]:
-        y = column[(column[:, 0] >= lo) & (column[:, 0] < lo + PAD_BAND), 1]
+        y = column[(column[:, 0] >= lo) & (column[:, 0] < lo + dz), 1]
         widths.append(float(y.max() - y.min()) if len(y) >= 2 else 0.0)
     widths = np.array(widths)
     band = np.flatnonzero(widths >= widths.max() - WIDEST_TOLERANCE)
-    if (band[-1] - band[0] + 1) * PAD_BAND > 0.5 * (top - bottom):
+    if (band[-1] - band[0] + 1) * dz > STRAIGHT_SIDE * (top - bottom):
         return None
-    return float(edges[band].mean() + 0.5 * PAD_BAND)
+    return float(edges[band].mean() + 0.5 * dz)
 
 
 def present_tip_pinch(
@@ -213,6 +231,7 @@ def present_tip_pinch(
     up_M: np.ndarray,
     fits: dict | None = None,
     surface_M: np.ndarray | None = None,
+    com_M: np.ndarray | None = None,
 ) -> list[tuple[str, MeshPresentation]]:
     """The object of ``points_M`` in the rest whose up in M is ``up_M``,
     presented to the tip pinch on the table (its support and plane are set
@@ -221,13 +240,28 @@ def present_tip_pinch(
     and "box fit" (``fitted_box_upright`` of ``fits["box"]``, when given).
     ``fits``: the shape fits they are reported with. ``surface_M``: the
     object's surface points, where given each box is the one the pads meet
-    (``pinch_site``)."""
+    (``pinch_site``); with its centre of mass ``com_M`` too, each box is
+    also pinched through it ("... at its centre of mass", where that is
+    COM_SHIFT or more from the box's centre along its length): there the
+    weight makes no couple about the pinch that the pads' grip must hold.
+    """
     fits = dict(fits or {})
     boxes = [("footprint", footprint_box(points_M, up_M))]
     if "box" in fits:
         boxes.append(("box fit", fitted_box_upright(fits["box"], up_M)))
     if surface_M is not None:
-        boxes = [(n, b and pinch_site(surface_M, *b)) for n, b in boxes]
+        sites = []
+        for name, box in boxes:
+            if box is None:
+                continue
+            sites.append((name, pinch_site(surface_M, *box)))
+            along = 0.0
+            if com_M is not None:
+                along = float(box[0].inverse().multiply(np.asarray(com_M, float))[2])
+            if abs(along) >= COM_SHIFT:
+                at_com = pinch_site(surface_M, *box, along=along)
+                sites.append((f"{name} at its centre of mass", at_com))
+        boxes = sites
     out = []
     for name, shown in boxes:
         if shown is None or not takes_tip_pinch(shown[1]):

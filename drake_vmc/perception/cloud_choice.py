@@ -31,6 +31,7 @@ from drake_vmc.objects.scoring import (
     cost,
 )
 from drake_vmc.objects.tip_pinch import (
+    COM_SHIFT,
     fit_footprints,
     pinch_site,
     takes_tip_pinch,
@@ -165,19 +166,21 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
     """The tip pinch's candidates of a cloud on the table: the box round
     the footprint of the shape fitted to it (``tip_pinch.fit_footprints``;
     of each shape when none is graspable: the cloud's own footprint stops
-    where the camera's view does), each box standing on the table (its bottom at
-    ``support_z``: the lowest points the cameras see are above it) and
-    turned half round the vertical if need be so that the fingers
+    where the camera's view does), each box standing on the table (its
+    bottom at ``support_z``: the lowest points the cameras see are above
+    it) and turned half round the vertical if need be so that the fingers
     point away from the robot (+x) rather than at it, as the hand's
     canonical pose (``object_placement.hand_orientation``), then cut to
     what the pads meet of the fit's samples and the cloud's points
-    (``tip_pinch.pinch_site``); planned with ``planner`` as the fits'
-    candidates are."""
-    g = GraspType.TIP_PINCH
+    (``tip_pinch.pinch_site``), at its centre and through the cloud's
+    centroid (its centre of mass as far as the cameras can tell) where
+    that is COM_SHIFT or more along it; planned with ``planner`` as the
+    fits' candidates are."""
     out = []
     # The shape the fit chose for the cloud stands for its far side best;
     # where none is graspable, every shape's box is a candidate.
     shapes = {fit.kind: fit.fits[fit.kind]} if fit.kind else fit.fits
+    com = np.mean(points, axis=0)
     for variant, X_WP, dims, samples in fit_footprints(shapes, [0.0, 0.0, 1.0]):
         R = X_WP.rotation().matrix()
         if R[0, 1] < 0:
@@ -186,24 +189,37 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
         top = X_WP.translation()[2] + 0.5 * h
         h = top - support_z
         centre = np.array([*X_WP.translation()[:2], support_z + 0.5 * h])
-        site = pinch_site(
-            np.vstack([samples, points]),
-            RigidTransform(RotationMatrix(R), centre),
-            (h, w, length),
-        )
-        if site is None or not takes_tip_pinch(site[1]):
-            continue
-        X_WP, (h, w, length) = site
-        planned = FlatBox(size=(h, w, length))
-        plane = SupportPlane.under(X_WP, support_z)
-        p = default_params(planned, g)
-        try:
-            plan = cached_plan(planned, g, p, planner=planner, plane=plane)
-        except (RuntimeError, ValueError):
-            continue
-        terms = _terms(plan, points, normals, X_WP, mass, "table", config)
-        kind = f"box {variant}"
-        c = cost(terms, g, weights, f"cloud tip pinch {variant}")
-        prim = dataclasses.replace(planned, X_WP=X_WP)
-        out.append(CloudCandidate(kind, g, p, prim, X_WP, planned, plan, terms, c))
+        X_box = RigidTransform(RotationMatrix(R), centre)
+        along = float(X_box.inverse().multiply(com)[2])
+        sites = [(variant, 0.0)]
+        if abs(along) >= COM_SHIFT:
+            sites.append((f"{variant} at its centre of mass", along))
+        for name, shift in sites:
+            site = pinch_site(
+                np.vstack([samples, points]), X_box, (h, w, length), along=shift
+            )
+            if site is None or not takes_tip_pinch(site[1]):
+                continue
+            out += _tip_pinch_candidate(
+                name, *site, points, normals, support_z, mass, config, weights, planner
+            )
     return out
+
+
+def _tip_pinch_candidate(
+    variant, X_WP, dims, points, normals, support_z, mass, config, weights, planner
+) -> list[CloudCandidate]:
+    """The tip pinch of the box ``dims`` at X_WP, planned and scored (none
+    when its plan fails)."""
+    g = GraspType.TIP_PINCH
+    planned = FlatBox(size=dims)
+    plane = SupportPlane.under(X_WP, support_z)
+    p = default_params(planned, g)
+    try:
+        plan = cached_plan(planned, g, p, planner=planner, plane=plane)
+    except (RuntimeError, ValueError):
+        return []
+    terms = _terms(plan, points, normals, X_WP, mass, "table", config)
+    c = cost(terms, g, weights, f"cloud tip pinch {variant}")
+    prim = dataclasses.replace(planned, X_WP=X_WP)
+    return [CloudCandidate(f"box {variant}", g, p, prim, X_WP, planned, plan, terms, c)]
