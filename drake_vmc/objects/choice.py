@@ -93,21 +93,21 @@ DEFAULT_WEIGHTS = ScoreWeights(
 # fitted where no object lay on a table and no tip pinch was tried; the
 # two sets compared on the table's tune halves: ``results/table/``.
 TABLE_WEIGHTS = ScoreWeights(
-    bulge=0.0,
-    hollow=1.54,
-    approach_hit=6.20,
-    com_arm=20.3,
+    bulge=1.68,
+    hollow=0.0,
+    approach_hit=6.71,
+    com_arm=18.6,
     load=0.0,
-    residual=3.45,
+    residual=5.13,
     overhang=0.0,
     rest_rank=0.0,
-    fit_score=0.0105,
+    fit_score=0.0,
     other_shape=0.0,
     grasp={
-        "power_sphere": -0.0101,
-        "medium_wrap": 0.0517,
+        "power_sphere": -0.00765,
+        "medium_wrap": 0.0494,
         "lateral_pinch": 0.0,
-        "tip_pinch": -0.238,
+        "tip_pinch": -0.289,
     },
 )
 
