@@ -207,6 +207,27 @@ def pinch_site(
     )
 
 
+def pinch_sites(
+    surface_M: np.ndarray,
+    X_MP: RigidTransform,
+    dims: tuple,
+    com_M: np.ndarray | None = None,
+) -> list[tuple[str, tuple[RigidTransform, tuple]]]:
+    """(suffix, site) of each ``pinch_site`` of the box (X_MP, dims) on
+    ``surface_M``: at its centre (suffix ""), and through the centre of
+    mass ``com_M`` (in M; " at its centre of mass") when that is COM_SHIFT
+    or more from it along its length, where the weight makes no couple
+    about the pinch that the pads' grip must hold. Sites the pads would
+    not meet are left out."""
+    shifts = [("", 0.0)]
+    if com_M is not None:
+        along = float(X_MP.inverse().multiply(np.asarray(com_M, float))[2])
+        if abs(along) >= COM_SHIFT:
+            shifts.append((" at its centre of mass", along))
+    sites = [(n, pinch_site(surface_M, X_MP, dims, along=a)) for n, a in shifts]
+    return [(n, site) for n, site in sites if site is not None]
+
+
 def _widest_height(column: np.ndarray, bottom: float, top: float) -> float | None:
     """The height (P's x) of the column's widest section across the pinch
     (its points' extent along P's y, in slices of half a PAD_BAND), the
@@ -240,28 +261,19 @@ def present_tip_pinch(
     and "box fit" (``fitted_box_upright`` of ``fits["box"]``, when given).
     ``fits``: the shape fits they are reported with. ``surface_M``: the
     object's surface points, where given each box is the one the pads meet
-    (``pinch_site``); with its centre of mass ``com_M`` too, each box is
-    also pinched through it ("... at its centre of mass", where that is
-    COM_SHIFT or more from the box's centre along its length): there the
-    weight makes no couple about the pinch that the pads' grip must hold.
-    """
+    (``pinch_sites``: with its centre of mass ``com_M`` too, each box is
+    also pinched through it, "... at its centre of mass")."""
     fits = dict(fits or {})
     boxes = [("footprint", footprint_box(points_M, up_M))]
     if "box" in fits:
         boxes.append(("box fit", fitted_box_upright(fits["box"], up_M)))
     if surface_M is not None:
-        sites = []
-        for name, box in boxes:
-            if box is None:
-                continue
-            sites.append((name, pinch_site(surface_M, *box)))
-            along = 0.0
-            if com_M is not None:
-                along = float(box[0].inverse().multiply(np.asarray(com_M, float))[2])
-            if abs(along) >= COM_SHIFT:
-                at_com = pinch_site(surface_M, *box, along=along)
-                sites.append((f"{name} at its centre of mass", at_com))
-        boxes = sites
+        boxes = [
+            (name + suffix, site)
+            for name, box in boxes
+            if box is not None
+            for suffix, site in pinch_sites(surface_M, *box, com_M)
+        ]
     out = []
     for name, shown in boxes:
         if shown is None or not takes_tip_pinch(shown[1]):

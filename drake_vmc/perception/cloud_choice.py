@@ -31,9 +31,8 @@ from drake_vmc.objects.scoring import (
     cost,
 )
 from drake_vmc.objects.tip_pinch import (
-    COM_SHIFT,
     fit_footprints,
-    pinch_site,
+    pinch_sites,
     takes_tip_pinch,
 )
 from drake_vmc.station.scenario import ValidationConfig
@@ -172,10 +171,9 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
     point away from the robot (+x) rather than at it, as the hand's
     canonical pose (``object_placement.hand_orientation``), then cut to
     what the pads meet of the fit's samples and the cloud's points
-    (``tip_pinch.pinch_site``), at its centre and through the cloud's
-    centroid (its centre of mass as far as the cameras can tell) where
-    that is COM_SHIFT or more along it; planned with ``planner`` as the
-    fits' candidates are."""
+    (``tip_pinch.pinch_sites``), at its centre and through the cloud's
+    centroid (its centre of mass as far as the cameras can tell); planned
+    with ``planner`` as the fits' candidates are."""
     out = []
     # The shape the fit chose for the cloud stands for its far side best;
     # where none is graspable, every shape's box is a candidate.
@@ -190,18 +188,21 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
         h = top - support_z
         centre = np.array([*X_WP.translation()[:2], support_z + 0.5 * h])
         X_box = RigidTransform(RotationMatrix(R), centre)
-        along = float(X_box.inverse().multiply(com)[2])
-        sites = [(variant, 0.0)]
-        if abs(along) >= COM_SHIFT:
-            sites.append((f"{variant} at its centre of mass", along))
-        for name, shift in sites:
-            site = pinch_site(
-                np.vstack([samples, points]), X_box, (h, w, length), along=shift
-            )
-            if site is None or not takes_tip_pinch(site[1]):
+        seen = np.vstack([samples, points])
+        for suffix, (X_WS, size) in pinch_sites(seen, X_box, (h, w, length), com):
+            if not takes_tip_pinch(size):
                 continue
             out += _tip_pinch_candidate(
-                name, *site, points, normals, support_z, mass, config, weights, planner
+                variant + suffix,
+                X_WS,
+                size,
+                points,
+                normals,
+                support_z,
+                mass,
+                config,
+                weights,
+                planner,
             )
     return out
 
