@@ -85,6 +85,34 @@ def coupled_reference(q: np.ndarray) -> np.ndarray:
     return q
 
 
+def tendon_reference_matrices(
+    actuated_joints: list[str], split: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(G_r, G_q), each (len(actuated_joints), 24): the desired positions
+    ``G_r r + G_q q`` of a hand with independent J1 and J2 driven as by a
+    tendon, from the references r and the hand's positions q (24, Shadow
+    order). One tendon pulls J0 = r_J1 + r_J2 on both joints with
+    stiffness k_t and a spring k_c pulls them together; as each joint's
+    position loop (gain k_t + k_c) that is ``q_d,J1 = s (J0 − q_J2) + (1 −
+    s) q_J2`` and symmetrically for J2, ``split`` s = k_t / (k_t + k_c) in
+    (0.5, 1): free, the joints settle at J0/2 each; a joint stopped on the
+    object leaves the other the rest of J0 (s of it)."""
+    G_r = np.zeros((len(actuated_joints), len(HAND_JOINT_NAMES)))
+    G_q = np.zeros_like(G_r)
+    other = {}
+    for j1, j2 in COUPLED_JOINTS:
+        other[j1], other[j2] = j2, j1
+    for row, name in enumerate(actuated_joints):
+        col = HAND_JOINT_NAMES.index(name)
+        if name in other:
+            o = HAND_JOINT_NAMES.index(other[name])
+            G_r[row, col] = G_r[row, o] = split
+            G_q[row, o] = 1.0 - 2.0 * split
+        else:
+            G_r[row, col] = 1.0
+    return G_r, G_q
+
+
 def coupled_reference_matrix(actuated_joints: list[str]) -> np.ndarray:
     """(len(actuated_joints), 24): ``coupled_reference`` as a matrix whose
     rows are the coupled hand's actuated joints (J2 carries the pair)."""
@@ -149,9 +177,13 @@ def AddShadowHand(
 
 
 def AddUr10eWithHand(
-    plant: MultibodyPlant, *, X_WB: RigidTransform | None = None
+    plant: MultibodyPlant,
+    *,
+    X_WB: RigidTransform | None = None,
+    coupled: bool = True,
 ) -> tuple[ModelInstanceIndex, ModelInstanceIndex]:
-    """Adds the UR10e with its base at X_WB and the coupled hand on the flange."""
+    """Adds the UR10e with its base at X_WB and the hand on the flange
+    (``AddShadowHand``'s ``coupled``: its J1 mimicking J2, or 24 joints)."""
     parser = ConfigureParser(Parser(plant))
     (arm,) = parser.AddModels(url=UR10E_URL)
     plant.WeldFrames(
@@ -159,7 +191,7 @@ def AddUr10eWithHand(
         plant.GetFrameByName("base_link", arm),
         X_WB if X_WB is not None else RigidTransform(),
     )
-    hand = AddShadowHand(plant, coupled=True)
+    hand = AddShadowHand(plant, coupled=coupled)
     plant.WeldFrames(
         plant.GetFrameByName("flange", arm),
         plant.GetFrameByName("rh_forearm", hand),

@@ -141,6 +141,8 @@ class TrialSpec:
     # table in the resting pose ``seed`` draws ("table";
     # ``candidates.DISPOSITIONS``).
     disposition: str = "stand"
+    # Where the hand's references come from (``ValidationScenario``).
+    hand_reference: str = "plan"
 
     def _shown(self):
         return _presented(
@@ -232,6 +234,7 @@ class TrialSpec:
             ("split", ""),
             ("choice", "rules"),
             ("disposition", "stand"),
+            ("hand_reference", "plan"),
         ):
             if d[k] == default:
                 del d[k]
@@ -294,6 +297,9 @@ class ExperimentSpec(YamlLoadable):
     # "table" (found on a plain table in a resting pose drawn by ``seed``
     # with the poses' probabilities; the choice there is scored).
     disposition: str = "stand"
+    # Where the hand's references come from: "plan" (the plan replayed),
+    # "online" or "online_tactile" (``ValidationScenario.hand_reference``).
+    hand_reference: str = "plan"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -362,6 +368,11 @@ class ExperimentSpec(YamlLoadable):
                 "ExperimentSpec.disposition must be stand or table, got "
                 f"{self.disposition!r}"
             )
+        if self.hand_reference not in ("plan", "online", "online_tactile"):
+            raise ValueError(
+                "ExperimentSpec.hand_reference must be plan, online or "
+                f"online_tactile, got {self.hand_reference!r}"
+            )
         if self.choice not in ("rules", "scored"):
             raise ValueError(
                 f"ExperimentSpec.choice must be rules or scored, got {self.choice!r}"
@@ -427,6 +438,7 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             split=split_of(f.stem),
             choice=spec.choice,
             disposition=spec.disposition,
+            hand_reference=spec.hand_reference,
         )
         for f in files
         for c in collisions
@@ -481,6 +493,7 @@ def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
             plan_size=plan_size,
             object_kind=shape,
             seed=spec.seed,
+            hand_reference=spec.hand_reference,
         )
         if kind == "size":
             for s in spec.object_sizes.get(shape, OBJECT_SET[shape]):

@@ -105,6 +105,7 @@ def run_one(trial: TrialSpec, plan) -> dict:
             X_PO=trial.X_PO(),
             X_WP=trial.X_WP(),
             support=trial.support(),
+            hand_reference=trial.hand_reference,
         )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)

@@ -27,6 +27,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 
 from drake_vmc.common.primitives import Primitive
+from drake_vmc.common.robots import COUPLED_JOINTS
 from drake_vmc.station.real_objects import ObjectModel, make_object_model
 from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
 
@@ -140,6 +141,9 @@ def filter_arm_contacts(plant, scene_graph, arm, hand) -> None:
     manager.Apply(CollisionFilterDeclaration().ExcludeBetween(geoms(arm), geoms(hand)))
 
 
+_PAIRED = {j for pair in COUPLED_JOINTS for j in pair}
+
+
 def set_gains(plant, arm, config: ValidationConfig) -> None:
     # Iterate over every actuator explicitly: before Finalize(),
     # GetJointActuatorIndices(model) is empty and gains set through it are
@@ -154,7 +158,14 @@ def set_gains(plant, arm, config: ValidationConfig) -> None:
                 PdControllerGains(p=config.wrist_kp, d=config.wrist_kd)
             )
         else:
+            # A tendon-coupled J1 and J2 share their pair's gain and torque:
+            # the pair is as stiff and as strong as the rigid pair's one
+            # actuator; they differ only in how the pair bends.
+            tendon = config.finger_coupling == "tendon" and name in _PAIRED
+            share = 0.5 if tendon else 1.0
             a.set_controller_gains(
-                PdControllerGains(p=config.finger_kp, d=config.finger_kd)
+                PdControllerGains(
+                    p=share * config.finger_kp, d=share * config.finger_kd
+                )
             )
-            a.set_effort_limit(config.finger_effort)
+            a.set_effort_limit(share * config.finger_effort)

@@ -24,6 +24,7 @@ from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.limits import MAX_OBJECT_MASS, check_range
 from drake_vmc.common.primitives import Primitive, make_primitive
 from drake_vmc.station.real_objects import MeshObject, RealObject
+from drake_vmc.station.tactile import TactileConfig
 from drake_vmc.vmc.placement import default_params
 from drake_vmc.vmc.planner_config import PlannerConfig
 
@@ -31,8 +32,11 @@ from drake_vmc.vmc.planner_config import PlannerConfig
 # of the UR10e's reach (1.3 m from its base).
 MAX_REACH = 1.3
 PRIMITIVE_KINDS = ("cylinder", "sphere", "box")
-HAND_REFERENCES = ("plan", "plan_file", "online", "input_port")
+HAND_REFERENCES = ("plan", "plan_file", "online", "online_tactile", "input_port")
+# The hand references that the planner streams from inside the station.
+ONLINE_REFERENCES = ("online", "online_tactile")
 ARM_REFERENCES = ("trajectory", "input_port")
+FINGER_COUPLINGS = ("rigid", "tendon")
 SUPPORT_KINDS = (
     "auto",
     "table",
@@ -250,6 +254,12 @@ class ValidationConfig(YamlLoadable):
     finger_kd: float = 0.1
     # Finger / thumb torque limit (N·m), > 0.
     finger_effort: float = 0.9
+    # How a finger's J1 and J2 follow their one reference: "rigid" (J1
+    # mimics J2, a coupler constraint: the published simulation's hand) or
+    # "tendon" (the real hand's: one tendon drives J0 = J1 + J2 and a
+    # spring splits it, so that a middle phalanx stopped on the object lets
+    # the distal curl on round it: ``station.tendon_reference_gains``).
+    finger_coupling: str = "rigid"
     # Wrist PD gains, > 0.
     wrist_kp: float = 30.0
     wrist_kd: float = 1.0
@@ -326,8 +336,13 @@ class ValidationConfig(YamlLoadable):
                 "support_clearance",
                 "grip_settle_time",
             ),
-            skip=("approach_direction", "synchronous_closure"),
+            skip=("approach_direction", "synchronous_closure", "finger_coupling"),
         )
+        if self.finger_coupling not in FINGER_COUPLINGS:
+            raise ValueError(
+                "ValidationConfig.finger_coupling must be one of "
+                f"{', '.join(FINGER_COUPLINGS)}, got {self.finger_coupling!r}"
+            )
         if not isinstance(self.synchronous_closure, bool):
             raise ValueError(
                 "ValidationConfig.synchronous_closure must be true or false, "
@@ -382,7 +397,9 @@ class ValidationScenario:
     primitive_pose: Transform | None = None
     # Where the hand references come from: "plan" (planned when the station
     # is built, replayed over close_time), "plan_file" (a GraspPlan .npz),
-    # "online" (the planner diagram streams them) or "input_port" (the
+    # "online" (the planner diagram streams them), "online_tactile" (so,
+    # with its primitive moved to where the hand touches the object:
+    # ``tactile.TactilePrimitiveEstimator``) or "input_port" (the
     # station's ``hand_position_reference`` input, for user diagrams).
     hand_reference: str = "plan"
     # The plan file of hand_reference "plan_file".
@@ -393,6 +410,8 @@ class ValidationScenario:
     # joint positions then 6 velocities).
     arm_reference: str = "trajectory"
     planner: PlannerConfig = dataclasses.field(default_factory=PlannerConfig)
+    # The touch's estimator of hand_reference "online_tactile".
+    tactile: TactileConfig = dataclasses.field(default_factory=TactileConfig)
     validation: ValidationConfig = dataclasses.field(default_factory=ValidationConfig)
 
     def __post_init__(self):

@@ -32,7 +32,11 @@ from drake_vmc.station.object_placement import (
 )
 from drake_vmc.station.plant_parts import object_model
 from drake_vmc.station.real_objects import ObjectModel
-from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
+from drake_vmc.station.scenario import (
+    ONLINE_REFERENCES,
+    ValidationConfig,
+    ValidationScenario,
+)
 from drake_vmc.vmc.placement import default_X_PH
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planning import plan_grasp
@@ -191,7 +195,7 @@ def resolve_station(
     d_W = R_WH @ approach_direction_H(grasp.grasp_type, config)
     X_pre = RigidTransform(R_WH, X_WH.translation() - config.approach_distance * d_W)
     close_time = config.close_time
-    if scenario.hand_reference == "online":
+    if scenario.hand_reference in ONLINE_REFERENCES:
         close_time = max(
             close_time,
             grasp.plan.closure_duration

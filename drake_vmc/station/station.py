@@ -34,9 +34,9 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.multibody.tree import BodyIndex, ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import MatrixGain, TrajectorySource
+from pydrake.systems.primitives import Adder, MatrixGain, TrajectorySource
 
 from drake_vmc.common.grasps import GraspType
 from drake_vmc.common.meshcat_view import look_at_grasp
@@ -45,6 +45,7 @@ from drake_vmc.common.robots import (
     AddUr10eWithHand,
     coupled_reference,
     coupled_reference_matrix,
+    tendon_reference_matrices,
 )
 from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.arm_motion import GuardedArmTrajectory, TrialPhases
@@ -57,12 +58,20 @@ from drake_vmc.station.plant_parts import (
     set_gains,
 )
 from drake_vmc.station.real_objects import ObjectModel
-from drake_vmc.station.scenario import ValidationScenario
+from drake_vmc.station.scenario import ONLINE_REFERENCES, ValidationScenario
 from drake_vmc.station.setup import StationSetup, resolve_station
+from drake_vmc.station.tactile import TactilePrimitiveEstimator
 from drake_vmc.vmc.closure_replay import replay_trajectory
 from drake_vmc.vmc.placement import preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planner import MakeGraspPlanner
+
+# The tendon's share of a finger's J1/J2 pair gain, s = k_t / (k_t + k_c)
+# (``robots.tendon_reference_matrices``): 0.75, a coupling spring a third
+# of the tendon's stiffness, so that a middle phalanx stopped on the object
+# lets the distal curl on to three quarters of J0 (the whole of it would
+# leave the free finger's split undetermined, half of it is no tendon).
+TENDON_SPLIT = 0.75
 
 
 @dataclasses.dataclass
@@ -127,7 +136,7 @@ def _add_arm_reference(builder, plant, arm, setup: StationSetup):
     return arm_traj, arm_src
 
 
-def _add_hand_reference(builder, plant, hand, setup: StationSetup) -> None:
+def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup) -> None:
     """The hand's references (24, Shadow order) into the coupled hand's
     desired state (velocities zero: a position reference, as the real
     hand's controller receives), from the replayed plan, the online planner
@@ -137,17 +146,37 @@ def _add_hand_reference(builder, plant, hand, setup: StationSetup) -> None:
         plant.get_joint_actuator(a).joint().name()
         for a in plant.GetJointActuatorIndices(hand)
     ]
-    G = np.vstack([coupled_reference_matrix(act), np.zeros((len(act), 24))])
-    hand_gain = builder.AddNamedSystem("hand_reference_to_desired_state", MatrixGain(G))
-    builder.Connect(
-        hand_gain.get_output_port(), plant.get_desired_state_input_port(hand)
-    )
+    n = len(act)
+    if scenario.validation.finger_coupling == "tendon":
+        G_r, G_q = tendon_reference_matrices(act, TENDON_SPLIT)
+        G = np.vstack([G_r, np.zeros((n, 24))])
+        hand_gain = builder.AddNamedSystem(
+            "hand_reference_to_desired_state", MatrixGain(G)
+        )
+        # The tendon's split feeds back the hand's measured joints.
+        G_x = np.zeros((2 * n, 48))
+        G_x[:n, :24] = G_q
+        state_gain = builder.AddNamedSystem("tendon_split", MatrixGain(G_x))
+        add = builder.AddNamedSystem("hand_desired_state", Adder(2, 2 * n))
+        builder.Connect(plant.get_state_output_port(hand), state_gain.get_input_port())
+        builder.Connect(hand_gain.get_output_port(), add.get_input_port(0))
+        builder.Connect(state_gain.get_output_port(), add.get_input_port(1))
+        builder.Connect(add.get_output_port(), plant.get_desired_state_input_port(hand))
+    else:
+        G = np.vstack([coupled_reference_matrix(act), np.zeros((n, 24))])
+        hand_gain = builder.AddNamedSystem(
+            "hand_reference_to_desired_state", MatrixGain(G)
+        )
+        builder.Connect(
+            hand_gain.get_output_port(), plant.get_desired_state_input_port(hand)
+        )
     source = scenario.hand_reference
     if source == "input_port":
         builder.ExportInput(hand_gain.get_input_port(), "hand_position_reference")
         q_hand0 = preshape_vector(grasp.params)
-    elif source == "online":
+    elif source in ONLINE_REFERENCES:
         # The virtual hand starts closing when the approach ends.
+        tactile = source == "online_tactile"
         planner = builder.AddNamedSystem(
             "planner",
             MakeGraspPlanner(
@@ -156,11 +185,14 @@ def _add_hand_reference(builder, plant, hand, setup: StationSetup) -> None:
                 grasp.params,
                 X_PH=grasp.X_PH,
                 start_time=setup.phases.close,
+                primitive_pose_input=tactile,
             ),
         )
         builder.Connect(
             planner.GetOutputPort("hand_position_reference"), hand_gain.get_input_port()
         )
+        if tactile:
+            _add_tactile_estimator(builder, plant, arm, hand, planner, setup)
         q_hand0 = preshape_vector(grasp.params)
     else:
         plan = grasp.plan
@@ -178,6 +210,43 @@ def _add_hand_reference(builder, plant, hand, setup: StationSetup) -> None:
         builder.Connect(src.get_output_port(), hand_gain.get_input_port())
         q_hand0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
     plant.SetDefaultPositions(hand, coupled_reference(q_hand0))
+
+
+def _add_tactile_estimator(builder, plant, arm, hand, planner, setup) -> None:
+    """The touch's estimate of the primitive (``tactile``) into the online
+    planner's ``primitive_pose``: from the hand's contacts with what is
+    neither the robot nor the scene the robot knows (the support and the
+    floor are the plant's welded, world-fixed geometries)."""
+    hand_ids = _robot_geometries(plant, hand)
+    robot = _robot_geometries(plant, arm, hand)
+    world = plant.world_body()
+    scene = set(plant.GetCollisionGeometriesForBody(world))
+    for b in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(b))
+        if body.index() != world.index() and plant.IsAnchored(body):
+            scene |= set(plant.GetCollisionGeometriesForBody(body))
+    estimator = builder.AddNamedSystem(
+        "tactile_estimator",
+        TactilePrimitiveEstimator(
+            setup.grasp.primitive,
+            setup.grasp.X_PH.inverse(),
+            plant.GetBodyByName("rh_forearm", hand).index(),
+            hand_ids,
+            robot | scene,
+            setup.scenario.tactile,
+        ),
+    )
+    builder.Connect(
+        plant.get_contact_results_output_port(),
+        estimator.get_contact_results_input_port(),
+    )
+    builder.Connect(
+        plant.get_body_poses_output_port(), estimator.get_body_poses_input_port()
+    )
+    builder.Connect(
+        estimator.get_primitive_pose_output_port(),
+        planner.GetInputPort("primitive_pose"),
+    )
 
 
 def _add_contact_sensor(builder, plant, hand, body, support_ids, arm_src) -> None:
@@ -249,7 +318,7 @@ def assemble_station(
     plant, scene_graph = AddMultibodyPlant(plant_config(config), builder)
     plant.set_name("plant")
     scene_graph.set_name("scene_graph")
-    arm, hand = AddUr10eWithHand(plant)
+    arm, hand = AddUr10eWithHand(plant, coupled=config.finger_coupling == "rigid")
     body = add_object(plant, setup.object_model, config)
     support_ids = add_support(plant, placed.support_pieces, config)
     # The arm and the hand carry their own links' weight (their controllers
@@ -261,7 +330,7 @@ def assemble_station(
     filter_arm_contacts(plant, scene_graph, arm, hand)
     plant.SetDefaultFloatingBaseBodyPose(body, placed.X_WO)
     arm_traj, arm_src = _add_arm_reference(builder, plant, arm, setup)
-    _add_hand_reference(builder, plant, hand, setup)
+    _add_hand_reference(builder, plant, arm, hand, setup)
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")

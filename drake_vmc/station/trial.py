@@ -405,6 +405,7 @@ def grasp_scenario(
     support: SupportSpec | None = None,
     object_mass: float | None = None,
     online: bool = False,
+    hand_reference: str | None = None,
 ) -> ValidationScenario:
     """The scenario of ``plan`` validated on the real object ``obj`` (None:
     the plan's primitive) at pose error ``X_PO`` (see ``validate_grasp``)."""
@@ -418,7 +419,7 @@ def grasp_scenario(
         object_mass=object_mass,
         grasp_type=plan.grasp_type.value,
         params=plan.params,
-        hand_reference="online" if online else "plan",
+        hand_reference=hand_reference or ("online" if online else "plan"),
     )
 
 
@@ -434,13 +435,15 @@ def validate_grasp(
     meshcat: Meshcat | None = None,
     online: bool = False,
     extend=None,
+    hand_reference: str | None = None,
 ) -> GraspOutcome:
     """Validates ``plan`` on the real object ``obj`` (None: the plan's
     primitive) at pose error ``X_PO``: ``run_trial`` of the scenario these
     make (``grasp_scenario``). ``X_WP`` puts the planned primitive in W
     (None: the grasp's placement on its support). ``online=True`` streams
     the references from the planner diagram in real time instead of
-    replaying the plan."""
+    replaying the plan; ``hand_reference`` (``ValidationScenario``'s)
+    overrides ``online``."""
     scenario = grasp_scenario(
         plan,
         obj,
@@ -450,5 +453,6 @@ def validate_grasp(
         support=support,
         object_mass=object_mass,
         online=online,
+        hand_reference=hand_reference,
     )
     return run_trial(scenario, plan=plan, meshcat=meshcat, extend=extend)

@@ -34,6 +34,7 @@ from drake_vmc.common.primitives import Primitive, as_rigid_transform
 from drake_vmc.common.robots import HAND_JOINT_NAMES
 from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.vmc.hand_dynamics import HandDynamics, make_virtual_hand_plant
+from drake_vmc.vmc.moving_primitive import PointKinematicsInPrimitive
 from drake_vmc.vmc.placement import default_params, default_X_PH, preshape_vector
 from drake_vmc.vmc.planner_config import PlannerConfig
 from drake_vmc.vmc.terminal_visualizer import TerminalVisualizer
@@ -73,6 +74,7 @@ def MakeGraspPlanner(
     start_time: float = 0.0,
     hold_positions: np.ndarray | None = None,
     support_plane: SupportPlane | None = None,
+    primitive_pose_input: bool = False,
 ) -> Diagram:
     """Builds the grasp planner diagram.
 
@@ -80,9 +82,14 @@ def MakeGraspPlanner(
     ``virtual_interface``, ``scene_graph``, ``to_geometry_pose`` (and
     ``meshcat_visualizer``, ``terminal_visualizer`` with ``meshcat``; and
     ``virtual_plane`` with ``support_plane``: the support the fingers stop
-    on, ``virtual_plane.VirtualPlane``; None: the published mechanism).
-    Exported outputs: ``hand_position_reference`` (24, Shadow order),
-    ``hand_state`` (48), ``terminal_positions`` (3 per terminal, in P).
+    on, ``virtual_plane.VirtualPlane``; None: the published mechanism; and
+    ``points_in_primitive`` with ``primitive_pose_input``).
+    ``primitive_pose_input=True`` exports the input ``primitive_pose``
+    (X_PQ, a RigidTransform): the virtual object and interface act on the
+    primitive moved to Q (``moving_primitive``), as a grasp that feels
+    moves it to where the hand touches the object. Exported outputs:
+    ``hand_position_reference`` (24, Shadow order), ``hand_state`` (48),
+    ``terminal_positions`` (3 per terminal, in P).
     With ``meshcat`` the virtual hand, the primitive and the terminals are
     drawn in the primitive's world pose ``primitive.X_WP``, and with
     ``draw_springs`` the interface springs (attractor to terminal) too.
@@ -119,20 +126,7 @@ def MakeGraspPlanner(
             hold_positions=hold_positions,
         ),
     )
-    builder.Connect(
-        hand.get_point_kinematics_output_port(), vo.get_point_kinematics_input_port()
-    )
-    builder.Connect(
-        hand.get_point_kinematics_output_port(), vi.get_point_kinematics_input_port()
-    )
-    builder.Connect(
-        vo.get_generalized_force_output_port(),
-        hand.get_virtual_object_force_input_port(),
-    )
-    builder.Connect(
-        vi.get_generalized_force_output_port(),
-        hand.get_virtual_interface_force_input_port(),
-    )
+    _connect_elements(builder, hand, vo, vi, primitive_pose_input)
     if support_plane is not None:
         _add_virtual_plane(builder, hand, support_plane, params)
     to_pose = builder.AddNamedSystem(
@@ -157,6 +151,30 @@ def MakeGraspPlanner(
     diagram = builder.Build()
     diagram.set_name("grasp_planner")
     return diagram
+
+
+def _connect_elements(builder, hand, vo, vi, primitive_pose_input: bool) -> None:
+    """The hand points into the virtual object and interface (through
+    ``points_in_primitive``, its ``primitive_pose`` exported, with
+    ``primitive_pose_input``) and their forces back into the hand."""
+    kin = hand.get_point_kinematics_output_port()
+    if primitive_pose_input:
+        shift = builder.AddNamedSystem(
+            "points_in_primitive", PointKinematicsInPrimitive(len(HAND_JOINT_NAMES))
+        )
+        builder.Connect(kin, shift.get_point_kinematics_input_port())
+        builder.ExportInput(shift.get_primitive_pose_input_port(), "primitive_pose")
+        kin = shift.get_point_kinematics_output_port()
+    builder.Connect(kin, vo.get_point_kinematics_input_port())
+    builder.Connect(kin, vi.get_point_kinematics_input_port())
+    builder.Connect(
+        vo.get_generalized_force_output_port(),
+        hand.get_virtual_object_force_input_port(),
+    )
+    builder.Connect(
+        vi.get_generalized_force_output_port(),
+        hand.get_virtual_interface_force_input_port(),
+    )
 
 
 def _add_virtual_plane(builder, hand, plane: SupportPlane, params) -> None:

@@ -1,0 +1,12 @@
+# E2, quick, hand_reference online: the middle plans, one axis each (6 trials).
+name: e2_pose_online_quick
+kind: pose
+methods: [vmc]
+plan_sizes: [cylinder_2.5, sphere_3.75, box_1.25]
+axes:
+  medium_wrap: [x]
+  power_sphere: [x]
+  lateral_pinch: [rx]
+translations: [0.01]
+rotations: [10]
+hand_reference: online

@@ -1,0 +1,281 @@
+"""A grasp that feels: the primitive's pose estimated from the hand's touch.
+
+The published planner closes the virtual hand on the primitive where vision
+put it, and names following the touch as future work. Here the touch moves
+the primitive: ``TactilePrimitiveEstimator`` reads where the hand touches
+the object (the contact points and forces that a tactile hand senses, from
+the station plant's contact results) and the hand base's pose (the arm's
+and wrist's own kinematics), and moves the planner's primitive (its
+``primitive_pose`` input, ``moving_primitive``) so that its surface passes
+through the touches. Fingers that touch early, on an object nearer than
+planned, pull the primitive towards themselves and the other fingers'
+terminals with it; the grasp closes round where the object is.
+
+The estimate is the translation t of the primitive (in its planned frame P)
+that puts the touches on its surface, a Gauss-Newton least-squares fit of
+its signed distance, ``min Σ φ(p_i − t)² + λ|t − t_prev|²``: a few touches
+fix the translation along their normals (a side's touch says nothing of
+the axis along it; λ keeps what is not observed where it was). Rotation is
+not estimated: two or three patches on a cylinder or a sphere do not
+observe it, and the hand's compliance absorbs a small turn.
+
+Passivity. The estimate enters the virtual mechanism as an input (the
+primitive's pose), so the mechanism stays passive while it is still: with
+no new touch it does not move, and the energy of the virtual hand can only
+fall (tested). A move does bounded work on the mechanism: the estimate moves
+at most ``max_speed`` and stays within ``max_shift`` of the plan, so the
+power it can put in is bounded by the springs' force times ``max_speed``,
+and it stops when the touches lie on the surface (the loop's fixed point).
+
+Frames (the package key): W world, H the hand base (``rh_forearm``), P the
+planner's primitive (where the plan put it, fixed to the hand base at
+X_HP), Q the primitive where the touch puts it.
+"""
+
+# No `from __future__ import annotations`: yaml_load_typed reads the field
+# types of TactileConfig.
+import dataclasses
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import GeometryId
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import ContactResults
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import BasicVector, Context, LeafSystem
+
+from drake_vmc.common.checks import YamlLoadable, check_numeric_fields
+from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
+
+
+@dataclasses.dataclass(kw_only=True)
+class TactileConfig(YamlLoadable):
+    """The tactile estimator (``hand_reference`` "online_tactile")."""
+
+    # s, > 0: the estimate's update period (a tactile array's 50 Hz frames).
+    period: float = 0.02
+    # N, > 0: a contact that presses with less is not a touch (a tactile
+    # pad's threshold; below it a contact patch is a grazing one).
+    min_force: float = 0.1
+    # m/s, > 0: the estimate moves at most this fast, slower than the
+    # virtual fingertips close, so that they follow it (and the work it
+    # does on the mechanism stays bounded).
+    max_speed: float = 0.05
+    # m, > 0: the estimate stays within this of the planned pose (the pose
+    # errors a primitive fitted by vision makes are a few centimetres).
+    max_shift: float = 0.06
+    # > 0: the prior's weight, in touches: the estimate holds where it was
+    # along what the touches do not observe, and moves freely along what
+    # they do.
+    prior_weight: float = 0.05
+
+    def __post_init__(self):
+        check_numeric_fields(self)
+
+
+def signed_distance(primitive: Primitive, p: np.ndarray) -> np.ndarray:
+    """The primitive's signed distance (m; < 0 inside) at the rows of ``p``
+    (n, 3, in P): the sphere's, the finite cylinder's and the box's."""
+    p = np.atleast_2d(np.asarray(p, dtype=float))
+    if isinstance(primitive, Sphere):
+        return np.linalg.norm(p, axis=1) - primitive.radius
+    if isinstance(primitive, Cylinder):
+        q = np.column_stack(
+            [
+                np.hypot(p[:, 0], p[:, 1]) - primitive.radius,
+                np.abs(p[:, 2]) - 0.5 * primitive.length,
+            ]
+        )
+    elif isinstance(primitive, FlatBox):
+        q = np.abs(p) - primitive.half_extents()
+    else:
+        raise TypeError(f"unsupported primitive {type(primitive).__name__}")
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+def _normals(primitive: Primitive, p: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """∇φ at the rows of ``p`` (central differences; φ is piecewise smooth)."""
+    g = np.empty_like(p)
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = h
+        hi, lo = signed_distance(primitive, p + d), signed_distance(primitive, p - d)
+        g[:, k] = (hi - lo) / (2 * h)
+    return g
+
+
+def estimate_shift(
+    primitive: Primitive,
+    p_P: np.ndarray,
+    t_prior: np.ndarray,
+    prior_weight: float,
+    iterations: int = 8,
+) -> np.ndarray:
+    """The translation t (3, in P) that puts the touches ``p_P`` (n, 3, in
+    P) on or inside the primitive's surface moved by t: Gauss-Newton on
+    ``Σ max(φ(p_i − t), 0)² + prior_weight·|t − t_prior|²``; ``t_prior``
+    where no touch is outside it."""
+    t = np.array(t_prior, dtype=float)
+    p_P = np.atleast_2d(np.asarray(p_P, dtype=float))
+    if len(p_P) == 0:
+        return t
+    for _ in range(iterations):
+        q = p_P - t
+        r = signed_distance(primitive, q)
+        # One-sided: a touch outside the surface is an error of the
+        # estimate (the object is where the estimate has empty space); one
+        # inside is the grasp's squeeze, or an object the finger pushes,
+        # which an estimate that followed it would pursue.
+        out = r > 0
+        if not out.any():
+            break
+        q, r = q[out], r[out]
+        n = _normals(primitive, q)
+        # d r / d t = −n: the normal equations of the linearised problem.
+        A = n.T @ n + prior_weight * np.eye(3)
+        b = n.T @ r - prior_weight * (t - t_prior)
+        dt = np.linalg.solve(A, b)
+        t += dt
+        if np.linalg.norm(dt) < 1e-7:
+            break
+    return t
+
+
+def touch_points(
+    results: ContactResults,
+    hand_ids: set[GeometryId],
+    known_ids: set[GeometryId],
+    min_force: float,
+) -> np.ndarray:
+    """(n, 3) the points (in W) where a hand geometry (``hand_ids``)
+    touches something that is neither the hand nor known (``known_ids``:
+    the robot and the scene, whose contacts the robot explains from its own
+    model) with at least ``min_force``: the hydroelastic patches' centroids
+    and the point pairs' points."""
+    out = []
+    for i in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(i)
+        s = info.contact_surface()
+        a, b = s.id_M(), s.id_N()
+        other = b if a in hand_ids else a if b in hand_ids else None
+        if other is None or other in hand_ids or other in known_ids:
+            continue
+        if np.linalg.norm(info.F_Ac_W().translational()) >= min_force:
+            out.append(s.centroid())
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        a, b = info.point_pair().id_A, info.point_pair().id_B
+        other = b if a in hand_ids else a if b in hand_ids else None
+        if other is None or other in hand_ids or other in known_ids:
+            continue
+        if np.linalg.norm(info.contact_force()) >= min_force:
+            out.append(info.contact_point())
+    return np.array(out, dtype=float).reshape(-1, 3)
+
+
+class TactilePrimitiveEstimator(LeafSystem):
+    """The planner's primitive moved to where the hand touches the object.
+
+    .. pydrake_system::
+
+        name: TactilePrimitiveEstimator
+        input_ports:
+        - contact_results
+        - body_poses
+        output_ports:
+        - primitive_pose
+        - touches
+
+    Every ``config.period`` it takes the touches (``touch_points``) into P
+    through the hand base's pose (``body_poses[hand_base]`` · ``X_HP``),
+    fits the shift t that puts them on the primitive (``estimate_shift``,
+    from the last estimate), and moves its estimate towards it at most
+    ``max_speed``, within ``max_shift`` of the plan. ``primitive_pose`` is
+    X_PQ = (I, t) for the planner's ``primitive_pose`` input; ``touches``
+    (1) the number of touches at the last update. With no touch the
+    estimate holds.
+    """
+
+    def __init__(
+        self,
+        primitive: Primitive,
+        X_HP: RigidTransform,
+        hand_base: BodyIndex,
+        hand_ids: set[GeometryId],
+        known_ids: set[GeometryId],
+        config: TactileConfig | None = None,
+    ):
+        super().__init__()
+        self._primitive = primitive
+        self._X_HP = X_HP
+        self._hand_base = int(hand_base)
+        self._hand_ids = set(hand_ids)
+        self._known_ids = set(known_ids)
+        self._config = config or TactileConfig()
+        self._results = self.DeclareAbstractInputPort(
+            "contact_results", AbstractValue.Make(ContactResults())
+        )
+        self._poses = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()])
+        )
+        # State: the shift t (3) and the touches at the last update (1).
+        self._state = self.DeclareDiscreteState(4)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._config.period, 0.0, self._update)
+        self._pose_port = self.DeclareAbstractOutputPort(
+            "primitive_pose",
+            lambda: AbstractValue.Make(RigidTransform()),
+            self._calc_pose,
+            prerequisites_of_calc={self.xd_ticket()},
+        )
+        self._touch_port = self.DeclareVectorOutputPort(
+            "touches", 1, self._calc_touches, prerequisites_of_calc={self.xd_ticket()}
+        )
+
+    def get_contact_results_input_port(self):
+        return self._results
+
+    def get_body_poses_input_port(self):
+        return self._poses
+
+    def get_primitive_pose_output_port(self):
+        return self._pose_port
+
+    def get_touches_output_port(self):
+        return self._touch_port
+
+    def Estimate(
+        self, results: ContactResults, X_WH: RigidTransform, t: np.ndarray
+    ) -> tuple[np.ndarray, int]:
+        """(the next estimate from ``t``, the number of touches) for the
+        contact ``results`` with the hand base at ``X_WH``."""
+        c = self._config
+        p_W = touch_points(results, self._hand_ids, self._known_ids, c.min_force)
+        if len(p_W) == 0:
+            return t, 0
+        X_PW = (X_WH @ self._X_HP).inverse()
+        p_P = (X_PW.rotation().matrix() @ p_W.T).T + X_PW.translation()
+        target = estimate_shift(self._primitive, p_P, t, c.prior_weight)
+        step = target - t
+        # At most max_speed; within max_shift of the plan.
+        limit = c.max_speed * c.period
+        norm = float(np.linalg.norm(step))
+        if norm > limit:
+            step *= limit / norm
+        t_new = t + step
+        norm = float(np.linalg.norm(t_new))
+        if norm > c.max_shift:
+            t_new *= c.max_shift / norm
+        return t_new, len(p_W)
+
+    def _update(self, context: Context, state) -> None:
+        x = context.get_discrete_state(0).get_value()
+        X_WH = self._poses.Eval(context)[self._hand_base]
+        t, n = self.Estimate(self._results.Eval(context), X_WH, x[:3].copy())
+        state.get_mutable_vector(0).SetFromVector(np.concatenate([t, [float(n)]]))
+
+    def _calc_pose(self, context: Context, output) -> None:
+        t = context.get_discrete_state(0).get_value()[:3]
+        output.set_value(RigidTransform(np.array(t)))
+
+    def _calc_touches(self, context: Context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_discrete_state(0).get_value()[3:])
