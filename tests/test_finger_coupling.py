@@ -3,6 +3,7 @@ real hand's tendon (``ValidationConfig.finger_coupling``)."""
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 
 from drake_vmc.common.robots import HAND_JOINT_NAMES, tendon_reference_matrices
 from drake_vmc.station.scenario import (
@@ -77,6 +78,33 @@ def test_tendon_station_drives_the_pair_through_the_split():
     assert limit["rh_FFJ1"] == pytest.approx(0.5 * v.finger_effort)
     assert limit["rh_FFJ2"] == pytest.approx(0.5 * v.finger_effort)
     assert limit["rh_FFJ3"] == pytest.approx(v.finger_effort)
+
+
+@pytest.mark.slow
+def test_the_tendon_lets_the_distal_curl_round_the_object():
+    """Closing on the default cylinder, a rigid pair keeps J1 = J2; with the
+    tendon, the middle phalanges stop on the cylinder and the distal ones
+    curl on past them (J1 > J2 on some finger)."""
+    curl = {}
+    for coupling in ("rigid", "tendon"):
+        scenario = ValidationScenario(
+            validation=ValidationConfig(finger_coupling=coupling)
+        )
+        station = build_station(scenario)
+        sim = Simulator(station.diagram)
+        sim.AdvanceTo(station.phases.lift)
+        plant = station.plant
+        q = plant.GetPositions(
+            plant.GetMyContextFromRoot(sim.get_context()), station.hand
+        )
+        curl[coupling] = max(
+            q[HAND_JOINT_NAMES.index(f"rh_{f}J1")]
+            - q[HAND_JOINT_NAMES.index(f"rh_{f}J2")]
+            for f in ("FF", "MF", "RF", "LF")
+        )
+    print(curl)
+    assert abs(curl["rigid"]) < 1e-3
+    assert curl["tendon"] > 0.1
 
 
 @pytest.mark.slow

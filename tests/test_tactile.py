@@ -13,7 +13,12 @@ from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.experiments.specs import perturbation
 from drake_vmc.station.scenario import ValidationScenario
-from drake_vmc.station.tactile import TactileConfig, estimate_shift, signed_distance
+from drake_vmc.station.tactile import (
+    TactileConfig,
+    caught,
+    estimate_shift,
+    signed_distance,
+)
 from drake_vmc.station.trial import validate_grasp
 from drake_vmc.vmc.hand_points import HAND_POINTS, PointKinematics
 from drake_vmc.vmc.moving_primitive import PointKinematicsInPrimitive, kinematics_in
@@ -88,10 +93,31 @@ def test_a_touch_moves_the_estimate_along_its_normal_only_when_outside():
     # Inside (the squeeze, or a pushed object): nothing moves.
     got = estimate_shift(s, [[0.025, 0.0, 0.0]], prior, 0.05)
     np.testing.assert_array_equal(got, prior)
+    # The soft touch: the surface put 15 mm beyond a touch on it.
+    got = estimate_shift(
+        s, [[0.03, 0.0, 0.0]], prior, 1e-6, iterations=30, offset=0.015
+    )
+    np.testing.assert_allclose(got, [0.015, 0.0, 0.0], atol=1e-5)
     # No touch: the prior.
     np.testing.assert_array_equal(
         estimate_shift(s, np.zeros((0, 3)), prior, 0.05), prior
     )
+
+
+def test_opposing_touches_catch_the_object():
+    """Touches from opposite sides hold the object between them (the
+    estimate then stops); touches from one side, or from two within 120
+    deg, do not."""
+    s = Sphere(radius=0.03)
+    r = 0.03
+    assert not caught(s, [[r, 0, 0]])
+    assert not caught(s, [[r, 0, 0], [0, r, 0]])  # 90 deg apart
+    c, d = np.cos(np.radians(125)), np.sin(np.radians(125))
+    assert caught(s, [[r, 0, 0], [r * c, r * d, 0]])
+    assert caught(s, [[r, 0, 0], [0, r, 0], [-r, 0, 0]])
+    box = FlatBox(size=(0.02, 0.06, 0.06))
+    assert caught(box, [[0.01, 0.0, 0.0], [-0.01, 0.01, 0.0]])  # the two faces
+    assert not caught(box, [[0.01, 0.0, 0.0], [0.01, 0.02, 0.01]])
 
 
 def test_kinematics_in_a_moved_primitive_is_consistent():

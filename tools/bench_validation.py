@@ -10,7 +10,10 @@ median of --repeats (target: plan + trial <= 1.5 s), with the trial's wall
 time split into station build and phases; then the same trial at a 4x finer
 time step, to show the verdict is the same. ``--all-sizes`` runs that
 comparison on all nine planning sizes (~2 min). ``--time-step`` overrides
-the default step.
+the default step. ``--options`` instead times, side by side, the trial with
+each of the hand's options (the tendon-coupled fingers, the online planner
+and the grasp that feels, and both) against the trial without it, as
+ratios measured in the same run (target: each option <= 1.3x).
 
 This machine's speed varies by up to ~1.7x from one hour to the next (a
 shared virtual machine; no steal time shows): a fixed reference workload
@@ -129,7 +132,14 @@ def main(argv=None) -> int:
         help="compare with the 4x finer step on all nine planning sizes",
     )
     ap.add_argument("--time-step", type=float, default=None)
+    ap.add_argument(
+        "--options",
+        action="store_true",
+        help="time the trial with each hand option beside the trial without it",
+    )
     args = ap.parse_args(argv)
+    if args.options:
+        return compare_options(args.repeats)
     cfg = ValidationConfig()
     if args.time_step:
         cfg = dataclasses.replace(cfg, time_step=args.time_step)
@@ -176,6 +186,49 @@ def main(argv=None) -> int:
     print(
         f"\nmachine probe (machine_probe, reference simulation): "
         f"{probe_before * 1e3:.1f} ms before the trials, "
+        f"{probe_after * 1e3:.1f} ms after"
+    )
+    return 0
+
+
+# (name, hand_reference, finger_coupling, the option's baseline).
+OPTIONS = (
+    ("plan", "plan", "rigid", "plan"),
+    ("tendon", "plan", "tendon", "plan"),
+    ("online", "online", "rigid", "online"),
+    ("online_tactile", "online_tactile", "rigid", "online"),
+    ("online + tendon", "online", "tendon", "online"),
+    ("online_tactile + tendon", "online_tactile", "tendon", "online"),
+)
+
+
+def compare_options(repeats: int) -> int:
+    """Median trial wall time of each hand option and its ratio to its
+    baseline (the same references without the option), per grasp."""
+    probe_before = machine_probe()
+    walls: dict[tuple[str, str], float] = {}
+    verdicts: dict[tuple[str, str], str] = {}
+    for g, prim in CASES.items():
+        plan = plan_grasp(prim)
+        for name, ref, coupling, _ in OPTIONS:
+            cfg = ValidationConfig(finger_coupling=coupling)
+            outs = [
+                validate_grasp(plan, config=cfg, hand_reference=ref)
+                for _ in range(repeats)
+            ]
+            walls[g, name] = statistics.median(o.wall_time for o in outs)
+            verdicts[g, name] = outs[0].reason
+    print(f"\ntrial wall time by hand option, median of {repeats} (target <= 1.3x)")
+    print(f"{'option':<24} {'baseline':<8}" + "".join(f" {g:>22}" for g in CASES))
+    for name, _, _, base in OPTIONS:
+        cells = ""
+        for g in CASES:
+            w, b = walls[g, name], walls[g, base]
+            cells += f" {w:6.2f}s {w / b:5.2f}x {verdicts[g, name]:>8}"
+        print(f"{name:<24} {base:<8}{cells}")
+    probe_after = machine_probe()
+    print(
+        f"\nmachine probe: {probe_before * 1e3:.1f} ms before, "
         f"{probe_after * 1e3:.1f} ms after"
     )
     return 0

@@ -141,8 +141,10 @@ class TrialSpec:
     # table in the resting pose ``seed`` draws ("table";
     # ``candidates.DISPOSITIONS``).
     disposition: str = "stand"
-    # Where the hand's references come from (``ValidationScenario``).
+    # Where the hand's references come from (``ValidationScenario``) and
+    # how its fingers' J1 and J2 are coupled (``ValidationConfig``).
     hand_reference: str = "plan"
+    finger_coupling: str = "rigid"
 
     def _shown(self):
         return _presented(
@@ -235,6 +237,7 @@ class TrialSpec:
             ("choice", "rules"),
             ("disposition", "stand"),
             ("hand_reference", "plan"),
+            ("finger_coupling", "rigid"),
         ):
             if d[k] == default:
                 del d[k]
@@ -300,6 +303,9 @@ class ExperimentSpec(YamlLoadable):
     # Where the hand's references come from: "plan" (the plan replayed),
     # "online" or "online_tactile" (``ValidationScenario.hand_reference``).
     hand_reference: str = "plan"
+    # The fingers' J1/J2 coupling: "rigid" or "tendon"
+    # (``ValidationConfig.finger_coupling``).
+    finger_coupling: str = "rigid"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -373,6 +379,11 @@ class ExperimentSpec(YamlLoadable):
                 "ExperimentSpec.hand_reference must be plan, online or "
                 f"online_tactile, got {self.hand_reference!r}"
             )
+        if self.finger_coupling not in ("rigid", "tendon"):
+            raise ValueError(
+                "ExperimentSpec.finger_coupling must be rigid or tendon, got "
+                f"{self.finger_coupling!r}"
+            )
         if self.choice not in ("rules", "scored"):
             raise ValueError(
                 f"ExperimentSpec.choice must be rules or scored, got {self.choice!r}"
@@ -439,6 +450,7 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             choice=spec.choice,
             disposition=spec.disposition,
             hand_reference=spec.hand_reference,
+            finger_coupling=spec.finger_coupling,
         )
         for f in files
         for c in collisions
@@ -494,6 +506,7 @@ def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
             object_kind=shape,
             seed=spec.seed,
             hand_reference=spec.hand_reference,
+            finger_coupling=spec.finger_coupling,
         )
         if kind == "size":
             for s in spec.object_sizes.get(shape, OBJECT_SET[shape]):

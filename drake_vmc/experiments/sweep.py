@@ -57,6 +57,7 @@ def make_plan(trial: TrialSpec):
 def run_one(trial: TrialSpec, plan) -> dict:
     """One record: the trial's fields and its outcome
     (``GraspOutcome.to_dict``; ``error`` when it raised)."""
+    from drake_vmc.station.scenario import ValidationConfig
     from drake_vmc.station.trial import validate_grasp
 
     rec = trial.to_dict()
@@ -106,6 +107,7 @@ def run_one(trial: TrialSpec, plan) -> dict:
             X_WP=trial.X_WP(),
             support=trial.support(),
             hand_reference=trial.hand_reference,
+            config=ValidationConfig(finger_coupling=trial.finger_coupling),
         )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)

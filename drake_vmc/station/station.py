@@ -234,6 +234,9 @@ def _add_tactile_estimator(builder, plant, arm, hand, planner, setup) -> None:
             hand_ids,
             robot | scene,
             setup.scenario.tactile,
+            end_time=setup.phases.lift,
+            touch_offset=setup.scenario.tactile.soft_touch
+            * setup.grasp.params.squeeze_depth,
         ),
     )
     builder.Connect(

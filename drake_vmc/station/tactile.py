@@ -68,9 +68,18 @@ class TactileConfig(YamlLoadable):
     # along what the touches do not observe, and moves freely along what
     # they do.
     prior_weight: float = 0.05
+    # >= 0: until the object is caught (``caught``), the planner's
+    # primitive is put this fraction of the grasp's squeeze depth beyond
+    # each touch, so that a pad that touches first rests on the object
+    # instead of pressing it in by the squeeze (and pushing a light object
+    # off its stand before the others come); caught, the offset is let go
+    # and the grip squeezes all round. 0 (the default): the touches lie on
+    # the surface; 1 dropped balls that 0 holds (the far digits, closing
+    # a squeeze deeper, pushed them out of the near ones).
+    soft_touch: float = 0.0
 
     def __post_init__(self):
-        check_numeric_fields(self)
+        check_numeric_fields(self, zero_ok=("soft_touch",))
 
 
 def signed_distance(primitive: Primitive, p: np.ndarray) -> np.ndarray:
@@ -110,18 +119,20 @@ def estimate_shift(
     t_prior: np.ndarray,
     prior_weight: float,
     iterations: int = 8,
+    offset: float = 0.0,
 ) -> np.ndarray:
     """The translation t (3, in P) that puts the touches ``p_P`` (n, 3, in
-    P) on or inside the primitive's surface moved by t: Gauss-Newton on
-    ``Σ max(φ(p_i − t), 0)² + prior_weight·|t − t_prior|²``; ``t_prior``
-    where no touch is outside it."""
+    P) on or inside the primitive's surface moved by t, at least
+    ``offset`` (m) inside: Gauss-Newton on ``Σ max(φ(p_i − t) + offset,
+    0)² + prior_weight·|t − t_prior|²``; ``t_prior`` where no touch is
+    outside that."""
     t = np.array(t_prior, dtype=float)
     p_P = np.atleast_2d(np.asarray(p_P, dtype=float))
     if len(p_P) == 0:
         return t
     for _ in range(iterations):
         q = p_P - t
-        r = signed_distance(primitive, q)
+        r = signed_distance(primitive, q) + offset
         # One-sided: a touch outside the surface is an error of the
         # estimate (the object is where the estimate has empty space); one
         # inside is the grasp's squeeze, or an object the finger pushes,
@@ -139,6 +150,25 @@ def estimate_shift(
         if np.linalg.norm(dt) < 1e-7:
             break
     return t
+
+
+# The touches catch the object when two of them press from directions this
+# far apart or more (their surface normals' cosine at most -0.5, 120 deg).
+CATCH_COSINE = -0.5
+
+
+def caught(primitive: Primitive, q: np.ndarray) -> bool:
+    """Whether touches at ``q`` (n, 3, in the estimated primitive's frame)
+    hold the object between them: two whose surface normals oppose
+    (``CATCH_COSINE``). From then on what moves the object is the grip
+    itself, which an estimate must not chase: the digits on one side push
+    it into the other's, and a primitive that followed would keep the
+    squeeze on the pushing side and pursue it."""
+    if len(q) < 2:
+        return False
+    n = _normals(primitive, q)
+    n /= np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
+    return bool((n @ n.T).min() <= CATCH_COSINE)
 
 
 def touch_points(
@@ -187,13 +217,19 @@ class TactilePrimitiveEstimator(LeafSystem):
         - touches
 
     Every ``config.period`` it takes the touches (``touch_points``) into P
-    through the hand base's pose (``body_poses[hand_base]`` · ``X_HP``),
-    fits the shift t that puts them on the primitive (``estimate_shift``,
-    from the last estimate), and moves its estimate towards it at most
-    ``max_speed``, within ``max_shift`` of the plan. ``primitive_pose`` is
-    X_PQ = (I, t) for the planner's ``primitive_pose`` input; ``touches``
-    (1) the number of touches at the last update. With no touch the
-    estimate holds.
+    through the hand base's pose (``body_poses[hand_base]`` · ``X_HP``) and
+    fits the shift that puts them on the primitive (``estimate_shift``,
+    from the last fit), and the shift that puts them ``touch_offset`` inside
+    it (the soft touch, ``TactileConfig.soft_touch``); the planner is given
+    the second until the touches catch the object (``caught``), then the
+    first, each approached at most ``max_speed`` and within ``max_shift``
+    of the plan. Caught, the fit holds. ``primitive_pose`` is X_PQ = (I, t)
+    for the planner's ``primitive_pose`` input; ``touches`` (1) the number
+    of touches at the last update. With no touch the estimate holds, and
+    from ``end_time`` on (the station's lift: the touch
+    guides the closure; once the hand holds the object the object moves
+    with it, and an estimate that followed it as it settles in the grip
+    would open the grip after it).
     """
 
     def __init__(
@@ -204,8 +240,12 @@ class TactilePrimitiveEstimator(LeafSystem):
         hand_ids: set[GeometryId],
         known_ids: set[GeometryId],
         config: TactileConfig | None = None,
+        end_time: float = np.inf,
+        touch_offset: float = 0.0,
     ):
         super().__init__()
+        self._end_time = float(end_time)
+        self._touch_offset = float(touch_offset)
         self._primitive = primitive
         self._X_HP = X_HP
         self._hand_base = int(hand_base)
@@ -218,8 +258,10 @@ class TactilePrimitiveEstimator(LeafSystem):
         self._poses = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()])
         )
-        # State: the shift t (3) and the touches at the last update (1).
-        self._state = self.DeclareDiscreteState(4)
+        # State: the shift given to the planner (3), the touches at the
+        # last update (1), whether the object is caught (1: 1.0 once it
+        # is), and the shift fitted to the touches (3).
+        self._state = self.DeclareDiscreteState(8)
         self.DeclarePeriodicDiscreteUpdateEvent(self._config.period, 0.0, self._update)
         self._pose_port = self.DeclareAbstractOutputPort(
             "primitive_pose",
@@ -243,39 +285,62 @@ class TactilePrimitiveEstimator(LeafSystem):
     def get_touches_output_port(self):
         return self._touch_port
 
-    def Estimate(
-        self, results: ContactResults, X_WH: RigidTransform, t: np.ndarray
-    ) -> tuple[np.ndarray, int]:
-        """(the next estimate from ``t``, the number of touches) for the
-        contact ``results`` with the hand base at ``X_WH``."""
+    def _toward(self, t: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """``t`` moved towards ``target`` at most max_speed, within
+        max_shift of the plan."""
         c = self._config
-        p_W = touch_points(results, self._hand_ids, self._known_ids, c.min_force)
-        if len(p_W) == 0:
-            return t, 0
-        X_PW = (X_WH @ self._X_HP).inverse()
-        p_P = (X_PW.rotation().matrix() @ p_W.T).T + X_PW.translation()
-        target = estimate_shift(self._primitive, p_P, t, c.prior_weight)
         step = target - t
-        # At most max_speed; within max_shift of the plan.
         limit = c.max_speed * c.period
         norm = float(np.linalg.norm(step))
         if norm > limit:
-            step *= limit / norm
+            step = step * (limit / norm)
         t_new = t + step
         norm = float(np.linalg.norm(t_new))
         if norm > c.max_shift:
             t_new *= c.max_shift / norm
-        return t_new, len(p_W)
+        return t_new
+
+    def Estimate(
+        self, results: ContactResults, X_WH: RigidTransform, x: np.ndarray
+    ) -> np.ndarray:
+        """The next state from ``x`` (the shift the planner is given, the
+        touches, caught, the shift fitted to the touches) for the contact
+        ``results`` with the hand base at ``X_WH``."""
+        c = self._config
+        t, fit = x[:3], x[5:8]
+        if x[4] != 0.0:
+            # Caught: the touch offset is let go, the grip squeezes all round.
+            return np.concatenate([self._toward(t, fit), x[3:]])
+        p_W = touch_points(results, self._hand_ids, self._known_ids, c.min_force)
+        if len(p_W) == 0:
+            return np.concatenate([t, [0.0, 0.0], fit])
+        X_PW = (X_WH @ self._X_HP).inverse()
+        p_P = (X_PW.rotation().matrix() @ p_W.T).T + X_PW.translation()
+        n = float(len(p_W))
+        if caught(self._primitive, p_P - fit):
+            return np.concatenate([self._toward(t, fit), [n, 1.0], fit])
+        fit = self._toward(
+            fit, estimate_shift(self._primitive, p_P, fit, c.prior_weight)
+        )
+        soft = estimate_shift(
+            self._primitive, p_P, t, c.prior_weight, offset=self._touch_offset
+        )
+        return np.concatenate([self._toward(t, soft), [n, 0.0], fit])
 
     def _update(self, context: Context, state) -> None:
-        x = context.get_discrete_state(0).get_value()
-        X_WH = self._poses.Eval(context)[self._hand_base]
-        t, n = self.Estimate(self._results.Eval(context), X_WH, x[:3].copy())
-        state.get_mutable_vector(0).SetFromVector(np.concatenate([t, [float(n)]]))
+        x = context.get_discrete_state(0).get_value().copy()
+        if context.get_time() < self._end_time:
+            X_WH = self._poses.Eval(context)[self._hand_base]
+            x = self.Estimate(self._results.Eval(context), X_WH, x)
+        state.get_mutable_vector(0).SetFromVector(x)
 
     def _calc_pose(self, context: Context, output) -> None:
         t = context.get_discrete_state(0).get_value()[:3]
         output.set_value(RigidTransform(np.array(t)))
 
     def _calc_touches(self, context: Context, output: BasicVector) -> None:
-        output.SetFromVector(context.get_discrete_state(0).get_value()[3:])
+        output.SetFromVector(context.get_discrete_state(0).get_value()[3:4])
+
+    def caught(self, context: Context) -> bool:
+        """Whether the touches have caught the object (the estimate holds)."""
+        return bool(context.get_discrete_state(0).get_value()[4])
