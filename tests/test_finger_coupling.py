@@ -114,3 +114,21 @@ def test_tendon_hand_holds_the_default_cylinder():
     )
     assert out.success, out.reason
     assert out.slip < 0.01
+
+
+def test_experiments_carry_the_hand_options():
+    """A spec's hand options reach every trial and its record (and only
+    when they are not the defaults, so older records compare equal)."""
+    from drake_vmc.experiments.specs import ExperimentSpec, resolve_spec, trials
+
+    spec = ExperimentSpec.load(resolve_spec("e2_pose_tendon_tactile", quick=True))
+    todo = trials(spec)
+    assert todo and all(t.finger_coupling == "tendon" for t in todo)
+    assert all(t.hand_reference == "online_tactile" for t in todo)
+    assert todo[0].to_dict()["finger_coupling"] == "tendon"
+    plain = trials(ExperimentSpec.load(resolve_spec("e2_pose", quick=True)))
+    assert "finger_coupling" not in plain[0].to_dict()
+    with pytest.raises(ValueError, match="finger_coupling"):
+        ExperimentSpec(kind="size", finger_coupling="loose")
+    with pytest.raises(ValueError, match="hand_reference"):
+        ExperimentSpec(kind="size", hand_reference="input_port")

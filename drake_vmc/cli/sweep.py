@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -19,6 +20,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.workers is not None and args.scheduler:
         raise ValueError("give --workers or --scheduler, not both")
     spec = ExperimentSpec.load(resolve_spec(args.spec, quick=args.quick))
+    # The hand's options override the spec's (its records say so).
+    for name in ("hand_reference", "finger_coupling"):
+        value = getattr(args, name)
+        if value is not None:
+            spec = dataclasses.replace(spec, **{name: value})
     todo = trials(spec)
     summary = run_sweep(
         todo,
@@ -107,6 +113,16 @@ def add_subcommands(sub) -> None:
     p.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
     p.add_argument("--quick", action="store_true", help="the spec's quick variant")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--hand-reference",
+        choices=("plan", "online", "online_tactile"),
+        help="the hand's references, overriding the spec's",
+    )
+    p.add_argument(
+        "--finger-coupling",
+        choices=("rigid", "tendon"),
+        help="the fingers' J1/J2 coupling, overriding the spec's",
+    )
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("report", help="figures and tables of sweep results")
     p.add_argument("results", nargs="+", help="results files of drake-vmc sweep")

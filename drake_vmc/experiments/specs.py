@@ -550,6 +550,12 @@ def trials(spec: ExperimentSpec) -> list[TrialSpec]:
 SHIPPED = (
     "e1_size",
     "e2_pose",
+    # E2 with the hand's options (``ValidationScenario.hand_reference``,
+    # ``ValidationConfig.finger_coupling``).
+    "e2_pose_online",
+    "e2_pose_tactile",
+    "e2_pose_tendon",
+    "e2_pose_tendon_tactile",
     "e3_params",
     "e4_baseline",
     "e5_everyday",
