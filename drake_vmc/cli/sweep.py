@@ -21,7 +21,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError("give --workers or --scheduler, not both")
     spec = ExperimentSpec.load(resolve_spec(args.spec, quick=args.quick))
     # The hand's options override the spec's (its records say so).
-    for name in ("hand_reference", "finger_coupling"):
+    for name in ("hand_reference", "finger_coupling", "touch_hold"):
         value = getattr(args, name)
         if value is not None:
             spec = dataclasses.replace(spec, **{name: value})
@@ -122,6 +122,13 @@ def add_subcommands(sub) -> None:
         "--finger-coupling",
         choices=("rigid", "tendon"),
         help="the fingers' J1/J2 coupling, overriding the spec's",
+    )
+    p.add_argument(
+        "--touch-hold",
+        action="store_const",
+        const=True,
+        default=None,
+        help="a digit that touches first waits for the others (ValidationConfig)",
     )
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("report", help="figures and tables of sweep results")

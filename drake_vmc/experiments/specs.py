@@ -145,6 +145,7 @@ class TrialSpec:
     # how its fingers' J1 and J2 are coupled (``ValidationConfig``).
     hand_reference: str = "plan"
     finger_coupling: str = "rigid"
+    touch_hold: bool = False
 
     def _shown(self):
         return _presented(
@@ -238,6 +239,7 @@ class TrialSpec:
             ("disposition", "stand"),
             ("hand_reference", "plan"),
             ("finger_coupling", "rigid"),
+            ("touch_hold", False),
         ):
             if d[k] == default:
                 del d[k]
@@ -300,12 +302,13 @@ class ExperimentSpec(YamlLoadable):
     # "table" (found on a plain table in a resting pose drawn by ``seed``
     # with the poses' probabilities; the choice there is scored).
     disposition: str = "stand"
-    # Where the hand's references come from: "plan" (the plan replayed),
-    # "online" or "online_tactile" (``ValidationScenario.hand_reference``).
+    # The hand's options: its references, "plan", "online" or
+    # "online_tactile" (``ValidationScenario.hand_reference``), its fingers'
+    # J1/J2 coupling, "rigid" or "tendon", and whether a digit that touches
+    # first waits for the others (``ValidationConfig``'s).
     hand_reference: str = "plan"
-    # The fingers' J1/J2 coupling: "rigid" or "tendon"
-    # (``ValidationConfig.finger_coupling``).
     finger_coupling: str = "rigid"
+    touch_hold: bool = False
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -451,6 +454,7 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             disposition=spec.disposition,
             hand_reference=spec.hand_reference,
             finger_coupling=spec.finger_coupling,
+            touch_hold=spec.touch_hold,
         )
         for f in files
         for c in collisions
@@ -507,6 +511,7 @@ def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
             seed=spec.seed,
             hand_reference=spec.hand_reference,
             finger_coupling=spec.finger_coupling,
+            touch_hold=spec.touch_hold,
         )
         if kind == "size":
             for s in spec.object_sizes.get(shape, OBJECT_SET[shape]):

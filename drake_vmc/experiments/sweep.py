@@ -107,7 +107,9 @@ def run_one(trial: TrialSpec, plan) -> dict:
             X_WP=trial.X_WP(),
             support=trial.support(),
             hand_reference=trial.hand_reference,
-            config=ValidationConfig(finger_coupling=trial.finger_coupling),
+            config=ValidationConfig(
+                finger_coupling=trial.finger_coupling, touch_hold=trial.touch_hold
+            ),
         )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)

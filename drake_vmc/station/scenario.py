@@ -260,6 +260,10 @@ class ValidationConfig(YamlLoadable):
     # spring splits it, so that a middle phalanx stopped on the object lets
     # the distal curl on round it: ``station.tendon_reference_gains``).
     finger_coupling: str = "rigid"
+    # A digit that touches the object before it is caught holds where it
+    # touched until the thumb (or the palm) and a finger both touch it
+    # (``touch_hold.TouchHold``): a reflex of a hand that feels.
+    touch_hold: bool = False
     # Wrist PD gains, > 0.
     wrist_kp: float = 30.0
     wrist_kd: float = 1.0
@@ -336,18 +340,24 @@ class ValidationConfig(YamlLoadable):
                 "support_clearance",
                 "grip_settle_time",
             ),
-            skip=("approach_direction", "synchronous_closure", "finger_coupling"),
+            skip=(
+                "approach_direction",
+                "synchronous_closure",
+                "finger_coupling",
+                "touch_hold",
+            ),
         )
         if self.finger_coupling not in FINGER_COUPLINGS:
             raise ValueError(
                 "ValidationConfig.finger_coupling must be one of "
                 f"{', '.join(FINGER_COUPLINGS)}, got {self.finger_coupling!r}"
             )
-        if not isinstance(self.synchronous_closure, bool):
-            raise ValueError(
-                "ValidationConfig.synchronous_closure must be true or false, "
-                f"got {self.synchronous_closure!r}"
-            )
+        for name in ("synchronous_closure", "touch_hold"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(
+                    f"ValidationConfig.{name} must be true or false, "
+                    f"got {getattr(self, name)!r}"
+                )
         if self.rise_fraction > 1:
             raise ValueError(
                 f"ValidationConfig.rise_fraction must be in (0, 1], got "

@@ -61,6 +61,7 @@ from drake_vmc.station.real_objects import ObjectModel
 from drake_vmc.station.scenario import ONLINE_REFERENCES, ValidationScenario
 from drake_vmc.station.setup import StationSetup, resolve_station
 from drake_vmc.station.tactile import TactilePrimitiveEstimator
+from drake_vmc.station.touch_hold import TouchHold
 from drake_vmc.vmc.closure_replay import replay_trajectory
 from drake_vmc.vmc.placement import preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
@@ -136,7 +137,7 @@ def _add_arm_reference(builder, plant, arm, setup: StationSetup):
     return arm_traj, arm_src
 
 
-def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup) -> None:
+def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup):
     """The hand's references (24, Shadow order) into the coupled hand's
     desired state (velocities zero: a position reference, as the real
     hand's controller receives), from the replayed plan, the online planner
@@ -170,9 +171,21 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup) -> None:
         builder.Connect(
             hand_gain.get_output_port(), plant.get_desired_state_input_port(hand)
         )
+    target = hand_gain.get_input_port()
+    hold = None
+    if scenario.validation.touch_hold:
+        hold = builder.AddNamedSystem(
+            "touch_hold",
+            TouchHold(scenario.validation.time_step, end_time=setup.phases.lift),
+        )
+        builder.Connect(hold.get_output_port(), target)
+        builder.Connect(
+            plant.get_state_output_port(hand), hold.get_hand_state_input_port()
+        )
+        target = hold.get_hand_position_reference_input_port()
     source = scenario.hand_reference
     if source == "input_port":
-        builder.ExportInput(hand_gain.get_input_port(), "hand_position_reference")
+        builder.ExportInput(target, "hand_position_reference")
         q_hand0 = preshape_vector(grasp.params)
     elif source in ONLINE_REFERENCES:
         # The virtual hand starts closing when the approach ends.
@@ -188,9 +201,7 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup) -> None:
                 primitive_pose_input=tactile,
             ),
         )
-        builder.Connect(
-            planner.GetOutputPort("hand_position_reference"), hand_gain.get_input_port()
-        )
+        builder.Connect(planner.GetOutputPort("hand_position_reference"), target)
         if tactile:
             _add_tactile_estimator(builder, plant, arm, hand, planner, setup)
         q_hand0 = preshape_vector(grasp.params)
@@ -207,9 +218,10 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup) -> None:
                 )
             ),
         )
-        builder.Connect(src.get_output_port(), hand_gain.get_input_port())
+        builder.Connect(src.get_output_port(), target)
         q_hand0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
     plant.SetDefaultPositions(hand, coupled_reference(q_hand0))
+    return hold
 
 
 def _add_tactile_estimator(builder, plant, arm, hand, planner, setup) -> None:
@@ -252,7 +264,7 @@ def _add_tactile_estimator(builder, plant, arm, hand, planner, setup) -> None:
     )
 
 
-def _add_contact_sensor(builder, plant, hand, body, support_ids, arm_src) -> None:
+def _add_contact_sensor(builder, plant, hand, body, support_ids, arm_src):
     """The object's contact sensor, its outputs exported and fed to the
     arm's guard."""
     sensor = builder.AddNamedSystem(
@@ -279,6 +291,7 @@ def _add_contact_sensor(builder, plant, hand, body, support_ids, arm_src) -> Non
             sensor.get_object_contact_output_port(),
             arm_src.get_object_contact_input_port(),
         )
+    return sensor
 
 
 def _add_meshcat(builder, scene_graph, plant, meshcat, setup: StationSetup) -> None:
@@ -333,11 +346,15 @@ def assemble_station(
     filter_arm_contacts(plant, scene_graph, arm, hand)
     plant.SetDefaultFloatingBaseBodyPose(body, placed.X_WO)
     arm_traj, arm_src = _add_arm_reference(builder, plant, arm, setup)
-    _add_hand_reference(builder, plant, arm, hand, setup)
+    hold = _add_hand_reference(builder, plant, arm, hand, setup)
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
-    _add_contact_sensor(builder, plant, hand, body, support_ids, arm_src)
+    sensor = _add_contact_sensor(builder, plant, hand, body, support_ids, arm_src)
+    if hold is not None:
+        builder.Connect(
+            sensor.get_digit_forces_output_port(), hold.get_digit_forces_input_port()
+        )
     builder.ExportOutput(
         plant.get_net_actuation_output_port(hand), "hand_net_actuation"
     )
