@@ -8,7 +8,9 @@ and waits for the thumb. ``TouchHold`` holds each digit that touches the
 object at the position where it touched until the object is caught (the
 thumb and a finger, or the palm, both touch it), then lets every digit
 go on to its reference: the grip squeezes once the object is between
-opposing digits.
+opposing digits. Off by default (``ValidationConfig.touch_hold``): the
+grip it forms late lets a ball sink in it as the arm lifts, a slip that
+the hand without it does not make (``results/tactile/``).
 """
 
 from __future__ import annotations
