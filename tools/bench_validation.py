@@ -11,8 +11,8 @@ time split into station build and phases; then the same trial at a 4x finer
 time step, to show the verdict is the same. ``--all-sizes`` runs that
 comparison on all nine planning sizes (~2 min). ``--time-step`` overrides
 the default step. ``--options`` instead times, side by side, the trial with
-each of the hand's options (the tendon-coupled fingers, the online planner
-and the grasp that feels, and both) against the trial without it, as
+each of the hand's options (the tendon-coupled fingers, the touch reflex,
+the online planner and the grasp that feels, and both) against the trial without it, as
 ratios measured in the same run (target: each option <= 1.3x).
 
 This machine's speed varies by up to ~1.7x from one hour to the next (a
@@ -191,14 +191,15 @@ def main(argv=None) -> int:
     return 0
 
 
-# (name, hand_reference, finger_coupling, the option's baseline).
+# (name, hand_reference, finger_coupling, touch_hold, the option's baseline).
 OPTIONS = (
-    ("plan", "plan", "rigid", "plan"),
-    ("tendon", "plan", "tendon", "plan"),
-    ("online", "online", "rigid", "online"),
-    ("online_tactile", "online_tactile", "rigid", "online"),
-    ("online + tendon", "online", "tendon", "online"),
-    ("online_tactile + tendon", "online_tactile", "tendon", "online"),
+    ("plan", "plan", "rigid", False, "plan"),
+    ("tendon", "plan", "tendon", False, "plan"),
+    ("touch_hold", "plan", "rigid", True, "plan"),
+    ("online", "online", "rigid", False, "online"),
+    ("online_tactile", "online_tactile", "rigid", False, "online"),
+    ("online + tendon", "online", "tendon", False, "online"),
+    ("online_tactile + tendon", "online_tactile", "tendon", False, "online"),
 )
 
 
@@ -210,8 +211,8 @@ def compare_options(repeats: int) -> int:
     verdicts: dict[tuple[str, str], str] = {}
     for g, prim in CASES.items():
         plan = plan_grasp(prim)
-        for name, ref, coupling, _ in OPTIONS:
-            cfg = ValidationConfig(finger_coupling=coupling)
+        for name, ref, coupling, hold, _ in OPTIONS:
+            cfg = ValidationConfig(finger_coupling=coupling, touch_hold=hold)
             outs = [
                 validate_grasp(plan, config=cfg, hand_reference=ref)
                 for _ in range(repeats)
@@ -220,7 +221,7 @@ def compare_options(repeats: int) -> int:
             verdicts[g, name] = outs[0].reason
     print(f"\ntrial wall time by hand option, median of {repeats} (target <= 1.3x)")
     print(f"{'option':<24} {'baseline':<8}" + "".join(f" {g:>22}" for g in CASES))
-    for name, _, _, base in OPTIONS:
+    for name, _, _, _, base in OPTIONS:
         cells = ""
         for g in CASES:
             w, b = walls[g, name], walls[g, base]
