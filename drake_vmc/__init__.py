@@ -17,6 +17,8 @@ the pose of frame B in frame A, ``p_AQ`` the position of point Q in A):
   primitive, where it was believed to be).
 - **Q** an interconnection point of the virtual hand; **T** its terminal on
   the primitive surface.
+- **E** the primitive where the hand's touch puts it (``station.tactile``;
+  ``X_PE`` is the planner's ``primitive_pose`` input).
 - **D** a depth camera (``perception``; +z forward, +x right, +y down, as
   Drake's ``RgbdSensor`` names it).
 

@@ -127,7 +127,7 @@ def test_kinematics_in_a_moved_primitive_is_consistent():
     rng = np.random.default_rng(2)
     prim = Sphere(radius=0.03)
     dut = VirtualObject(prim, GraspParams.default(GraspType.POWER_SPHERE), nv=4)
-    X_PQ = RigidTransform(RollPitchYaw(0.3, -0.2, 0.5), [0.004, -0.003, 0.002])
+    X_PE = RigidTransform(RollPitchYaw(0.3, -0.2, 0.5), [0.004, -0.003, 0.002])
     n = len(HAND_POINTS)
     A = rng.normal(scale=0.01, size=(n, 3, 4))
     b = rng.normal(scale=0.02, size=(n, 3))
@@ -137,13 +137,13 @@ def test_kinematics_in_a_moved_primitive_is_consistent():
         return PointKinematics(p, np.zeros((n, 3)), A)
 
     q = rng.normal(scale=0.5, size=4)
-    f = dut.CalcForce(kinematics_in(kin(q), X_PQ)).f
+    f = dut.CalcForce(kinematics_in(kin(q), X_PE)).f
     grad = np.zeros(4)
     for k in range(4):
         dq = np.zeros(4)
         dq[k] = 1e-7
-        hi = dut.PotentialEnergyAt(kinematics_in(kin(q + dq), X_PQ).p)
-        lo = dut.PotentialEnergyAt(kinematics_in(kin(q - dq), X_PQ).p)
+        hi = dut.PotentialEnergyAt(kinematics_in(kin(q + dq), X_PE).p)
+        lo = dut.PotentialEnergyAt(kinematics_in(kin(q - dq), X_PE).p)
         grad[k] = (hi - lo) / 2e-7
     assert np.abs(f).max() > 1e-4  # some points are pressed
     np.testing.assert_allclose(f, -grad, rtol=1e-5, atol=1e-9)

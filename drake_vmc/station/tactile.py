@@ -29,7 +29,7 @@ and it stops when the touches lie on the surface (the loop's fixed point).
 
 Frames (the package key): W world, H the hand base (``rh_forearm``), P the
 planner's primitive (where the plan put it, fixed to the hand base at
-X_HP), Q the primitive where the touch puts it.
+X_HP), E the primitive where the touch puts it.
 """
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field
@@ -158,7 +158,7 @@ CATCH_COSINE = -0.5
 
 
 def caught(primitive: Primitive, q: np.ndarray) -> bool:
-    """Whether touches at ``q`` (n, 3, in the estimated primitive's frame)
+    """Whether touches at ``q`` (n, 3, in the estimated primitive's frame E)
     hold the object between them: two whose surface normals oppose
     (``CATCH_COSINE``). From then on what moves the object is the grip
     itself, which an estimate must not chase: the digits on one side push
@@ -223,7 +223,7 @@ class TactilePrimitiveEstimator(LeafSystem):
     it (the soft touch, ``TactileConfig.soft_touch``); the planner is given
     the second until the touches catch the object (``caught``), then the
     first, each approached at most ``max_speed`` and within ``max_shift``
-    of the plan. Caught, the fit holds. ``primitive_pose`` is X_PQ = (I, t)
+    of the plan. Caught, the fit holds. ``primitive_pose`` is X_PE = (I, t)
     for the planner's ``primitive_pose`` input; ``touches`` (1) the number
     of touches at the last update. With no touch the estimate holds, and
     from ``end_time`` on (the station's lift: the touch

@@ -3,15 +3,15 @@
 The published planner fixes the primitive where vision put it; a grasp
 that feels (its stated future work) moves it to where the hand's touch
 finds the object. Rather than give every element a pose input, the hand
-points' kinematics are re-expressed in the moved primitive's frame Q
+points' kinematics are re-expressed in the moved primitive's frame E
 before they reach the virtual object and the virtual interface: those
-elements then act on the primitive at X_PQ unchanged (their terminals slide
+elements then act on the primitive at X_PE unchanged (their terminals slide
 on it and move with it), and the generalized forces they return are the
-same in any frame (``u = J_Qᵀ F_Q = J_Pᵀ R_PQ F_Q``). The support plane
+same in any frame (``u = J_Eᵀ F_E = J_Pᵀ R_PE F_E``). The support plane
 stays in P: the table does not move with the estimate.
 
 Frames (the package key): P the planner's primitive frame (the virtual
-hand's world, the hand base welded at ``X_PH``), Q the primitive where it
+hand's world, the hand base welded at ``X_PH``), E the primitive where it
 is estimated to be.
 """
 
@@ -25,20 +25,20 @@ from pydrake.systems.framework import Context, LeafSystem
 from drake_vmc.vmc.hand_points import PointKinematics
 
 
-def kinematics_in(kin: PointKinematics, X_PQ: RigidTransform) -> PointKinematics:
-    """``kin`` (in P) expressed in Q: ``p_Q = R_QP (p_P − p_PQ)``, ``v_Q =
-    R_QP v_P``, ``J_Q = R_QP J_P``. Q's own motion is not in ``v_Q``: the
+def kinematics_in(kin: PointKinematics, X_PE: RigidTransform) -> PointKinematics:
+    """``kin`` (in P) expressed in E: ``p_E = R_EP (p_P − p_PE)``, ``v_E =
+    R_EP v_P``, ``J_E = R_EP J_P``. E's own motion is not in ``v_E``: the
     estimate moves slowly next to the fingers (its estimator bounds its
     speed), and the dampers then act on the hand's velocity alone."""
-    R_QP = X_PQ.rotation().inverse().matrix()
-    p = (kin.p - X_PQ.translation()) @ R_QP.T
-    v = kin.v @ R_QP.T
-    J = np.einsum("ij,pjk->pik", R_QP, kin.J)
+    R_EP = X_PE.rotation().inverse().matrix()
+    p = (kin.p - X_PE.translation()) @ R_EP.T
+    v = kin.v @ R_EP.T
+    J = np.einsum("ij,pjk->pik", R_EP, kin.J)
     return PointKinematics(p, v, J)
 
 
 class PointKinematicsInPrimitive(LeafSystem):
-    """The hand points' kinematics in the moved primitive's frame Q.
+    """The hand points' kinematics in the moved primitive's frame E.
 
     .. pydrake_system::
 
@@ -50,8 +50,8 @@ class PointKinematicsInPrimitive(LeafSystem):
         - point_kinematics_in_primitive
 
     ``point_kinematics``: a ``PointKinematics`` in P; ``primitive_pose``: the
-    primitive's pose X_PQ (a RigidTransform; identity is the published,
-    fixed primitive); the output is ``kinematics_in(kin, X_PQ)``.
+    primitive's pose X_PE (a RigidTransform; identity is the published,
+    fixed primitive); the output is ``kinematics_in(kin, X_PE)``.
     """
 
     def __init__(self, nv: int = 24):

@@ -85,8 +85,8 @@ def MakeGraspPlanner(
     on, ``virtual_plane.VirtualPlane``; None: the published mechanism; and
     ``points_in_primitive`` with ``primitive_pose_input``).
     ``primitive_pose_input=True`` exports the input ``primitive_pose``
-    (X_PQ, a RigidTransform): the virtual object and interface act on the
-    primitive moved to Q (``moving_primitive``), as a grasp that feels
+    (X_PE, a RigidTransform): the virtual object and interface act on the
+    primitive moved to E (``moving_primitive``), as a grasp that feels
     moves it to where the hand touches the object. Exported outputs:
     ``hand_position_reference`` (24, Shadow order), ``hand_state`` (48),
     ``terminal_positions`` (3 per terminal, in P).
