@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 from conftest import run_cli
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 
 from drake_vmc.common.grasps import GraspParams, GraspType
@@ -187,6 +189,27 @@ def test_passivity_energy_never_increases(prim):
         # The step is implicit in each system but couples hand and terminals
         # explicitly; allow a rise of 1e-4 of the initial energy per step.
         assert rises.max() < 1e-4 * E[0]
+
+
+def test_a_still_estimate_keeps_the_mechanism_passive():
+    """With the primitive moved and held still (no new touch), the virtual
+    hand's energy only falls, as the published mechanism's does."""
+    prim = Sphere(radius=0.0375)
+    diagram = MakeGraspPlanner(prim, primitive_pose_input=True)
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    diagram.GetInputPort("primitive_pose").FixValue(
+        ctx, AbstractValue.Make(RigidTransform([0.01, -0.005, 0.0]))
+    )
+    sim.Initialize()
+    h = PlannerConfig().time_step
+    E = [_energy(diagram, ctx)]
+    for k in range(1, 301):
+        sim.AdvanceTo(k * h)
+        E.append(_energy(diagram, ctx))
+    E = np.array(E)
+    assert E[-1] < 0.5 * E[0]
+    assert np.diff(E).max() < 1e-4 * E[0]
 
 
 def test_deterministic():

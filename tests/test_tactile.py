@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import LeafSystem
 
 from drake_vmc.common.grasps import GraspParams, GraspType
@@ -23,7 +22,6 @@ from drake_vmc.station.trial import validate_grasp
 from drake_vmc.vmc.hand_points import HAND_POINTS, PointKinematics
 from drake_vmc.vmc.moving_primitive import PointKinematicsInPrimitive, kinematics_in
 from drake_vmc.vmc.planner import MakeGraspPlanner
-from drake_vmc.vmc.planner_config import PlannerConfig
 from drake_vmc.vmc.planning import plan_grasp
 from drake_vmc.vmc.virtual_object import VirtualObject
 
@@ -157,38 +155,6 @@ def test_moving_primitive_ports():
     planner = MakeGraspPlanner(Sphere(radius=0.03), primitive_pose_input=True)
     assert planner.HasInputPort("primitive_pose")
     assert not MakeGraspPlanner(Sphere(radius=0.03)).HasInputPort("primitive_pose")
-
-
-def _energy(diagram, root):
-    total = 0.0
-    for name in ("hand_dynamics", "virtual_object", "virtual_interface"):
-        sys_ = diagram.GetSubsystemByName(name)
-        ctx = sys_.GetMyContextFromRoot(root)
-        total += sys_.CalcPotentialEnergy(ctx)
-        if hasattr(sys_, "CalcKineticEnergy"):
-            total += sys_.CalcKineticEnergy(ctx)
-    return total
-
-
-def test_a_still_estimate_keeps_the_mechanism_passive():
-    """With the primitive moved and held still (no new touch), the virtual
-    hand's energy only falls, as the published mechanism's does."""
-    prim = Sphere(radius=0.0375)
-    diagram = MakeGraspPlanner(prim, primitive_pose_input=True)
-    sim = Simulator(diagram)
-    ctx = sim.get_mutable_context()
-    diagram.GetInputPort("primitive_pose").FixValue(
-        ctx, AbstractValue.Make(RigidTransform([0.01, -0.005, 0.0]))
-    )
-    sim.Initialize()
-    h = PlannerConfig().time_step
-    E = [_energy(diagram, ctx)]
-    for k in range(1, 301):
-        sim.AdvanceTo(k * h)
-        E.append(_energy(diagram, ctx))
-    E = np.array(E)
-    assert E[-1] < 0.5 * E[0]
-    assert np.diff(E).max() < 1e-4 * E[0]
 
 
 def test_tactile_config_and_scenario_reject_bad_input():

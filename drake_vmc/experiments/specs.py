@@ -367,34 +367,19 @@ class ExperimentSpec(YamlLoadable):
             )
         if "pose" in (self.kind, self.also) and not self.axes:
             raise ValueError("ExperimentSpec: a pose experiment needs axes")
-        if self.mesh_collision not in ("mesh", "hull", "both"):
-            raise ValueError(
-                "ExperimentSpec.mesh_collision must be mesh, hull or both, got "
-                f"{self.mesh_collision!r}"
-            )
-        if self.disposition not in ("stand", "table"):
-            raise ValueError(
-                "ExperimentSpec.disposition must be stand or table, got "
-                f"{self.disposition!r}"
-            )
-        if self.hand_reference not in ("plan", "online", "online_tactile"):
-            raise ValueError(
-                "ExperimentSpec.hand_reference must be plan, online or "
-                f"online_tactile, got {self.hand_reference!r}"
-            )
-        if self.finger_coupling not in ("rigid", "tendon"):
-            raise ValueError(
-                "ExperimentSpec.finger_coupling must be rigid or tendon, got "
-                f"{self.finger_coupling!r}"
-            )
-        if self.choice not in ("rules", "scored"):
-            raise ValueError(
-                f"ExperimentSpec.choice must be rules or scored, got {self.choice!r}"
-            )
-        if self.split not in ("all", "tune", "test"):
-            raise ValueError(
-                f"ExperimentSpec.split must be all, tune or test, got {self.split!r}"
-            )
+        for name, allowed in (
+            ("mesh_collision", ("mesh", "hull", "both")),
+            ("disposition", ("stand", "table")),
+            ("hand_reference", ("plan", "online", "online_tactile")),
+            ("finger_coupling", ("rigid", "tendon")),
+            ("choice", ("rules", "scored")),
+            ("split", ("all", "tune", "test")),
+        ):
+            if getattr(self, name) not in allowed:
+                raise ValueError(
+                    f"ExperimentSpec.{name} must be one of {', '.join(allowed)}, "
+                    f"got {getattr(self, name)!r}"
+                )
         if self.kind == "meshes" and not self.mesh_dir:
             raise ValueError("ExperimentSpec: a meshes experiment needs mesh_dir")
         if self.kind == "params" and not (self.params and self.factors):
