@@ -5,13 +5,17 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_vmc.common.robots import HAND_JOINT_NAMES, tendon_reference_matrices
+from drake_vmc.common.robots import (
+    HAND_JOINT_NAMES,
+    TENDON_SPLIT,
+    tendon_reference_matrices,
+)
 from drake_vmc.station.scenario import (
     PrimitiveSpec,
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station.station import TENDON_SPLIT, build_station
+from drake_vmc.station.station import build_station
 from drake_vmc.station.trial import run_trial
 
 FF1, FF2 = HAND_JOINT_NAMES.index("rh_FFJ1"), HAND_JOINT_NAMES.index("rh_FFJ2")
@@ -78,6 +82,11 @@ def test_tendon_station_drives_the_pair_through_the_split():
     assert limit["rh_FFJ1"] == pytest.approx(0.5 * v.finger_effort)
     assert limit["rh_FFJ2"] == pytest.approx(0.5 * v.finger_effort)
     assert limit["rh_FFJ3"] == pytest.approx(v.finger_effort)
+    # Bent together, the pair is as stiff as the rigid pair's actuator:
+    # each joint's gain k with 2 k (2 s) = kp.
+    kp = {a.joint().name(): a.get_controller_gains().p for a in actuators}
+    assert 2 * kp["rh_FFJ1"] * 2 * s == pytest.approx(v.finger_kp)
+    assert kp["rh_FFJ3"] == pytest.approx(v.finger_kp)
 
 
 @pytest.mark.slow

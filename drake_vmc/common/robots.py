@@ -85,6 +85,14 @@ def coupled_reference(q: np.ndarray) -> np.ndarray:
     return q
 
 
+# The tendon's share of a finger's J1/J2 pair gain, s = k_t / (k_t + k_c)
+# (``tendon_reference_matrices``): 0.75, a coupling spring a third
+# of the tendon's stiffness, so that a middle phalanx stopped on the object
+# lets the distal curl on to three quarters of J0 (the whole of it would
+# leave the free finger's split undetermined, half of it is no tendon).
+TENDON_SPLIT = 0.75
+
+
 def tendon_reference_matrices(
     actuated_joints: list[str], split: float
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -27,7 +27,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 
 from drake_vmc.common.primitives import Primitive
-from drake_vmc.common.robots import COUPLED_JOINTS
+from drake_vmc.common.robots import COUPLED_JOINTS, TENDON_SPLIT
 from drake_vmc.station.real_objects import ObjectModel, make_object_model
 from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
 
@@ -159,13 +159,13 @@ def set_gains(plant, arm, config: ValidationConfig) -> None:
             )
         else:
             # A tendon-coupled J1 and J2 share their pair's gain and torque:
-            # the pair is as stiff and as strong as the rigid pair's one
-            # actuator; they differ only in how the pair bends.
+            # bent together the pair is as stiff as the rigid pair's one
+            # actuator (each joint's gain k, split s: 2·k·2s = kp) and as
+            # strong (half the torque each); they differ only in how the
+            # pair bends.
             tendon = config.finger_coupling == "tendon" and name in _PAIRED
-            share = 0.5 if tendon else 1.0
+            gain = 1.0 / (4.0 * TENDON_SPLIT) if tendon else 1.0
             a.set_controller_gains(
-                PdControllerGains(
-                    p=share * config.finger_kp, d=share * config.finger_kd
-                )
+                PdControllerGains(p=gain * config.finger_kp, d=gain * config.finger_kd)
             )
-            a.set_effort_limit(share * config.finger_effort)
+            a.set_effort_limit((0.5 if tendon else 1.0) * config.finger_effort)

@@ -258,7 +258,7 @@ class ValidationConfig(YamlLoadable):
     # mimics J2, a coupler constraint: the published simulation's hand) or
     # "tendon" (the real hand's: one tendon drives J0 = J1 + J2 and a
     # spring splits it, so that a middle phalanx stopped on the object lets
-    # the distal curl on round it: ``station.tendon_reference_gains``).
+    # the distal curl on round it: ``robots.tendon_reference_matrices``).
     finger_coupling: str = "rigid"
     # A digit that touches the object before it is caught holds where it
     # touched until the thumb (or the palm) and a finger both touch it

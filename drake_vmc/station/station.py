@@ -42,6 +42,7 @@ from drake_vmc.common.grasps import GraspType
 from drake_vmc.common.meshcat_view import look_at_grasp
 from drake_vmc.common.primitives import Primitive, primitive_shape
 from drake_vmc.common.robots import (
+    TENDON_SPLIT,
     AddUr10eWithHand,
     coupled_reference,
     coupled_reference_matrix,
@@ -66,13 +67,6 @@ from drake_vmc.vmc.closure_replay import replay_trajectory
 from drake_vmc.vmc.placement import preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planner import MakeGraspPlanner
-
-# The tendon's share of a finger's J1/J2 pair gain, s = k_t / (k_t + k_c)
-# (``robots.tendon_reference_matrices``): 0.75, a coupling spring a third
-# of the tendon's stiffness, so that a middle phalanx stopped on the object
-# lets the distal curl on to three quarters of J0 (the whole of it would
-# leave the free finger's split undetermined, half of it is no tendon).
-TENDON_SPLIT = 0.75
 
 
 @dataclasses.dataclass
