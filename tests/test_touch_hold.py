@@ -6,14 +6,13 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.common.robots import HAND_JOINT_NAMES, digit_joint_indices
 from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
 from drake_vmc.station.station import build_station
 from drake_vmc.station.touch_hold import (
     RELEASE_TIME,
     TOUCH_FORCE,
     TouchHold,
-    digit_joints,
 )
 from drake_vmc.station.verdict import DIGITS
 
@@ -48,7 +47,7 @@ def test_a_first_touch_holds_until_the_thumb_opposes():
     forces.GetMutableData().set_value(_forces(ff=TOUCH_FORCE))
     sim.AdvanceTo(0.1)
     out = dut.get_output_port().Eval(ctx)
-    ff = digit_joints("ff")
+    ff = digit_joint_indices(HAND_JOINT_NAMES, "ff")
     np.testing.assert_array_equal(out[ff], q[ff])
     rest = np.setdiff1d(np.arange(N), ff)
     np.testing.assert_array_equal(out[rest], r[rest])

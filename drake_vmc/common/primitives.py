@@ -211,3 +211,34 @@ def primitive_shape(primitive: Primitive):
     raise ValueError(
         f"expected a Cylinder, Sphere or FlatBox, got {type(primitive).__name__}"
     )
+
+
+def shape_sdf(shape, p_G: np.ndarray) -> np.ndarray:
+    """Signed distance (m, negative inside) of points p_G (n, 3; in the
+    shape's frame) to a Drake capsule, box, cylinder or sphere: the hand's
+    collision shapes and the primitives'."""
+    from pydrake.geometry import Box, Capsule
+    from pydrake.geometry import Cylinder as CylinderShape
+    from pydrake.geometry import Sphere as SphereShape
+
+    p_G = np.atleast_2d(np.asarray(p_G, dtype=float))
+    if isinstance(shape, Capsule):
+        z = np.clip(p_G[:, 2], -0.5 * shape.length(), 0.5 * shape.length())
+        d = p_G - np.column_stack([np.zeros((len(p_G), 2)), z])
+        return np.linalg.norm(d, axis=1) - shape.radius()
+    if isinstance(shape, Box):
+        q = np.abs(p_G) - 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
+        outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+        return outside + np.minimum(q.max(axis=1), 0.0)
+    if isinstance(shape, CylinderShape):
+        q = np.column_stack(
+            [
+                np.linalg.norm(p_G[:, :2], axis=1) - shape.radius(),
+                np.abs(p_G[:, 2]) - 0.5 * shape.length(),
+            ]
+        )
+        outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+        return outside + np.minimum(q.max(axis=1), 0.0)
+    if isinstance(shape, SphereShape):
+        return np.linalg.norm(p_G, axis=1) - shape.radius()
+    raise TypeError(f"shape_sdf: no signed distance for {type(shape).__name__}")

@@ -75,6 +75,13 @@ UR10E_JOINT_NAMES: tuple[str, ...] = (
 X_FH = RigidTransform(RollPitchYaw(np.pi / 2, np.pi, np.pi / 2), np.zeros(3))
 
 
+def digit_joint_indices(joint_names, digit: str) -> np.ndarray:
+    """Indices into ``joint_names`` (Shadow names) of the joints that move
+    ``digit`` (ff, mf, rf, lf, th)."""
+    prefix = f"rh_{digit.upper()}J"
+    return np.array([i for i, n in enumerate(joint_names) if n.startswith(prefix)], int)
+
+
 def coupled_reference(q: np.ndarray) -> np.ndarray:
     """The one coupling rule: references for the real hand, whose J1 and J2
     are driven together, J1 = J2 = (J1 + J2)/2 (keeps the commanded

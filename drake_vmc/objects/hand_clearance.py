@@ -17,11 +17,12 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from pydrake.geometry import Box, Capsule, Cylinder, Role, Sphere
+from pydrake.geometry import Box, Capsule, Cylinder, Role
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_vmc.common.primitives import shape_sdf
 from drake_vmc.common.robots import (
     HAND_JOINT_NAMES,
     AddShadowHand,
@@ -43,32 +44,6 @@ def digit_of(body_name: str) -> str:
         if name.startswith(d) and not name.startswith("lfmetacarpal"):
             return d
     return "palm"
-
-
-def shape_sdf(shape, p_G: np.ndarray) -> np.ndarray:
-    """Signed distance (m, negative inside) of points p_G (n, 3; in the
-    shape's frame) to a Drake capsule, box, cylinder or sphere: the hand's
-    collision shapes and the primitives'."""
-    if isinstance(shape, Capsule):
-        z = np.clip(p_G[:, 2], -0.5 * shape.length(), 0.5 * shape.length())
-        d = p_G - np.column_stack([np.zeros((len(p_G), 2)), z])
-        return np.linalg.norm(d, axis=1) - shape.radius()
-    if isinstance(shape, Box):
-        q = np.abs(p_G) - 0.5 * np.array([shape.width(), shape.depth(), shape.height()])
-        outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
-        return outside + np.minimum(q.max(axis=1), 0.0)
-    if isinstance(shape, Cylinder):
-        q = np.column_stack(
-            [
-                np.linalg.norm(p_G[:, :2], axis=1) - shape.radius(),
-                np.abs(p_G[:, 2]) - 0.5 * shape.length(),
-            ]
-        )
-        outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
-        return outside + np.minimum(q.max(axis=1), 0.0)
-    if isinstance(shape, Sphere):
-        return np.linalg.norm(p_G, axis=1) - shape.radius()
-    raise TypeError(f"hand_clearance: no signed distance for {type(shape).__name__}")
 
 
 class HandShapes:

@@ -34,7 +34,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant
-from pydrake.multibody.tree import BodyIndex, ModelInstanceIndex
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain, TrajectorySource
 
@@ -131,7 +131,7 @@ def _add_arm_reference(builder, plant, arm, setup: StationSetup):
     return arm_traj, arm_src
 
 
-def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup):
+def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup, support_ids):
     """The hand's references (24, Shadow order) into the coupled hand's
     desired state (velocities zero: a position reference, as the real
     hand's controller receives), from the replayed plan, the online planner
@@ -197,7 +197,9 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup):
         )
         builder.Connect(planner.GetOutputPort("hand_position_reference"), target)
         if tactile:
-            _add_tactile_estimator(builder, plant, arm, hand, planner, setup)
+            _add_tactile_estimator(
+                builder, plant, arm, hand, planner, setup, support_ids
+            )
         q_hand0 = preshape_vector(grasp.params)
     else:
         plan = grasp.plan
@@ -218,19 +220,15 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup):
     return hold
 
 
-def _add_tactile_estimator(builder, plant, arm, hand, planner, setup) -> None:
+def _add_tactile_estimator(
+    builder, plant, arm, hand, planner, setup, support_ids
+) -> None:
     """The touch's estimate of the primitive (``tactile``) into the online
     planner's ``primitive_pose``: from the hand's contacts with what is
-    neither the robot nor the scene the robot knows (the support and the
-    floor are the plant's welded, world-fixed geometries)."""
+    neither the robot nor the scene the robot knows (the support pieces
+    and the floor, ``support_ids``)."""
     hand_ids = _robot_geometries(plant, hand)
     robot = _robot_geometries(plant, arm, hand)
-    world = plant.world_body()
-    scene = set(plant.GetCollisionGeometriesForBody(world))
-    for b in range(plant.num_bodies()):
-        body = plant.get_body(BodyIndex(b))
-        if body.index() != world.index() and plant.IsAnchored(body):
-            scene |= set(plant.GetCollisionGeometriesForBody(body))
     estimator = builder.AddNamedSystem(
         "tactile_estimator",
         TactilePrimitiveEstimator(
@@ -238,7 +236,7 @@ def _add_tactile_estimator(builder, plant, arm, hand, planner, setup) -> None:
             setup.grasp.X_PH.inverse(),
             plant.GetBodyByName("rh_forearm", hand).index(),
             hand_ids,
-            robot | scene,
+            robot | set(support_ids),
             setup.scenario.tactile,
             end_time=setup.phases.lift,
             touch_offset=setup.scenario.tactile.soft_touch
@@ -340,7 +338,7 @@ def assemble_station(
     filter_arm_contacts(plant, scene_graph, arm, hand)
     plant.SetDefaultFloatingBaseBodyPose(body, placed.X_WO)
     arm_traj, arm_src = _add_arm_reference(builder, plant, arm, setup)
-    hold = _add_hand_reference(builder, plant, arm, hand, setup)
+    hold = _add_hand_reference(builder, plant, arm, hand, setup, support_ids)
     builder.ExportOutput(plant.get_state_output_port(), "plant_state")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")

@@ -45,7 +45,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_vmc.common.checks import YamlLoadable, check_numeric_fields
-from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.common.primitives import Primitive, primitive_shape, shape_sdf
 
 
 @dataclasses.dataclass(kw_only=True)
@@ -84,32 +84,18 @@ class TactileConfig(YamlLoadable):
 
 def signed_distance(primitive: Primitive, p: np.ndarray) -> np.ndarray:
     """The primitive's signed distance (m; < 0 inside) at the rows of ``p``
-    (n, 3, in P): the sphere's, the finite cylinder's and the box's."""
-    p = np.atleast_2d(np.asarray(p, dtype=float))
-    if isinstance(primitive, Sphere):
-        return np.linalg.norm(p, axis=1) - primitive.radius
-    if isinstance(primitive, Cylinder):
-        q = np.column_stack(
-            [
-                np.hypot(p[:, 0], p[:, 1]) - primitive.radius,
-                np.abs(p[:, 2]) - 0.5 * primitive.length,
-            ]
-        )
-    elif isinstance(primitive, FlatBox):
-        q = np.abs(p) - primitive.half_extents()
-    else:
-        raise TypeError(f"unsupported primitive {type(primitive).__name__}")
-    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+    (n, 3, in P): its shape's (``primitives.shape_sdf``)."""
+    return shape_sdf(primitive_shape(primitive), p)
 
 
-def _normals(primitive: Primitive, p: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    """∇φ at the rows of ``p`` (central differences; φ is piecewise smooth)."""
+def _normals(shape, p: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """∇φ of the Drake ``shape`` at the rows of ``p`` (central differences;
+    φ is piecewise smooth)."""
     g = np.empty_like(p)
     for k in range(3):
         d = np.zeros(3)
         d[k] = h
-        hi, lo = signed_distance(primitive, p + d), signed_distance(primitive, p - d)
-        g[:, k] = (hi - lo) / (2 * h)
+        g[:, k] = (shape_sdf(shape, p + d) - shape_sdf(shape, p - d)) / (2 * h)
     return g
 
 
@@ -130,9 +116,10 @@ def estimate_shift(
     p_P = np.atleast_2d(np.asarray(p_P, dtype=float))
     if len(p_P) == 0:
         return t
+    shape = primitive_shape(primitive)
     for _ in range(iterations):
         q = p_P - t
-        r = signed_distance(primitive, q) + offset
+        r = shape_sdf(shape, q) + offset
         # One-sided: a touch outside the surface is an error of the
         # estimate (the object is where the estimate has empty space); one
         # inside is the grasp's squeeze, or an object the finger pushes,
@@ -141,7 +128,7 @@ def estimate_shift(
         if not out.any():
             break
         q, r = q[out], r[out]
-        n = _normals(primitive, q)
+        n = _normals(shape, q)
         # d r / d t = −n: the normal equations of the linearised problem.
         A = n.T @ n + prior_weight * np.eye(3)
         b = n.T @ r - prior_weight * (t - t_prior)
@@ -166,7 +153,7 @@ def caught(primitive: Primitive, q: np.ndarray) -> bool:
     squeeze on the pushing side and pursue it."""
     if len(q) < 2:
         return False
-    n = _normals(primitive, q)
+    n = _normals(primitive_shape(primitive), np.atleast_2d(np.asarray(q, float)))
     n /= np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
     return bool((n @ n.T).min() <= CATCH_COSINE)
 
@@ -322,6 +309,9 @@ class TactilePrimitiveEstimator(LeafSystem):
         fit = self._toward(
             fit, estimate_shift(self._primitive, p_P, fit, c.prior_weight)
         )
+        if self._touch_offset == 0.0:
+            # Without the soft touch the planner is given the fit itself.
+            return np.concatenate([fit, [n, 0.0], fit])
         soft = estimate_shift(
             self._primitive, p_P, t, c.prior_weight, offset=self._touch_offset
         )

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.common.robots import HAND_JOINT_NAMES, digit_joint_indices
 from drake_vmc.station.verdict import DIGITS
 
 # N: a digit touches when it presses on the object with at least this.
@@ -28,13 +28,6 @@ TOUCH_FORCE = 0.1
 RELEASE_TIME = 0.3
 
 _FINGERS = ("ff", "mf", "rf", "lf")
-
-
-def digit_joints(digit: str) -> np.ndarray:
-    """Indices (Shadow order) of the joints that move ``digit`` (ff, mf,
-    rf, lf, th)."""
-    prefix = f"rh_{digit.upper()}J"
-    return np.array([i for i, n in enumerate(HAND_JOINT_NAMES) if n.startswith(prefix)])
 
 
 class TouchHold(LeafSystem):
@@ -66,7 +59,9 @@ class TouchHold(LeafSystem):
     ):
         super().__init__()
         n = len(HAND_JOINT_NAMES)
-        self._joints = {d: digit_joints(d) for d in _FINGERS + ("th",)}
+        self._joints = {
+            d: digit_joint_indices(HAND_JOINT_NAMES, d) for d in _FINGERS + ("th",)
+        }
         self._end_time = float(end_time)
         self._ref = self.DeclareVectorInputPort("hand_position_reference", n)
         self._forces = self.DeclareVectorInputPort("digit_forces", len(DIGITS))

@@ -19,14 +19,11 @@ from __future__ import annotations
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_vmc.common.robots import digit_joint_indices
+
 # Digits that reach the surface before this fraction of the closure (the
 # pinch's index, already beside the box in its preshape) keep their timing.
 MIN_ARRIVAL_FRACTION = 0.05
-
-
-def _joints_of(plan, digit: str) -> list[int]:
-    prefix = f"rh_{digit.upper()}J"
-    return [i for i, n in enumerate(plan.joint_names) if n.startswith(prefix)]
 
 
 def closure_samples(plan, synchronous: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -59,7 +56,7 @@ def closure_samples(plan, synchronous: bool = True) -> tuple[np.ndarray, np.ndar
     for d, a in arrivals.items():
         phi = np.where(grid <= s, grid * a / s, a + (grid - s) * (T - a) / (T - s))
         phi = np.where(grid <= T, phi, grid)
-        for i in _joints_of(plan, d):
+        for i in digit_joint_indices(plan.joint_names, d):
             out[i] = np.interp(phi, grid, samples[i])
     return grid, out
 
