@@ -121,18 +121,20 @@ def test_a_heavy_bar_is_wrapped_at_its_centre_of_mass(tmp_path):
     assert made.chosen.terms.load > 0.25
 
 
-def test_a_box_too_thick_to_pinch_and_too_big_to_wrap_is_no_grasp(tmp_path):
+def test_a_box_too_thick_to_pinch_and_too_big_to_wrap_is_taken_from_the_table(
+    tmp_path,
+):
     """6 x 10 x 15 cm: too thick for the pinch, too wide for the wrap and
-    the ball. No candidate applies; the outcome is no_grasp with each fit
-    named, and no trial runs."""
+    the ball, so no fixture's candidate applies. Put down on the table in
+    its most probable rest (on its broad face, 6 cm tall), the tip pinch
+    takes it across its 10 cm side and holds it at its 0.36 kg."""
     path = _export(trimesh.creation.box([0.06, 0.10, 0.15]), tmp_path, "thick")
     made = choose(path)
-    assert made.chosen is None and made.ranked == []
-    assert "box [6.0, 10.0, 15.0] cm" in made.why
+    assert made.chosen is not None and made.rest["fallback"] == "table"
+    assert all(r.candidate.presentation.support.kind == "table" for r in made.ranked)
+    assert made.chosen.candidate.grasp_type is GraspType.TIP_PINCH
     got = grasp_mesh(path, strategy="scored")
-    assert got.outcome.reason == "no_grasp" and got.outcome.sim_time == 0.0
-    with pytest.raises(FitError, match="no presentation applies"):
-        present_object(path, strategy="scored")
+    assert got.outcome.reason == "held", got.outcome.detail
 
 
 class _Standing45(Presentation):
@@ -188,6 +190,10 @@ def test_an_object_larger_than_the_hand_has_no_candidate(tmp_path):
     made = choose(path)
     assert made.chosen is None and not made.ranked
     assert "no graspable primitive fits" in made.why
+    with pytest.raises(FitError, match="no presentation applies"):
+        present_object(path, strategy="scored")
+    got = grasp_mesh(path, strategy="scored")
+    assert got.outcome.reason == "no_grasp" and got.outcome.sim_time == 0.0
 
 
 def test_the_camera_scores_each_fit_of_its_cloud_as_the_mesh_pipeline_does():
@@ -231,3 +237,32 @@ def test_the_camera_scores_each_fit_of_its_cloud_as_the_mesh_pipeline_does():
 def test_present_object_refuses_an_unknown_strategy(tmp_path):
     with pytest.raises(ValueError, match="strategy must be one of rules, scored"):
         present_object(can(tmp_path), strategy="best")
+
+
+def test_what_no_fixture_holds_is_taken_from_the_table(tmp_path, monkeypatch):
+    """When no stand's candidate stands (here every fixture is made to
+    fail its check), the object is put down on the table in its most
+    probable rest and the table's candidates are tried: the can is chosen
+    and held from there, the record saying it fell back."""
+    import drake_vmc.objects.choice as choice_module
+
+    real = choice_module.why_unstable
+
+    def fixtures_fail(path, m, grasp_type):
+        if m.support.kind != "table":
+            return "falls off its fixture"
+        return real(path, m, grasp_type)
+
+    monkeypatch.setattr(choice_module, "why_unstable", fixtures_fail)
+    path = can(tmp_path)
+    made = choose(path, mass=0.2)
+    assert made.chosen is not None
+    assert made.chosen.candidate.presentation.support.kind == "table"
+    assert made.rest["fallback"] == "table" and made.rest["index"] == 0
+    stands = [
+        r for r in made.ranked if r.candidate.presentation.support.kind != "table"
+    ]
+    checked = [r.check for r in stands if r.check]
+    assert checked and set(checked) == {"falls off its fixture"}
+    got = grasp_mesh(path, mass=0.2, strategy="scored")
+    assert got.outcome.reason == "held", got.outcome.detail

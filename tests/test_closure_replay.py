@@ -95,15 +95,53 @@ def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
 ):
     """The 3.75 cm ball 2.2 cm towards the little finger: replayed as
     recorded, the little finger meets it first and rolls it off its cradle;
-    re-timed, the hand closes on it from all sides and holds it (measured:
-    dropped / held at 2.1-2.3 cm, both held at 2.0 cm, both dropped at 2.4
-    cm)."""
+    re-timed, the hand closes on it from all sides and holds it (measured
+    with the wrist turning as planned: dropped / held at 2.1-2.3 cm, both
+    held at 2.0 cm, both dropped at 2.4 cm). With the palm oriented first
+    (``wrist_first``) both hold it, up to 2.8 cm."""
     plan = middle_plans["power_sphere"]
     X_PO = RigidTransform([-0.022, 0.0, 0.0])
-    cfg = ValidationConfig()
+    cfg = ValidationConfig(wrist_first=False)
     plain = validate_grasp(
         plan, X_PO=X_PO, config=dataclasses.replace(cfg, synchronous_closure=False)
     )
     synced = validate_grasp(plan, X_PO=X_PO, config=cfg)
     print(f"\nas recorded: {plain.reason}; synchronised: {synced.reason}")
     assert plain.reason == "dropped" and synced.success
+    for sync in (False, True):
+        cfg = ValidationConfig(synchronous_closure=sync)
+        assert validate_grasp(plan, X_PO=X_PO, config=cfg).success
+
+
+def test_wrist_first_holds_the_settled_wrist_and_keeps_the_digits(middle_plans):
+    plan = middle_plans["power_sphere"]
+    grid, synced = closure_samples(plan)
+    grid2, first = closure_samples(plan, wrist_first=True)
+    np.testing.assert_array_equal(grid, grid2)
+    wr = [i for i, n in enumerate(plan.joint_names) if n.startswith("rh_WRJ")]
+    others = [i for i in range(len(plan.joint_names)) if i not in wr]
+    np.testing.assert_array_equal(first[others], synced[others])
+    for i in wr:
+        np.testing.assert_allclose(first[i], plan.q_final[i], atol=1e-12)
+    # The power sphere's free wrist does turn in the plan.
+    assert np.ptp(synced[wr], axis=1).max() > 0.01
+
+
+def test_wrist_first_lets_the_ball_move_less_in_the_hand():
+    """The 4.5 cm ball on its cradle: its plan's wrist turns 0.065 rad while
+    the fingers close. Turning during the closure, the palm pushes the ball
+    into the cradle and swings it when the lift frees it; oriented first,
+    the ball moves about half as far in the hand (measured: slip 4.8 -> 2.4
+    mm; 2.6 -> 1.1 mm on the 3.75 cm ball)."""
+    from drake_vmc.common.primitives import Sphere
+    from drake_vmc.vmc.planning import plan_grasp
+
+    plan = plan_grasp(Sphere(radius=0.045))
+    turned = validate_grasp(plan, config=ValidationConfig(wrist_first=False))
+    first = validate_grasp(plan, config=ValidationConfig())
+    print(
+        f"\nslip as planned {turned.slip * 1e3:.1f} mm, first {first.slip * 1e3:.1f} mm"
+    )
+    assert turned.success and first.success
+    assert first.slip < 0.7 * turned.slip
+    assert first.lift >= turned.lift

@@ -476,11 +476,13 @@ def mesh_candidates(
     rests: int = CANDIDATE_RESTS,
     disposition: str = "stand",
     seed: int = 0,
+    rest: int | None = None,
 ) -> list[Candidate]:
     """Every registered presentation's candidates for the mesh at ``path``
     of the ``disposition`` (DISPOSITIONS): on stands, in its ``rests`` most
-    probable resting poses; on the table, in the one it is found in
-    (``meshes.sampled_rest`` of ``seed``)."""
+    probable resting poses; on the table, in the one it is found in (the
+    ``rest``-th most probable; None: the one ``meshes.sampled_rest`` of
+    ``seed`` draws)."""
     if disposition not in DISPOSITIONS:
         raise ValueError(
             f"disposition must be one of {', '.join(DISPOSITIONS)}, got {disposition!r}"
@@ -489,7 +491,10 @@ def mesh_candidates(
     fits = fits or fit_all(path)
     if disposition == "table":
         # Only the rest it was found in (numbered as among all its rests).
-        k, up, _ = sampled_rest(path, seed)
+        if rest is None:
+            k, up, _ = sampled_rest(path, seed)
+        else:
+            k, up = rest, resting_ups(path)[rest]
         ups = (up,)
     else:
         k, ups = 0, resting_ups(path)[:rests]

@@ -32,7 +32,13 @@ from drake_vmc.objects.candidates import (
     mesh_candidates,
 )
 from drake_vmc.objects.fitting import FitError
-from drake_vmc.objects.meshes import load_mesh, mesh_com, sample_surface, sampled_rest
+from drake_vmc.objects.meshes import (
+    load_mesh,
+    mesh_com,
+    resting_ups,
+    sample_surface,
+    sampled_rest,
+)
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
     MeshPresentation,
@@ -342,7 +348,14 @@ def choose(
     """The mesh's candidates of ``disposition`` (``candidates.
     DISPOSITIONS``; on the table, in the resting pose ``seed`` draws)
     ranked by ``weights``' cost (None: ``weights_for`` the disposition),
-    the first that passes ``check`` chosen."""
+    the first that passes ``check`` chosen.
+
+    On stands, when none passes, the object is put down on the plain table
+    in its most probable resting pose and the table's candidates are ranked
+    (TABLE_WEIGHTS) and checked in turn: a resting pose stands, and the
+    table's grasps take what no fixture holds (a lumpy piece that rolls off
+    its cradles, one whose cradles are in the hand's way). ``rest`` then
+    says so (``fallback``); the stage "check" includes that second ranking."""
     weights = weights or weights_for(disposition)
     t0 = time.perf_counter()
     path = str(path)
@@ -351,6 +364,31 @@ def choose(
     made = mesh_candidates(path, fits, disposition=disposition, seed=seed)
     fitted = fits.whole.kind if fits.whole is not None else None
     t2 = time.perf_counter()
+    ranked = _ranked(path, made, weights, mass, config, fitted)
+    t3 = time.perf_counter()
+    chosen = _first_passing(path, ranked, mass, config)
+    rest = None
+    if disposition == "table":
+        k, up, prob = sampled_rest(path, seed)
+        rest = dict(index=k, up_M=up.tolist(), probability=prob)
+    elif chosen is None:
+        # No fixture holds it: put down on the table, it rests.
+        table = mesh_candidates(path, fits, disposition="table", rest=0)
+        more = _ranked(path, table, TABLE_WEIGHTS, mass, config, fitted)
+        chosen = _first_passing(path, more, mass, config)
+        ranked += more
+        if chosen is not None:
+            rest = dict(index=0, up_M=resting_ups(path)[0].tolist(), fallback="table")
+    why = _no_grasp_reason(fits, ranked) if chosen is None else ""
+    t4 = time.perf_counter()
+    stages = dict(fit=t1 - t0, candidates=t2 - t1, score=t3 - t2, check=t4 - t3)
+    return MeshChoice(
+        fits, ranked, chosen, why, t4 - t0, stages, disposition=disposition, rest=rest
+    )
+
+
+def _ranked(path, made, weights, mass, config, fitted) -> list[RankedCandidate]:
+    """The candidates measured and sorted by their cost under ``weights``."""
     ranked = []
     for c in made:
         r = measure(path, c, mass=mass, config=config, fitted_kind=fitted)
@@ -358,26 +396,19 @@ def choose(
             r.cost = cost(r.terms, c.grasp_type, weights, c.source)
         ranked.append(r)
     ranked.sort(key=lambda r: r.cost)
-    t3 = time.perf_counter()
-    chosen, why = None, ""
+    return ranked
+
+
+def _first_passing(path, ranked, mass, config) -> RankedCandidate | None:
+    """The cheapest of ``ranked`` that passes ``check`` (each checked in
+    order until one does), None when none does."""
     for r in ranked:
         if not np.isfinite(r.cost):
             break
         r.check = check(path, r, mass=mass, config=config)
         if r.check == "ok":
-            chosen = r
-            break
-    if chosen is None:
-        why = _no_grasp_reason(fits, ranked)
-    t4 = time.perf_counter()
-    stages = dict(fit=t1 - t0, candidates=t2 - t1, score=t3 - t2, check=t4 - t3)
-    rest = None
-    if disposition == "table":
-        k, up, prob = sampled_rest(path, seed)
-        rest = dict(index=k, up_M=up.tolist(), probability=prob)
-    return MeshChoice(
-        fits, ranked, chosen, why, t4 - t0, stages, disposition=disposition, rest=rest
-    )
+            return r
+    return None
 
 
 def _no_grasp_reason(fits: MeshFits, ranked: list[RankedCandidate]) -> str:

@@ -132,7 +132,10 @@ def _hand_trajectory(setup: StationSetup) -> tuple[PiecewisePolynomial, float]:
     config = setup.scenario.validation
     start = setup.phases.close
     ref = plan.trajectory(
-        setup.close_time, start_time=start, synchronous=config.synchronous_closure
+        setup.close_time,
+        start_time=start,
+        synchronous=config.synchronous_closure,
+        wrist_first=config.wrist_first,
     )
     times = np.array(ref.get_segment_times())
     q = np.column_stack([ref.value(t).ravel() for t in times])

@@ -297,6 +297,10 @@ class ValidationConfig(YamlLoadable):
     # object together (closure_replay.closure_samples; the online planner
     # streams its references as computed).
     synchronous_closure: bool = True
+    # A replayed plan's wrist holds its settled angle from the start, so that
+    # the palm is oriented before the fingers close
+    # (closure_replay.closure_samples); false: it turns as planned.
+    wrist_first: bool = True
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:
     # position controlled through contact they lag their references and are
@@ -343,6 +347,7 @@ class ValidationConfig(YamlLoadable):
             skip=(
                 "approach_direction",
                 "synchronous_closure",
+                "wrist_first",
                 "finger_coupling",
                 "touch_hold",
             ),
@@ -352,7 +357,7 @@ class ValidationConfig(YamlLoadable):
                 "ValidationConfig.finger_coupling must be one of "
                 f"{', '.join(FINGER_COUPLINGS)}, got {self.finger_coupling!r}"
             )
-        for name in ("synchronous_closure", "touch_hold"):
+        for name in ("synchronous_closure", "wrist_first", "touch_hold"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(
                     f"ValidationConfig.{name} must be true or false, "

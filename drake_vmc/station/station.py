@@ -203,19 +203,19 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup, support_
         q_hand0 = preshape_vector(grasp.params)
     else:
         plan = grasp.plan
+        replay = replay_trajectory(
+            plan,
+            setup.phases.close,
+            setup.close_time,
+            scenario.validation.synchronous_closure,
+            scenario.validation.wrist_first,
+        )
         src = builder.AddNamedSystem(
             "hand_trajectory",
-            TrajectorySource(
-                replay_trajectory(
-                    plan,
-                    setup.phases.close,
-                    setup.close_time,
-                    scenario.validation.synchronous_closure,
-                )
-            ),
+            TrajectorySource(replay),
         )
         builder.Connect(src.get_output_port(), target)
-        q_hand0 = plan.q_trajectory.value(plan.q_trajectory.start_time()).ravel()
+        q_hand0 = replay.value(replay.start_time()).ravel()
     plant.SetDefaultPositions(hand, coupled_reference(q_hand0))
     return hold
 

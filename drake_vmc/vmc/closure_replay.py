@@ -8,7 +8,14 @@ digits meet it alone and push it. A synchronised replay keeps every digit's
 path (the same configurations, in the same order) and only re-times it, so
 that each digit reaches the surface when the last one does; the grasp then
 closes on the object from all sides at once, as a hand executing a
-precomputed grasp is commanded to. The wrist keeps its timing.
+precomputed grasp is commanded to. The wrist keeps its timing or, with
+``wrist_first``, holds its settled angle throughout: the palm takes its
+planned orientation during the approach, before any finger closes. A wrist
+that turns while the fingers close on an object its support holds pushes
+the object into the support, and then swings the object by the rest of
+that turn when the lift frees it (the power sphere's free wrist turns
+3-5 degrees on 8-10 cm objects; the wrap's and the pinch's, held by soft
+springs, well under one).
 
 Functions take a ``plan.GraspPlan`` (not imported here: the plan record
 replays itself through this module, ``GraspPlan.trajectory``).
@@ -26,16 +33,28 @@ from drake_vmc.common.robots import digit_joint_indices
 MIN_ARRIVAL_FRACTION = 0.05
 
 
-def closure_samples(plan, synchronous: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def closure_samples(
+    plan, synchronous: bool = True, wrist_first: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """(times, samples): the plan's trajectory at its breakpoints, virtual
     time from 0, as (m,) and (24, m), with each digit re-timed when
-    ``synchronous``.
+    ``synchronous`` and the wrist at its settled angle throughout when
+    ``wrist_first``.
 
     Re-timing: with ``a`` a digit's arrival time and ``s`` the last
     digit's, the digit's clock runs at ``a/s`` until ``s`` and then at
     ``(T − a)/(T − s)`` to the end of the closure ``T``; the settling
     segment after it is unchanged. The wrist keeps its timing.
     """
+    grid, out = _retimed(plan, synchronous)
+    if wrist_first:
+        for i, name in enumerate(plan.joint_names):
+            if name.startswith("rh_WR"):
+                out[i] = out[i, -1]
+    return grid, out
+
+
+def _retimed(plan, synchronous: bool) -> tuple[np.ndarray, np.ndarray]:
     traj = plan.q_trajectory
     b0 = traj.start_time()
     tau = np.array(traj.get_segment_times()) - b0
@@ -62,11 +81,15 @@ def closure_samples(plan, synchronous: bool = True) -> tuple[np.ndarray, np.ndar
 
 
 def replay_trajectory(
-    plan, t0: float, close_time: float, synchronous: bool = True
+    plan,
+    t0: float,
+    close_time: float,
+    synchronous: bool = True,
+    wrist_first: bool = False,
 ) -> PiecewisePolynomial:
     """The plan's references held until ``t0``, then replayed over
     ``close_time`` (time-scaled; see ``closure_samples``), then held."""
-    tau, samples = closure_samples(plan, synchronous)
+    tau, samples = closure_samples(plan, synchronous, wrist_first)
     times = np.concatenate([[0.0], t0 + tau * (close_time / tau[-1])])
     return PiecewisePolynomial.FirstOrderHold(
         times, np.column_stack([samples[:, 0], samples])
