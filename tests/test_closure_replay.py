@@ -113,7 +113,7 @@ def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
         assert validate_grasp(plan, X_PO=X_PO, config=cfg).success
 
 
-def test_wrist_first_holds_the_settled_wrist_and_keeps_the_digits(middle_plans):
+def test_wrist_first_holds_a_free_wrist_and_keeps_the_digits(middle_plans):
     plan = middle_plans["power_sphere"]
     grid, synced = closure_samples(plan)
     grid2, first = closure_samples(plan, wrist_first=True)
@@ -125,6 +125,11 @@ def test_wrist_first_holds_the_settled_wrist_and_keeps_the_digits(middle_plans):
         np.testing.assert_allclose(first[i], plan.q_final[i], atol=1e-12)
     # The power sphere's free wrist does turn in the plan.
     assert np.ptp(synced[wr], axis=1).max() > 0.01
+    # A sprung wrist (the wrap's) keeps its timing.
+    wrap = middle_plans["medium_wrap"]
+    np.testing.assert_array_equal(
+        closure_samples(wrap, wrist_first=True)[1], closure_samples(wrap)[1]
+    )
 
 
 def test_wrist_first_lets_the_ball_move_less_in_the_hand():

@@ -297,9 +297,9 @@ class ValidationConfig(YamlLoadable):
     # object together (closure_replay.closure_samples; the online planner
     # streams its references as computed).
     synchronous_closure: bool = True
-    # A replayed plan's wrist holds its settled angle from the start, so that
-    # the palm is oriented before the fingers close
-    # (closure_replay.closure_samples); false: it turns as planned.
+    # A replayed plan's free wrist (the power sphere's) holds its settled
+    # angle from the start, so that the palm is oriented before the fingers
+    # close (closure_replay.closure_samples); false: it turns as planned.
     wrist_first: bool = True
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:

@@ -8,14 +8,17 @@ digits meet it alone and push it. A synchronised replay keeps every digit's
 path (the same configurations, in the same order) and only re-times it, so
 that each digit reaches the surface when the last one does; the grasp then
 closes on the object from all sides at once, as a hand executing a
-precomputed grasp is commanded to. The wrist keeps its timing or, with
-``wrist_first``, holds its settled angle throughout: the palm takes its
-planned orientation during the approach, before any finger closes. A wrist
-that turns while the fingers close on an object its support holds pushes
-the object into the support, and then swings the object by the rest of
-that turn when the lift frees it (the power sphere's free wrist turns
-3-5 degrees on 8-10 cm objects; the wrap's and the pinch's, held by soft
-springs, well under one).
+precomputed grasp is commanded to. The wrist keeps its timing, except that
+with ``wrist_first`` a free wrist (``GraspParams.wrist_stiffness`` 0, the
+power sphere's) holds its settled angle throughout: the palm takes its
+planned orientation during the approach, before any finger closes. A free
+wrist turns the whole hand round the object as the virtual fingers settle
+(3-5 degrees on 8-10 cm objects); replayed, that turn comes while the
+fingers close on an object its support holds, pushes the object into the
+support, and swings it by what is left of the turn when the lift frees
+it. A sprung wrist (the wrap's, the pinch's) turns well under a degree,
+and that small turn is part of how its fingers meet the object: it keeps
+its timing.
 
 Functions take a ``plan.GraspPlan`` (not imported here: the plan record
 replays itself through this module, ``GraspPlan.trajectory``).
@@ -38,7 +41,7 @@ def closure_samples(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(times, samples): the plan's trajectory at its breakpoints, virtual
     time from 0, as (m,) and (24, m), with each digit re-timed when
-    ``synchronous`` and the wrist at its settled angle throughout when
+    ``synchronous`` and a free wrist at its settled angle throughout when
     ``wrist_first``.
 
     Re-timing: with ``a`` a digit's arrival time and ``s`` the last
@@ -47,7 +50,7 @@ def closure_samples(
     segment after it is unchanged. The wrist keeps its timing.
     """
     grid, out = _retimed(plan, synchronous)
-    if wrist_first:
+    if wrist_first and plan.params.wrist_stiffness == 0:
         for i, name in enumerate(plan.joint_names):
             if name.startswith("rh_WR"):
                 out[i] = out[i, -1]
