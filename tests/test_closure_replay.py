@@ -101,7 +101,7 @@ def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
     (``wrist_first``) both hold it, up to 2.8 cm."""
     plan = middle_plans["power_sphere"]
     X_PO = RigidTransform([-0.022, 0.0, 0.0])
-    cfg = ValidationConfig(wrist_first=False)
+    cfg = ValidationConfig()
     plain = validate_grasp(
         plan, X_PO=X_PO, config=dataclasses.replace(cfg, synchronous_closure=False)
     )
@@ -109,7 +109,7 @@ def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
     print(f"\nas recorded: {plain.reason}; synchronised: {synced.reason}")
     assert plain.reason == "dropped" and synced.success
     for sync in (False, True):
-        cfg = ValidationConfig(synchronous_closure=sync)
+        cfg = ValidationConfig(synchronous_closure=sync, wrist_first=True)
         assert validate_grasp(plan, X_PO=X_PO, config=cfg).success
 
 
@@ -142,8 +142,8 @@ def test_wrist_first_lets_the_ball_move_less_in_the_hand():
     from drake_vmc.vmc.planning import plan_grasp
 
     plan = plan_grasp(Sphere(radius=0.045))
-    turned = validate_grasp(plan, config=ValidationConfig(wrist_first=False))
-    first = validate_grasp(plan, config=ValidationConfig())
+    turned = validate_grasp(plan, config=ValidationConfig())
+    first = validate_grasp(plan, config=ValidationConfig(wrist_first=True))
     print(
         f"\nslip as planned {turned.slip * 1e3:.1f} mm, first {first.slip * 1e3:.1f} mm"
     )

@@ -300,7 +300,9 @@ class ValidationConfig(YamlLoadable):
     # A replayed plan's free wrist (the power sphere's) holds its settled
     # angle from the start, so that the palm is oriented before the fingers
     # close (closure_replay.closure_samples); false: it turns as planned.
-    wrist_first: bool = True
+    # Off by default: the palm turned first meets some balls with its open
+    # fingers before they close (results/README.md, "wrist first").
+    wrist_first: bool = False
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:
     # position controlled through contact they lag their references and are
