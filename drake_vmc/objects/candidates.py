@@ -37,7 +37,7 @@ import abc
 import dataclasses
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.support_plane import SupportPlane
@@ -63,12 +63,14 @@ from drake_vmc.objects.presentation import (
 )
 from drake_vmc.objects.tip_pinch import PINCH_SITE_SAMPLES, present_tip_pinch
 from drake_vmc.station.object_placement import (
+    FLAT_PINCH_SUPPORT,
     is_lying_axis,
     is_standing_axis,
     primitive_orientation,
 )
 from drake_vmc.station.scenario import SupportSpec
-from drake_vmc.vmc.placement import default_X_PH
+from drake_vmc.vmc.placement import default_X_PH, edge_pinch_X_PH
+from drake_vmc.vmc.planning import plan_grasp
 
 # rad; two rolls of a lying cylinder this close are one presentation (the
 # wrap's fingers span about this much of its circumference between pads).
@@ -304,6 +306,53 @@ class SidePinch(Presentation):
         return [self._made(m) for m in box_presentations(path, fit, top=False)]
 
 
+class FlatPinch(Presentation):
+    """The lateral pinch of a box lying flat on a pedestal under its far
+    half (``FLAT_PINCH_SUPPORT``: the published "flat objects on raised
+    surfaces"), its near edge overhanging: the thumb presses on its top,
+    the index's side under the edge. In the fitted frame and turned a
+    quarter about the thin axis (which edge comes to the hand), each also
+    turned over (a plate on its foot or on its rim: the score and the
+    check decide). A box lying flat stands where one on edge (a plate, a
+    board) topples."""
+
+    name = "flat pinch"
+    grasp_type = GraspType.LATERAL_PINCH
+
+    def candidates(self, path, fits, ups):
+        fit = fits.as_kind("box")
+        if fit is None:
+            return []
+        X_MP, size = fit.primitive.X_WP, fit.primitive.size
+        quarter = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3))
+        over = RigidTransform(RotationMatrix.MakeZRotation(np.pi), np.zeros(3))
+        out = []
+        for X, sz, variant in (
+            (X_MP, size, ""),
+            (X_MP @ quarter, (size[0], size[2], size[1]), "turned"),
+        ):
+            primitive = dataclasses.replace(
+                fit.primitive, size=sz, X_WP=RigidTransform()
+            )
+            try:
+                plan = plan_grasp(
+                    primitive, self.grasp_type, X_PH=edge_pinch_X_PH(primitive)
+                )
+            except (RuntimeError, ValueError):
+                continue
+            for X2, v2 in ((X, variant), (X @ over, f"{variant} over".strip())):
+                shown = MeshPresentation(
+                    primitive,
+                    X2.inverse(),
+                    SupportSpec(kind=FLAT_PINCH_SUPPORT),
+                    "flat",
+                    fit,
+                    plan=plan,
+                )
+                out.append(self._made(shown, -1, v2))
+        return out
+
+
 class TopPinch(Presentation):
     """The lateral pinch at the box's top edge from above, for a box tall
     and long enough (``presentation.takes_top_pinch``): its centre of mass
@@ -441,6 +490,7 @@ _REGISTRY: list[Presentation] = [
     LyingWrap(),
     StandingWrap(),
     SidePinch(),
+    FlatPinch(),
     TopPinch(),
     RimPinch(),
     BallFromTable(),

@@ -123,6 +123,50 @@ class Pedestal:
         return [(Box(w[0], w[1], h), RigidTransform([x, y, self.top - h / 2]))]
 
 
+# m; the near part of a flat-lying object an edge pedestal leaves
+# overhanging, where the pinching hand's index and curled fingers come
+# under it: the published boxes' near half (3.75 cm) less 5 mm, which the
+# pedestal reaches past their centre so that the centre of mass stays over
+# it (a lumpy object's is off its middle by a few millimetres).
+EDGE_OVERHANG = 0.0325
+EDGE_PEDESTAL_REACH = 0.005
+
+
+@dataclasses.dataclass(frozen=True)
+class EdgePedestal:
+    """A pedestal under a flat-lying object but for its near EDGE_OVERHANG
+    towards the hand (``hand_W``: the horizontal unit direction from the
+    object's centre towards the hand's fingers; at least
+    EDGE_PEDESTAL_REACH past its centre), 80 % of it across: the near edge
+    overhangs, so that the pinch's index comes under it and its curled
+    fingers pass beneath, as a plate's rim overhangs a table's edge."""
+
+    half_extents_W: np.ndarray
+    p_WO: np.ndarray
+    top: float
+    hand_W: np.ndarray
+
+    def pieces(self) -> list:
+        u = np.array([self.hand_W[0], self.hand_W[1], 0.0])
+        u /= np.linalg.norm(u)
+        v = np.array([-u[1], u[0], 0.0])
+        half = self.half_extents_W
+        # The object's extents along u and v (its world-axis box's support).
+        along = abs(u[0]) * half[0] + abs(u[1]) * half[1]
+        across = abs(v[0]) * half[0] + abs(v[1]) * half[1]
+        near = max(along - EDGE_OVERHANG, EDGE_PEDESTAL_REACH)
+        length = near + along
+        h = STAND_HEIGHT
+        centre = np.asarray(self.p_WO, dtype=float)[:2] + u[:2] * (near - along) / 2
+        R = RotationMatrix(np.column_stack([u, v, [0.0, 0.0, 1.0]]))
+        return [
+            (
+                Box(length, 1.6 * across, h),
+                RigidTransform(R, [centre[0], centre[1], self.top - h / 2]),
+            )
+        ]
+
+
 @dataclasses.dataclass(frozen=True)
 class FacePedestal:
     """A pedestal under a box's most downward face, its top on that face

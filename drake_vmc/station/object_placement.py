@@ -19,6 +19,7 @@ from drake_vmc.common.grasps import GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, primitive_shape
 from drake_vmc.station.fixtures import (
     CradlePost,
+    EdgePedestal,
     EndCradles,
     FacePedestal,
     Pedestal,
@@ -74,7 +75,7 @@ def approach_direction_H(grasp_type: GraspType, config: ValidationConfig) -> np.
 
 
 def hand_orientation(
-    grasp_type: GraspType, lying: bool = False, top: bool = False
+    grasp_type: GraspType, lying: bool = False, top: bool = False, flat: bool = False
 ) -> RotationMatrix:
     """R_WH: the hand base's orientation in world for each grasp.
 
@@ -83,16 +84,19 @@ def hand_orientation(
     the wrap of a ``lying`` cylinder (from the top, the cylinder's axis
     along y): palm down (H's y = +z), thumb side +y. The lateral pinch
     from the ``top`` (a box's top edge, ``TOP_PINCH_SUPPORT``): fingers
-    down, thumb side +x.
+    down, thumb side +x; of a ``flat`` box (lying on a pedestal,
+    ``FLAT_PINCH_SUPPORT``): the side pinch rolled a quarter about the
+    fingers, thumb up (H's x = +z), so that the thumb presses on the box's
+    top and the index's side under its overhanging edge.
     """
+    if (top or flat) and grasp_type is not GraspType.LATERAL_PINCH:
+        raise ValueError(
+            "only the lateral pinch takes its box from the top or lying flat, "
+            f"got {grasp_type.value}"
+        )
     if top:
-        if grasp_type is not GraspType.LATERAL_PINCH:
-            raise ValueError(
-                "only the lateral pinch takes its box from the top, got "
-                f"{grasp_type.value}"
-            )
         x, y, z = [1, 0, 0], [0, -1, 0], [0, 0, -1]
-    elif grasp_type is GraspType.MEDIUM_WRAP and not lying:
+    elif flat or (grasp_type is GraspType.MEDIUM_WRAP and not lying):
         x, y, z = [0, 0, 1], [0, -1, 0], [1, 0, 0]
     else:
         x, y, z = [0, 1, 0], [0, 0, 1], [1, 0, 0]
@@ -108,7 +112,12 @@ def primitive_orientation(
     """R_WP: the orientation in which a grasp puts its primitive, so that
     the hand at X_PH has ``hand_orientation`` (from the top on the
     ``TOP_PINCH_SUPPORT``)."""
-    R = hand_orientation(grasp_type, lying, support == TOP_PINCH_SUPPORT)
+    R = hand_orientation(
+        grasp_type,
+        lying,
+        support == TOP_PINCH_SUPPORT,
+        support == FLAT_PINCH_SUPPORT,
+    )
     return R @ X_PH.rotation().inverse()
 
 
@@ -118,6 +127,12 @@ def primitive_orientation(
 # side pinch of the published method) its centre of mass is half its
 # length out (see TOP_PINCH_MIN_HEIGHT).
 TOP_PINCH_SUPPORT = "pedestal_top"
+# The support on which a flat box lies on its broad face, on a pedestal
+# narrower than it (the published evaluation's "flat objects on raised
+# surfaces"), pinched at its overhanging edge: a box too thin or too wide
+# to stand on edge lies flat, and a lying box always stands.
+FLAT_PINCH_SUPPORT = "pedestal_flat"
+PINCH_SUPPORTS = (TOP_PINCH_SUPPORT, FLAT_PINCH_SUPPORT)
 # A cylinder whose axis is within this many degrees of horizontal lies.
 LYING_WITHIN_DEG = 30.0
 
@@ -246,10 +261,10 @@ def place_object(
     vertical offset raises or lowers the support), and the fixture under
     it (``support.kind``, or the grasp's for "auto")."""
     kind = scenario.support.kind
-    if kind == TOP_PINCH_SUPPORT and grasp_type is not GraspType.LATERAL_PINCH:
+    if kind in PINCH_SUPPORTS and grasp_type is not GraspType.LATERAL_PINCH:
         raise ValueError(
             f"SupportSpec.kind {kind!r} is for the lateral pinch of a box from "
-            f"the top; the grasp is {grasp_type.value}"
+            f"the top or lying flat; the grasp is {grasp_type.value}"
         )
     X_WP = scenario.get_primitive_pose()
     if X_WP is None:
@@ -260,7 +275,19 @@ def place_object(
         kind = SUPPORT_FOR_GRASP[grasp_type]
         if is_lying(primitive, X_WP):
             kind = "lying"
-    fixture = _fixture(kind, primitive, shape, X_WP, X_rest, X_WO, support_top)
+    if kind == FLAT_PINCH_SUPPORT:
+        # The palm faces the object along H's -y: H's y points from the
+        # object's centre towards the fingers.
+        hand_W = (X_WP.rotation() @ X_PH.rotation()).matrix()[:, 1]
+        centre = X_WO.translation()
+        if isinstance(shape, (Mesh, Convex)):
+            V = hull_vertices_W(shape, X_WO)
+            centre = 0.5 * (V.min(axis=0) + V.max(axis=0))
+        fixture = EdgePedestal(
+            half_extents_W(shape, X_WO.rotation()), centre, support_top, hand_W
+        )
+    else:
+        fixture = _fixture(kind, primitive, shape, X_WP, X_rest, X_WO, support_top)
     return ObjectPlacement(X_WP, X_WO, support_top, kind, fixture)
 
 
@@ -326,6 +353,6 @@ def support_fixture(
     at ``p_WO`` whose support's top is at ``top``."""
     if kind == "post":
         return CradlePost(half_extents_W, p_WO, top, lower_surface)
-    if kind in ("pedestal", TOP_PINCH_SUPPORT):
+    if kind in ("pedestal", *PINCH_SUPPORTS):
         return Pedestal(half_extents_W, p_WO, top, thin_W)
     return Table(p_WO, top)

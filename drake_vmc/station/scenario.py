@@ -44,6 +44,7 @@ SUPPORT_KINDS = (
     "pedestal",
     "lying",
     "pedestal_top",
+    "pedestal_flat",
 )
 
 
@@ -185,7 +186,9 @@ class SupportSpec:
     # each end (station.end_cradles) and is wrapped from the top
     # (station.hand_orientation); "pedestal_top": the pinch takes a box's
     # top edge from above, the box on edge on a pedestal narrower than it
-    # (station.TOP_PINCH_SUPPORT).
+    # (station.TOP_PINCH_SUPPORT); "pedestal_flat": the box lies flat on a
+    # pedestal narrower than it, pinched at its edge, thumb on top
+    # (station.FLAT_PINCH_SUPPORT).
     kind: str = "auto"
     # Height of the support surface (m); the UR10e base is at z = 0.
     height: float = 0.2

@@ -147,6 +147,31 @@ def default_X_PH(
     return RigidTransform(RotationMatrix(R), p_HP).inverse()
 
 
+# m; the half-width across the hand of the published set's boxes (7.5 cm
+# wide): the lateral pinch's placement puts their near edge 7.5 mm past
+# the hand base's plane.
+PINCH_BOX_HALF_WIDTH = 0.0375
+
+
+def edge_pinch_X_PH(primitive: FlatBox) -> RigidTransform:
+    """The lateral pinch's X_PH (``default_X_PH``) with a box wider across
+    the hand than the published ones moved away from the hand by the
+    difference, so that the index takes its near edge as it takes theirs
+    and lies no deeper under it (an 18 cm plate is otherwise pinched 5 cm
+    in from its edge, over its support)."""
+    if not isinstance(primitive, FlatBox):
+        raise ValueError("edge_pinch_X_PH needs a FlatBox primitive")
+    X_PH = default_X_PH(
+        primitive, GraspType.LATERAL_PINCH, GraspParams.default(GraspType.LATERAL_PINCH)
+    )
+    k = primitive.thin_axis
+    extra = max(0.0, primitive.half_extents()[(k + 1) % 3] - PINCH_BOX_HALF_WIDTH)
+    X_HP = X_PH.inverse()
+    return RigidTransform(
+        X_HP.rotation(), X_HP.translation() - [0.0, extra, 0.0]
+    ).inverse()
+
+
 def _tip_pinch_X_PH(primitive: FlatBox, params: GraspParams) -> RigidTransform:
     """The tip pinch's hand over the box (P: x up, y the pinched width, z
     the length; ``virtual_interface.TIP_PINCH_AXIS``): P's axes along H's
