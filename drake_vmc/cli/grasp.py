@@ -440,8 +440,10 @@ def add_subcommands(sub) -> None:
         default="auto",
         help="what the object rests on: auto (the grasp's), table, post, "
         "pedestal, lying (a cylinder lying on end cradles, wrapped from the "
-        "top) or pedestal_top (a box on edge, pinched at its top edge from "
-        "above); with --object-mesh: stand (the published fixtures, as auto) "
+        "top), pedestal_top (a box on edge, pinched at its top edge from "
+        "above) or pedestal_flat (a box lying flat, pinched at its "
+        "overhanging edge); with --object-mesh: stand (the published "
+        "fixtures, as auto) "
         "or table (found lying on a plain table in a resting pose drawn by "
         "--seed, its grasp chosen among the table's, the fingers stopping on "
         "the table)",
