@@ -314,7 +314,12 @@ class FlatPinch(Presentation):
     quarter about the thin axis (which edge comes to the hand), each also
     turned over (a plate on its foot or on its rim: the score and the
     check decide). A box lying flat stands where one on edge (a plate, a
-    board) topples."""
+    board) topples.
+
+    Not in the default registry (``register_presentation(FlatPinch())``
+    adds it): with it, the tune halves held one procedural shape fewer
+    and the same everyday meshes (``results/choice/README.md``); an 18 cm
+    plate is reached but its 0.35 kg turns out of the pinch."""
 
     name = "flat pinch"
     grasp_type = GraspType.LATERAL_PINCH
@@ -490,7 +495,6 @@ _REGISTRY: list[Presentation] = [
     LyingWrap(),
     StandingWrap(),
     SidePinch(),
-    FlatPinch(),
     TopPinch(),
     RimPinch(),
     BallFromTable(),
