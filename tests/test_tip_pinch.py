@@ -18,6 +18,7 @@ from drake_vmc.objects.tip_pinch import (
     footprint_box,
     pinch_site,
     present_tip_pinch,
+    takes_tip_pinch,
 )
 from drake_vmc.vmc.hand_points import HAND_POINTS, POINT_INDEX
 from drake_vmc.vmc.placement import (
@@ -274,3 +275,12 @@ def test_the_camera_pinches_a_low_box_off_the_table(tmp_path):
     assert got.grasp_type is GraspType.TIP_PINCH
     assert got.candidates[0].kind.startswith("box")
     assert got.outcome.success, got.outcome.to_dict()
+
+
+def test_a_sliver_the_pads_meet_is_no_box_to_pinch():
+    """A pinch site 1.3 mm wide (the pads at a thin edge of a lumpy piece,
+    measured on a procedural shape in its third rest) is not a candidate:
+    it is thinner than any box (as one, it raised a ValueError)."""
+    assert takes_tip_pinch((0.03, 0.04, 0.06))
+    assert not takes_tip_pinch((0.03, 0.0013, 0.06))
+    assert not takes_tip_pinch((0.03, 0.04, 0.0013))

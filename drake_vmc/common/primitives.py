@@ -16,6 +16,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 # Plausible sizes for a human-sized hand (m).
 MIN_SIZE = 0.005
+# m; the thinnest box edge (a card's thickness).
+MIN_THICKNESS = 0.002
 MAX_SIZE = 0.15
 MAX_LENGTH = 0.40
 
@@ -139,7 +141,7 @@ class FlatBox:
         if len(size) != 3:
             raise ValueError(f"FlatBox.size must have 3 entries, got {len(size)}")
         vals = [
-            _check_length("FlatBox", f"size[{k}]", s, 0.002, MAX_LENGTH)
+            _check_length("FlatBox", f"size[{k}]", s, MIN_THICKNESS, MAX_LENGTH)
             for k, s in enumerate(size)
         ]
         if min(vals) > MAX_SIZE:

@@ -25,6 +25,7 @@ import numpy as np
 
 from drake_vmc.common.grasps import GraspType
 from drake_vmc.objects.candidates import (
+    CANDIDATE_RESTS,
     DISPOSITIONS,
     Candidate,
     MeshFits,
@@ -351,11 +352,13 @@ def choose(
     the first that passes ``check`` chosen.
 
     On stands, when none passes, the object is put down on the plain table
-    in its most probable resting pose and the table's candidates are ranked
+    and the table's candidates in each of its CANDIDATE_RESTS most probable
+    resting poses (as the stands' are tried in them) are ranked
     (TABLE_WEIGHTS) and checked in turn: a resting pose stands, and the
     table's grasps take what no fixture holds (a lumpy piece that rolls off
     its cradles, one whose cradles are in the hand's way). ``rest`` then
-    says so (``fallback``); the stage "check" includes that second ranking."""
+    says so (``fallback``) and which rest; the stage "check" includes that
+    second ranking."""
     weights = weights or weights_for(disposition)
     t0 = time.perf_counter()
     path = str(path)
@@ -373,12 +376,18 @@ def choose(
         rest = dict(index=k, up_M=up.tolist(), probability=prob)
     elif chosen is None:
         # No fixture holds it: put down on the table, it rests.
-        table = mesh_candidates(path, fits, disposition="table", rest=0)
+        ups = resting_ups(path)
+        table = [
+            c
+            for k in range(min(CANDIDATE_RESTS, len(ups)))
+            for c in mesh_candidates(path, fits, disposition="table", rest=k)
+        ]
         more = _ranked(path, table, TABLE_WEIGHTS, mass, config, fitted)
         chosen = _first_passing(path, more, mass, config)
         ranked += more
         if chosen is not None:
-            rest = dict(index=0, up_M=resting_ups(path)[0].tolist(), fallback="table")
+            k = chosen.candidate.rest
+            rest = dict(index=k, up_M=ups[k].tolist(), fallback="table")
     why = _no_grasp_reason(fits, ranked) if chosen is None else ""
     t4 = time.perf_counter()
     stages = dict(fit=t1 - t0, candidates=t2 - t1, score=t3 - t2, check=t4 - t3)

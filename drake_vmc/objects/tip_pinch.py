@@ -15,7 +15,7 @@ import numpy as np
 import trimesh
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_vmc.common.primitives import FlatBox
+from drake_vmc.common.primitives import MIN_THICKNESS, FlatBox
 from drake_vmc.objects.fitting import PrimitiveFit
 from drake_vmc.objects.presentation import MeshPresentation
 from drake_vmc.objects.scoring import primitive_samples
@@ -118,9 +118,15 @@ def fit_footprints(
 def takes_tip_pinch(dims: tuple) -> bool:
     """Whether a box on the table, (height, width, length), suits the tip
     pinch: its width within the pads' widest opening less the margins
-    (``placement.widest_tip_pinch``), tall enough for the pads."""
+    (``placement.widest_tip_pinch``), tall enough for the pads, and no edge
+    thinner than a box can be (``primitives.MIN_THICKNESS``: a sliver the
+    pads meet at an edge of the object is no box to pinch)."""
     height, width, _ = dims
-    return width <= widest_tip_pinch() and height >= TIP_PINCH_MIN_HEIGHT
+    return (
+        width <= widest_tip_pinch()
+        and height >= TIP_PINCH_MIN_HEIGHT
+        and min(dims) >= MIN_THICKNESS
+    )
 
 
 def fitted_box_upright(fit, up_M: np.ndarray) -> tuple[RigidTransform, tuple] | None:
