@@ -207,7 +207,13 @@ class BallOnPedestal(UprightBall):
     pose on a flat pedestal narrower than it (``fixtures.Pedestal``): a
     lumpy object rolls off the three-point cradle that holds a ball, but
     stands on a flat top in its resting pose, and the fingers, which close
-    round its upper half, pass beside the pedestal."""
+    round its upper half, pass beside the pedestal.
+
+    Registered before the cradle, so that it wins their tie; where it does
+    not stand (a ball that rolls off it) or is not reached, the check
+    passes to the cradle. On the procedural tune half's 22 cradle choices
+    the pedestal held 10 where the cradle held 7 (5 failed its check), and
+    the 9 everyday balls the cradle held it held too."""
 
     name = "ball on pedestal"
 
@@ -489,9 +495,12 @@ class TipPinchFromTable(Presentation):
         return out
 
 
+# The order breaks ties of cost (the ranking is a stable sort): the ball
+# on its pedestal ties with the ball in its cradle (the same plan and
+# terms), and comes first (``BallOnPedestal``).
 _REGISTRY: list[Presentation] = [
-    UprightBall(),
     BallOnPedestal(),
+    UprightBall(),
     LyingWrap(),
     StandingWrap(),
     SidePinch(),
