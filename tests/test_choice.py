@@ -266,3 +266,9 @@ def test_what_no_fixture_holds_is_taken_from_the_table(tmp_path, monkeypatch):
     assert checked and set(checked) == {"falls off its fixture"}
     got = grasp_mesh(path, mass=0.2, strategy="scored")
     assert got.outcome.reason == "held", got.outcome.detail
+
+
+def test_a_rest_the_mesh_does_not_have_is_a_clear_error(tmp_path):
+    path = can(tmp_path)
+    with pytest.raises(ValueError, match="rest must be in"):
+        mesh_candidates(path, disposition="table", rest=99)

@@ -334,33 +334,31 @@ class FlatPinch(Presentation):
         fit = fits.as_kind("box")
         if fit is None:
             return []
-        X_MP, size = fit.primitive.X_WP, fit.primitive.size
-        quarter = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), np.zeros(3))
         over = RigidTransform(RotationMatrix.MakeZRotation(np.pi), np.zeros(3))
         out = []
-        for X, sz, variant in (
-            (X_MP, size, ""),
-            (X_MP @ quarter, (size[0], size[2], size[1]), "turned"),
-        ):
-            primitive = dataclasses.replace(
-                fit.primitive, size=sz, X_WP=RigidTransform()
-            )
+        # The side pinch's two frames (``box_presentations``), laid flat.
+        sides = box_presentations(path, fit, top=False)
+        for side, variant in zip(sides, ("", "turned"), strict=True):
             try:
                 plan = plan_grasp(
-                    primitive, self.grasp_type, X_PH=edge_pinch_X_PH(primitive)
+                    side.primitive,
+                    self.grasp_type,
+                    X_PH=edge_pinch_X_PH(side.primitive),
                 )
             except (RuntimeError, ValueError):
                 continue
-            for X2, v2 in ((X, variant), (X @ over, f"{variant} over".strip())):
-                shown = MeshPresentation(
-                    primitive,
-                    X2.inverse(),
-                    SupportSpec(kind=FLAT_PINCH_SUPPORT),
-                    "flat",
-                    fit,
+            for X_OP, v in (
+                (side.X_PO.inverse(), variant),
+                (side.X_PO.inverse() @ over, f"{variant} over".strip()),
+            ):
+                shown = dataclasses.replace(
+                    side,
+                    X_PO=X_OP.inverse(),
+                    support=SupportSpec(kind=FLAT_PINCH_SUPPORT),
+                    how="flat",
                     plan=plan,
                 )
-                out.append(self._made(shown, -1, v2))
+                out.append(self._made(shown, -1, v))
         return out
 
 
@@ -557,7 +555,13 @@ def mesh_candidates(
         if rest is None:
             k, up, _ = sampled_rest(path, seed)
         else:
-            k, up = rest, resting_ups(path)[rest]
+            all_ups = resting_ups(path)
+            if not 0 <= rest < len(all_ups):
+                raise ValueError(
+                    f"mesh_candidates: rest must be in [0, {len(all_ups)}) for "
+                    f"{path}, got {rest!r}"
+                )
+            k, up = rest, all_ups[rest]
         ups = (up,)
     else:
         k, ups = 0, resting_ups(path)[:rests]

@@ -275,27 +275,25 @@ def place_object(
         kind = SUPPORT_FOR_GRASP[grasp_type]
         if is_lying(primitive, X_WP):
             kind = "lying"
-    if kind == FLAT_PINCH_SUPPORT:
-        # The palm faces the object along H's -y: H's y points from the
-        # object's centre towards the fingers.
-        hand_W = (X_WP.rotation() @ X_PH.rotation()).matrix()[:, 1]
-        centre = X_WO.translation()
-        if isinstance(shape, (Mesh, Convex)):
-            V = hull_vertices_W(shape, X_WO)
-            centre = 0.5 * (V.min(axis=0) + V.max(axis=0))
-        fixture = EdgePedestal(
-            half_extents_W(shape, X_WO.rotation()), centre, support_top, hand_W
-        )
-    else:
-        fixture = _fixture(kind, primitive, shape, X_WP, X_rest, X_WO, support_top)
+    R_WH = X_WP.rotation() @ X_PH.rotation()
+    fixture = _fixture(kind, primitive, shape, X_WP, X_rest, X_WO, support_top, R_WH)
     return ObjectPlacement(X_WP, X_WO, support_top, kind, fixture)
 
 
-def _fixture(kind, primitive, shape, X_WP, X_rest, X_WO, support_top):
-    """The fixture of ``kind`` under the object (at X_WO, resting at X_rest)."""
+def _fixture(kind, primitive, shape, X_WP, X_rest, X_WO, support_top, R_WH):
+    """The fixture of ``kind`` under the object (at X_WO, resting at X_rest;
+    the hand at the grasp oriented R_WH)."""
     # A mesh's cradles meet its hull's underside.
     is_mesh = isinstance(shape, (Mesh, Convex))
     p = X_WO.translation()
+    if kind == FLAT_PINCH_SUPPORT:
+        # The palm faces the object along H's -y: H's y points from the
+        # object's centre (its hull's bounding box's) towards the fingers.
+        if is_mesh:
+            V = hull_vertices_W(shape, X_WO)
+            p = 0.5 * (V.min(axis=0) + V.max(axis=0))
+        half = half_extents_W(shape, X_WO.rotation())
+        return EdgePedestal(half, p, support_top, R_WH.matrix()[:, 1])
     # A top pinch's pedestal is narrow across the box's thin axis.
     thin_W = (
         X_WP.rotation().col(primitive.thin_axis)

@@ -304,7 +304,7 @@ class ValidationConfig(YamlLoadable):
     # angle from the start, so that the palm is oriented before the fingers
     # close (closure_replay.closure_samples); false: it turns as planned.
     # Off by default: the palm turned first meets some balls with its open
-    # fingers before they close (results/README.md, "wrist first").
+    # fingers before they close (results/choice/README.md).
     wrist_first: bool = False
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:
