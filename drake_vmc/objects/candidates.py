@@ -312,7 +312,7 @@ class SidePinch(Presentation):
         return [self._made(m) for m in box_presentations(path, fit, top=False)]
 
 
-class FlatPinch(Presentation):
+class FlatPinch(SidePinch):
     """The lateral pinch of a box lying flat on a pedestal under its far
     half (``FLAT_PINCH_SUPPORT``: the published "flat objects on raised
     surfaces"), its near edge overhanging: the thumb presses on its top,
@@ -328,16 +328,12 @@ class FlatPinch(Presentation):
     plate is reached but its 0.35 kg turns out of the pinch."""
 
     name = "flat pinch"
-    grasp_type = GraspType.LATERAL_PINCH
 
     def candidates(self, path, fits, ups):
-        fit = fits.as_kind("box")
-        if fit is None:
-            return []
         over = RigidTransform(RotationMatrix.MakeZRotation(np.pi), np.zeros(3))
         out = []
-        # The side pinch's two frames (``box_presentations``), laid flat.
-        sides = box_presentations(path, fit, top=False)
+        # The side pinch's two frames, laid flat.
+        sides = [c.presentation for c in super().candidates(path, fits, ups)]
         for side, variant in zip(sides, ("", "turned"), strict=True):
             try:
                 plan = plan_grasp(
