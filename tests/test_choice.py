@@ -206,12 +206,7 @@ def test_the_camera_scores_each_fit_of_its_cloud_as_the_mesh_pipeline_does():
     from drake_vmc.perception.cloud_choice import cloud_candidates
     from drake_vmc.perception.unknown_object import _present_fit
 
-    rng = np.random.default_rng(0)
-    th = rng.uniform(-np.pi / 2, np.pi / 2, 3000)  # the half facing +x
-    z = rng.uniform(0.0, 0.12, 3000)
-    centre = np.array([0.75, 0.0, 0.2])
-    normals = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
-    points = centre + np.column_stack([0.033 * normals[:, :2], z])
+    points, normals = _can_cloud()
     fit = fit_primitive(points, normals=normals)
     ranked = cloud_candidates(
         fit,
@@ -229,7 +224,7 @@ def test_the_camera_scores_each_fit_of_its_cloud_as_the_mesh_pipeline_does():
         assert c.cost == pytest.approx(
             cost(c.terms, c.grasp_type, DEFAULT_WEIGHTS, f"cloud {c.kind}")
         )
-    # Its centre of mass is the points' centroid: a lever of the grasp's
+    # Its centre of mass is the fitted can's centre: a lever of the grasp's
     # own offset, under the can's radius.
     assert ranked[0].terms.com_arm < 0.033
 
@@ -272,3 +267,155 @@ def test_a_rest_the_mesh_does_not_have_is_a_clear_error(tmp_path):
     path = can(tmp_path)
     with pytest.raises(ValueError, match="rest must be in"):
         mesh_candidates(path, disposition="table", rest=99)
+
+
+def _can_cloud():
+    """The visible half (facing +x) of a standing can (r 3.3 cm, 12 cm
+    tall): its points and normals."""
+    rng = np.random.default_rng(0)
+    th = rng.uniform(-np.pi / 2, np.pi / 2, 3000)
+    z = rng.uniform(0.0, 0.12, 3000)
+    normals = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
+    points = np.array([0.75, 0.0, 0.2]) + np.column_stack([0.033 * normals[:, :2], z])
+    return points, normals
+
+
+def _ball_cloud():
+    """The visible half (facing +x) of a 3.5 cm ball: its sphere and its box
+    both graspable fits."""
+    d = np.random.default_rng(0).normal(size=(3000, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    d[:, 0] = np.abs(d[:, 0])
+    return np.array([0.75, 0.0, 0.25]) + 0.035 * d, d
+
+
+def test_the_camera_takes_only_the_grasps_its_fixture_is_made_for():
+    """On a stand the object was put for a grasp: the cloud's candidates
+    are the grasps that fixture leaves room for (a post's ball the power
+    sphere, the pinch's pedestals the pinch), the table any."""
+    from drake_vmc.objects.fitting import fit_primitive
+    from drake_vmc.perception.cloud_choice import cloud_candidates
+    from drake_vmc.perception.unknown_object import _present_fit
+    from drake_vmc.station.object_placement import FIXTURE_GRASPS, fixture_takes
+
+    points, normals = _ball_cloud()
+    fit = fit_primitive(points, normals=normals)
+    grasps = {}
+    for kind in ("table", *FIXTURE_GRASPS):
+        ranked = cloud_candidates(
+            fit,
+            points,
+            normals,
+            support_z=0.2,
+            support_kind=kind,
+            present=_present_fit,
+            strategy="scored",
+        )
+        grasps[kind] = {c.grasp_type for c in ranked}
+    both = {GraspType.POWER_SPHERE, GraspType.LATERAL_PINCH}
+    assert grasps["table"] == both and grasps["pedestal"] == both
+    assert grasps["post"] == {GraspType.POWER_SPHERE}
+    assert grasps["pedestal_top"] == {GraspType.LATERAL_PINCH}
+    # Where the cloud offers none of the fixture's grasps, the others.
+    assert grasps["lying"] == both
+    assert fixture_takes("table", GraspType.TIP_PINCH)
+    assert not fixture_takes("lying", GraspType.POWER_SPHERE)
+
+
+def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
+    """As the mesh's choice checks its candidates, the camera's takes the
+    cheapest the arm reaches: the first made unreachable is passed over,
+    its check saying why; the trial keeps the world's fixture, not one
+    built round the fit. None reached, the cheapest is tried."""
+    import drake_vmc.perception.unknown_object as uo
+    from drake_vmc.objects.fitting import fit_primitive
+    from drake_vmc.perception.cloud_choice import cloud_candidates
+    from drake_vmc.station.arm_ik import UnreachableError
+    from drake_vmc.station.scenario import ValidationScenario
+
+    points, normals = _ball_cloud()
+    fit = fit_primitive(points, normals=normals)
+    ranked = cloud_candidates(
+        fit,
+        points,
+        normals,
+        support_z=0.2,
+        support_kind="table",
+        present=uo._present_fit,
+        strategy="scored",
+    )
+    assert len(ranked) >= 2
+    first = ranked[0]
+
+    def build(setup, meshcat=None, **_):
+        if setup.grasp.plan is first.plan:
+            raise UnreachableError("the pre-grasp is out of reach")
+        return None
+
+    monkeypatch.setattr(uo, "build_station", build)
+    scenario = ValidationScenario()
+    truth = uo.true_placement(scenario)
+    best, setup = uo._first_reached(scenario, truth, ranked)
+    assert best is ranked[1] and best.check == "ok"
+    assert first.check.startswith("unreachable: the pre-grasp")
+    assert setup.grasp.grasp_type is best.grasp_type
+    assert setup.placement.X_WP.IsNearlyEqualTo(best.X_WP, 1e-12)
+    assert setup.placement.fixture is truth.fixture
+
+    def never(setup, meshcat=None, **_):
+        raise UnreachableError("nothing reached")
+
+    monkeypatch.setattr(uo, "build_station", never)
+    best, _ = uo._first_reached(scenario, truth, ranked)
+    assert best is ranked[0]
+    assert all(c.check.startswith("unreachable") for c in ranked)
+
+
+def test_the_camera_puts_the_centre_of_mass_at_the_fitted_centre():
+    """One view sees the near half of a ball: its points' centroid is half
+    the radius towards the camera, the fitted sphere's centre is where the
+    ball's is; with no fit, the centroid is all there is."""
+    from drake_vmc.objects.fitting import PrimitiveFit, fit_primitive
+    from drake_vmc.perception.cloud_choice import cloud_com
+
+    points, normals = _ball_cloud()
+    centre = np.array([0.75, 0.0, 0.25])
+    fit = fit_primitive(points, normals=normals)
+    assert np.linalg.norm(points.mean(axis=0) - centre) > 0.015
+    assert np.linalg.norm(cloud_com(fit, points) - centre) < 0.002
+    none = PrimitiveFit("", None, fit.fits, "", "nothing graspable")
+    assert np.allclose(cloud_com(none, points), points.mean(axis=0))
+
+
+def test_the_camera_wraps_a_lying_object_at_its_centre_of_mass():
+    """A lying bar seen from above with more of it towards one end (a
+    hammer's head): the centre of mass is on the fitted axis, level with
+    the points' centroid, and the wrap slides there, the planned cylinder
+    shortened by twice the slide, as a mesh's lying wrap is."""
+    from drake_vmc.objects.fitting import fit_primitive
+    from drake_vmc.perception.cloud_choice import cloud_candidates, cloud_com
+    from drake_vmc.perception.unknown_object import _present_fit
+
+    rng = np.random.default_rng(0)
+    x = np.r_[rng.uniform(-0.1, 0.1, 3000), rng.uniform(0.04, 0.1, 3000)]
+    th = rng.uniform(0.0, np.pi, x.size)  # the upper half
+    normals = np.column_stack([np.zeros_like(x), np.cos(th), np.sin(th)])
+    points = np.array([0.75, 0.0, 0.25]) + np.column_stack(
+        [x, 0.018 * normals[:, 1], 0.018 * normals[:, 2]]
+    )
+    fit = fit_primitive(points, normals=normals)
+    assert fit.kind == "cylinder"
+    com = cloud_com(fit, points)
+    assert abs(com[0] - points[:, 0].mean()) < 0.003
+    assert np.hypot(com[1], com[2] - 0.25) < 0.003
+    ranked = cloud_candidates(
+        fit, points, normals, support_z=0.2, support_kind="lying", present=_present_fit
+    )
+    wrap = ranked[0]
+    assert wrap.grasp_type is GraspType.MEDIUM_WRAP
+    shift = wrap.X_WP.translation() - wrap.prim.X_WP.translation()
+    assert np.linalg.norm(shift) == pytest.approx(abs(com[0] - 0.75), abs=0.003)
+    assert abs(wrap.X_WP.translation()[0] - com[0]) < 0.003
+    assert wrap.planned.length == pytest.approx(
+        wrap.prim.length - 2.0 * np.linalg.norm(shift), abs=1e-6
+    )

@@ -128,11 +128,11 @@ def test_pipeline_approaches_the_fitted_pose_of_a_displaced_object():
 
 
 # Everyday meshes of each kind (the shared object set), each on the support
-# of its grasp, the jenga block stood on its long edge.
+# of its grasp, the puck stood on its rim.
 EVERYDAY = [
     ("rs_bottle", "table", (0, 0, 0), "cylinder"),
     ("pb_ball_6cm", "post", (0, 0, 0), "sphere"),
-    ("pb_jenga", "pedestal", (90, 0, 0), "box"),
+    ("mw_puck", "pedestal", (90, 0, 0), "box"),
 ]
 
 

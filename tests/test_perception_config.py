@@ -125,3 +125,51 @@ def test_a_lying_fit_is_presented_for_the_wrap_from_the_top():
     # Only the axis's 5 degree tilt and 30 degree turn remain.
     assert angle < 32.0
     assert R_WH.matrix()[2, 1] > 0.99  # palm down: H's y up
+
+
+def test_a_box_is_pinched_from_where_its_fixture_leaves_room():
+    """A box tall and deep enough for the top pinch is pinched from the top
+    on the top pinch's pedestal, from the side on the side pinch's, and as
+    its size says elsewhere; the hand then takes the orientation of that
+    pinch (a box on edge across the hand's x from the top, along it from
+    the side)."""
+    from drake_vmc.perception.cloud_choice import pinched_from_top
+    from drake_vmc.station.object_placement import TOP_PINCH_SUPPORT
+
+    g = GraspType.LATERAL_PINCH
+    box = FlatBox(size=(0.02, 0.2, 0.2))
+    assert pinched_from_top(box, TOP_PINCH_SUPPORT)
+    assert not pinched_from_top(box, "pedestal")
+    assert pinched_from_top(box, "table")
+    assert not pinched_from_top(Cylinder(radius=0.03, length=0.1), TOP_PINCH_SUPPORT)
+    for size, kind, top in (
+        ((0.02, 0.2, 0.15), TOP_PINCH_SUPPORT, True),
+        ((0.2, 0.02, 0.15), "pedestal", False),
+    ):
+        box = FlatBox(size=size, X_WP=RigidTransform([0.7, 0, 0.3]))
+        out = present_for_grasp(box, g, GraspParams.default(g), kind)
+        at = dataclasses.replace(out, X_WP=RigidTransform())
+        R = (out.X_WP @ default_X_PH(at, g, GraspParams.default(g))).rotation()
+        R0 = hand_orientation(g, False, top)
+        assert np.degrees(R.inverse().multiply(R0).ToAngleAxis().angle()) < 1.0
+
+
+def test_a_quarter_turned_box_is_the_same_box_pinched_at_its_other_edge():
+    """The side pinch's second frame: the same box in W (its corners
+    coincide), its thin axis and thickness kept, its two other sizes
+    swapped, so the pinch meets the other edge."""
+    from drake_vmc.perception.cloud_choice import quarter_turned
+
+    X = RigidTransform(RotationMatrix(RollPitchYaw(0.3, -0.5, 1.1)), [0.7, 0.1, 0.3])
+    box = FlatBox(size=(0.02, 0.09, 0.06), X_WP=X)
+    out = quarter_turned(box)
+    assert out.thin_axis == box.thin_axis
+    assert out.size == (0.02, 0.06, 0.09)
+    corners = lambda p: sorted(  # noqa: E731
+        tuple(np.round(p.X_WP.multiply((np.array(s) * 2 - 1) * p.half_extents()), 9))
+        for s in np.ndindex(2, 2, 2)
+    )
+    assert corners(out) == corners(box)
+    long_axis = lambda p: p.X_WP.rotation().col(int(np.argmax(p.size)))  # noqa: E731
+    assert abs(float(long_axis(out) @ long_axis(box))) == pytest.approx(1.0)
+    assert out.X_WP.rotation().col(1) @ box.X_WP.rotation().col(1) == pytest.approx(0)

@@ -112,7 +112,12 @@ def axial_shift_to_com(path: str, X_MP: RigidTransform, length: float) -> float:
     from the cylinder's centre, clamped so that the wrap stays
     WRAP_HALF_SPAN inside the fitted ends: a lying object held off its
     centre of mass turns in the hand as it is lifted."""
-    s = float((X_MP.inverse() @ mesh_com(path))[2])
+    return wrap_shift(float((X_MP.inverse() @ mesh_com(path))[2]), length)
+
+
+def wrap_shift(s: float, length: float) -> float:
+    """A slide ``s`` (m) of the wrap along a cylinder of ``length`` from its
+    centre, clamped so that the wrap stays WRAP_HALF_SPAN inside its ends."""
     reach = max(0.5 * length - WRAP_HALF_SPAN, 0.0)
     return float(np.clip(s, -reach, reach))
 

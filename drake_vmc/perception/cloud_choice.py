@@ -4,8 +4,8 @@ cloud's own points with the terms and weights of the mesh pipeline
 (``objects.scoring``, ``objects.choice.DEFAULT_WEIGHTS``), the cheapest
 chosen. The object stays where it is (the cameras cannot re-present it),
 so a candidate is a fit and its grasp at the fitted pose; its centre of
-mass is the points' centroid, its mass the one given or the density times
-the cloud's hull.
+mass is the centre of the shape that fits the cloud best (``cloud_com``),
+its mass the one given or the density times the cloud's hull.
 
 Frames (the package key): W world, P the fitted primitive.
 """
@@ -15,13 +15,15 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
-from drake_vmc.common.primitives import FlatBox, Primitive
+from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive
 from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.objects.choice import DEFAULT_WEIGHTS, cached_plan
 from drake_vmc.objects.fitting import PrimitiveFit, planning_primitive
+from drake_vmc.objects.orientation import wrap_shift
 from drake_vmc.objects.presentation import takes_top_pinch, thumb_pad_shift
 from drake_vmc.objects.scoring import (
     CandidateTerms,
@@ -34,6 +36,11 @@ from drake_vmc.objects.tip_pinch import (
     fit_footprints,
     pinch_sites,
     takes_tip_pinch,
+)
+from drake_vmc.station.object_placement import (
+    TOP_PINCH_SUPPORT,
+    fixture_takes,
+    is_lying,
 )
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.vmc.placement import default_params
@@ -55,6 +62,9 @@ class CloudCandidate:
     plan: GraspPlan
     terms: CandidateTerms
     cost: float
+    # "" unchecked, "ok" when the arm reaches it, else why not
+    # (``unknown_object.grasp_unknown_object`` checks them in turn).
+    check: str = ""
 
     def to_dict(self) -> dict:
         return dict(
@@ -62,7 +72,39 @@ class CloudCandidate:
             grasp_type=self.grasp_type.value,
             cost=self.cost,
             terms=self.terms.to_dict(),
+            check=self.check,
         )
+
+
+def pinched_from_top(box: Primitive, support_kind: str = "") -> bool:
+    """Whether the fitted ``box`` is pinched from the top: as its fixture
+    is made for (the top pinch's pedestal, ``TOP_PINCH_SUPPORT``; the side
+    pinch's, "pedestal"), elsewhere as its size says (``takes_top_pinch``)."""
+    if not isinstance(box, FlatBox):
+        return False
+    if support_kind in (TOP_PINCH_SUPPORT, "pedestal"):
+        return support_kind == TOP_PINCH_SUPPORT
+    return takes_top_pinch(box.size)
+
+
+def cloud_com(fit: PrimitiveFit, points: np.ndarray) -> np.ndarray:
+    """The object's centre of mass as far as the cameras can tell (in W):
+    the centre of the shape that fits the cloud best, which stands for the
+    side they do not see (of a cylinder, the point of its axis level with
+    the points' centroid); the centroid itself, which one view pulls
+    towards the camera by up to half the object's depth, only where no
+    shape fits."""
+    f = fit.fits.get(fit.kind) if fit.kind else None
+    m = np.mean(points, axis=0)
+    if f is None or f.primitive is None:
+        return m
+    c = np.asarray(f.primitive.X_WP.translation(), dtype=float)
+    if isinstance(f.primitive, Cylinder):
+        # Along its axis every view sees the object as it is (a hammer's
+        # head at one end): the centroid's axial place, on the axis.
+        a = f.primitive.X_WP.rotation().col(2)
+        return c + a * float(a @ (m - c))
+    return c
 
 
 def cloud_mass(points: np.ndarray, config: ValidationConfig) -> float:
@@ -94,10 +136,16 @@ def cloud_candidates(
 ) -> list[CloudCandidate]:
     """Each graspable fit of ``fit`` as a candidate, cheapest first
     (``strategy`` "rules": the fit's own choice alone, measured all the
-    same).
-    ``present(primitive_W, grasp_type, params)`` rests a fit on the
-    support at ``support_z`` and puts it in the frame its grasp takes it
-    (``unknown_object``'s ``rest_on_support`` and ``present_for_grasp``).
+    same; "scored": every graspable fit, a box's side pinch also in its
+    frame turned a quarter about the thin axis, ``quarter_turned``, as the
+    mesh's scored choice tries both).
+    ``present(primitive_W, grasp_type, params, support_z, support_kind)``
+    rests a fit on the support at ``support_z`` and puts it in the frame
+    its grasp takes it on that fixture (``unknown_object``'s
+    ``rest_on_support`` and ``present_for_grasp``). On a stand, only the
+    grasps its fixture is made for are candidates
+    (``object_placement.fixture_takes``): the object is where it was put
+    for one of them (where the cloud offers none of them, the others).
     ``planner``: a ``PlannerConfig`` of one's own (None: the default's,
     whose plans the candidates share). ``found_on_table``: the object lies
     on a plain table where it was found (``candidates.DISPOSITIONS``), the
@@ -107,53 +155,112 @@ def cloud_candidates(
     pinch's (``_tip_pinches``, with ``strategy`` "scored")."""
     config = config or ValidationConfig()
     mass = mass if mass else cloud_mass(points, config)
+    com = cloud_com(fit, points)
     on_table = found_on_table and np.isfinite(support_z)
     out = []
     kinds = [fit.kind] if fit.kind else []
     if strategy == "scored":
         kinds += [k for k, f in fit.fits.items() if k != fit.kind and f.graspable]
+    kinds = [k for k in kinds if fit.fits[k].primitive is not None]
+    kinds = [k for k in kinds if fit.fits[k].graspable]
+    suited = [
+        k
+        for k in kinds
+        if fixture_takes(support_kind, resolve_grasp_type(fit.fits[k].primitive, None))
+    ]
+    if not found_on_table and suited:
+        kinds = suited
     for kind in kinds:
         f = fit.fits[kind]
-        if f.primitive is None or not f.graspable:
-            continue
         g = resolve_grasp_type(f.primitive, None)
         if on_table and g is GraspType.LATERAL_PINCH:
             continue
         p = params if params is not None and params.grasp_type is g else None
         p = p or GraspParams.default(g)
-        prim = present(f.primitive, g, p, support_z)
-        X_WP = prim.X_WP
-        planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
-        plane = SupportPlane.under(X_WP, support_z) if on_table else None
-        try:
-            plan = cached_plan(planned, g, p, planner=planner, plane=plane)
-        except (RuntimeError, ValueError):
-            continue
-        if isinstance(planned, FlatBox) and takes_top_pinch(planned.size):
-            # From the top, the thumb's pad over the fitted centre (the
-            # object's centre of mass as far as the cameras can tell).
-            X_WP = X_WP @ RigidTransform(-thumb_pad_shift(plan, np.zeros(3)))
-        terms = _terms(plan, points, normals, X_WP, mass, support_kind, config)
-        c = cost(terms, g, weights, f"cloud {kind}")
-        out.append(CloudCandidate(kind, g, p, prim, X_WP, planned, plan, terms, c))
+        prim = present(f.primitive, g, p, support_z, support_kind)
+        frames = [(kind, prim)]
+        side = g is GraspType.LATERAL_PINCH and not pinched_from_top(prim, support_kind)
+        if side and strategy == "scored":
+            frames.append((f"{kind} turned", quarter_turned(prim)))
+        for label, shown in frames:
+            out += _fit_candidate(
+                label,
+                shown,
+                g,
+                p,
+                (points, normals, com),
+                (support_z, support_kind, on_table),
+                mass,
+                config,
+                weights,
+                planner,
+            )
     if on_table and strategy == "scored":
         out += _tip_pinches(
-            fit, points, normals, support_z, mass, config, weights, planner
+            fit, points, normals, com, support_z, mass, config, weights, planner
         )
     out.sort(key=lambda c: c.cost)
     return out
 
 
-def _terms(plan, points, normals, X_WP, mass, support_kind, config) -> CandidateTerms:
+def quarter_turned(box: FlatBox) -> FlatBox:
+    """``box`` (in W) in its frame turned a quarter about its thin axis, its
+    two other sizes swapped: the side pinch's other edge, which the mesh's
+    side pinch also tries (``presentation.box_presentations``)."""
+    k = box.thin_axis
+    axis = np.eye(3)[k]
+    R = RotationMatrix(AngleAxis(np.pi / 2, axis))
+    size = list(box.size)
+    i, j = [a for a in range(3) if a != k]
+    size[i], size[j] = size[j], size[i]
+    return dataclasses.replace(
+        box, size=tuple(size), X_WP=box.X_WP @ RigidTransform(R, np.zeros(3))
+    )
+
+
+def _fit_candidate(
+    kind, prim, g, p, cloud, support, mass, config, weights, planner
+) -> list[CloudCandidate]:
+    """The grasp ``g`` (parameters ``p``) of the fit ``prim`` presented in W
+    on ``support`` (its height, kind and whether it is the plain table),
+    planned and scored on ``cloud`` (points, normals, centre of mass; none
+    when its plan fails). A lying cylinder's wrap is slid along the axis to
+    the centre of mass, the cylinder shortened by twice the slide, as a
+    mesh's is (``presentation.present_lying``); a box pinched from the top
+    is slid along its top edge to hang the centre of mass under the
+    thumb's pad (``presentation.hung_under_thumb``)."""
+    com = cloud[2]
+    support_z, support_kind, on_table = support
+    X_WP = prim.X_WP
+    planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
+    if isinstance(planned, Cylinder) and is_lying(prim, X_WP):
+        shift = wrap_shift(float((X_WP.inverse() @ com)[2]), planned.length)
+        X_WP = X_WP @ RigidTransform([0.0, 0.0, shift])
+        planned = dataclasses.replace(planned, length=planned.length - 2.0 * abs(shift))
+    plane = SupportPlane.under(X_WP, support_z) if on_table else None
+    try:
+        plan = cached_plan(planned, g, p, planner=planner, plane=plane)
+    except (RuntimeError, ValueError):
+        return []
+    if pinched_from_top(planned, support_kind):
+        X_WP = X_WP @ RigidTransform(-thumb_pad_shift(plan, X_WP.inverse() @ com))
+    terms = _terms(plan, *cloud, X_WP, mass, support_kind, config)
+    c = cost(terms, g, weights, f"cloud {kind}")
+    return [CloudCandidate(kind, g, p, prim, X_WP, planned, plan, terms, c)]
+
+
+def _terms(
+    plan, points, normals, com_W, X_WP, mass, support_kind, config
+) -> CandidateTerms:
     """``scoring.candidate_terms`` of a plan at X_WP on the cloud's points
-    and normals (in W), its centre of mass their centroid."""
+    and normals (in W), its centre of mass at ``com_W``."""
     X_PW = X_WP.inverse()
     R = X_PW.rotation().matrix()
     p_P = (R @ points.T).T + X_PW.translation()
     return candidate_terms(
         plan,
         SurfaceDistance(p_P, (R @ normals.T).T),
-        p_P.mean(axis=0),
+        R @ np.asarray(com_W) + X_PW.translation(),
         mass=mass,
         support_kind=support_kind,
         R_WP=X_WP.rotation(),
@@ -161,7 +268,7 @@ def _terms(plan, points, normals, X_WP, mass, support_kind, config) -> Candidate
     )
 
 
-def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner):
+def _tip_pinches(fit, points, normals, com, support_z, mass, config, weights, planner):
     """The tip pinch's candidates of a cloud on the table: the box round
     the footprint of the shape fitted to it (``tip_pinch.fit_footprints``;
     of each shape when none is graspable: the cloud's own footprint stops
@@ -171,14 +278,13 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
     point away from the robot (+x) rather than at it, as the hand's
     canonical pose (``object_placement.hand_orientation``), then cut to
     what the pads meet of the fit's samples and the cloud's points
-    (``tip_pinch.pinch_sites``), at its centre and through the cloud's
-    centroid (its centre of mass as far as the cameras can tell); planned
+    (``tip_pinch.pinch_sites``), at its centre and through ``com`` (its
+    centre of mass as far as the cameras can tell, ``cloud_com``); planned
     with ``planner`` as the fits' candidates are."""
     out = []
     # The shape the fit chose for the cloud stands for its far side best;
     # where none is graspable, every shape's box is a candidate.
     shapes = {fit.kind: fit.fits[fit.kind]} if fit.kind else fit.fits
-    com = np.mean(points, axis=0)
     for variant, X_WP, dims, samples in fit_footprints(shapes, [0.0, 0.0, 1.0]):
         R = X_WP.rotation().matrix()
         if R[0, 1] < 0:
@@ -196,8 +302,7 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
                 variant + suffix,
                 X_WS,
                 size,
-                points,
-                normals,
+                (points, normals, com),
                 support_z,
                 mass,
                 config,
@@ -208,10 +313,11 @@ def _tip_pinches(fit, points, normals, support_z, mass, config, weights, planner
 
 
 def _tip_pinch_candidate(
-    variant, X_WP, dims, points, normals, support_z, mass, config, weights, planner
+    variant, X_WP, dims, cloud, support_z, mass, config, weights, planner
 ) -> list[CloudCandidate]:
-    """The tip pinch of the box ``dims`` at X_WP, planned and scored (none
-    when its plan fails)."""
+    """The tip pinch of the box ``dims`` at X_WP, planned and scored on
+    ``cloud`` (its points, normals and centre of mass; none when its plan
+    fails)."""
     g = GraspType.TIP_PINCH
     planned = FlatBox(size=dims)
     plane = SupportPlane.under(X_WP, support_z)
@@ -220,7 +326,7 @@ def _tip_pinch_candidate(
         plan = cached_plan(planned, g, p, planner=planner, plane=plane)
     except (RuntimeError, ValueError):
         return []
-    terms = _terms(plan, points, normals, X_WP, mass, "table", config)
+    terms = _terms(plan, *cloud, X_WP, mass, "table", config)
     c = cost(terms, g, weights, f"cloud tip pinch {variant}")
     prim = dataclasses.replace(planned, X_WP=X_WP)
     return [CloudCandidate(f"box {variant}", g, p, prim, X_WP, planned, plan, terms, c)]

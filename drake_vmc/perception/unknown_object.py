@@ -43,11 +43,11 @@ from drake_vmc.objects.meshes import fit_mesh, sampled_rest
 from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
     presented_scenario,
-    takes_top_pinch,
 )
 from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
-from drake_vmc.perception.cloud_choice import cloud_candidates
+from drake_vmc.perception.cloud_choice import cloud_candidates, pinched_from_top
+from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.object_placement import (
     SUPPORT_SINK,
     hand_orientation,
@@ -68,6 +68,8 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
+from drake_vmc.station.setup import resolve_station
+from drake_vmc.station.station import build_station
 from drake_vmc.station.trial import run_trial
 from drake_vmc.station.verdict import GraspOutcome
 from drake_vmc.vmc.placement import default_X_PH
@@ -129,17 +131,24 @@ def rest_on_support(prim: Primitive, z_support: float, max_gap: float = 0.02):
     return dataclasses.replace(prim, size=tuple(size), X_WP=X)
 
 
-def _present_fit(prim: Primitive, grasp_type: GraspType, params, support_z: float):
-    return present_for_grasp(rest_on_support(prim, support_z), grasp_type, params)
+def _present_fit(
+    prim: Primitive, grasp_type: GraspType, params, support_z: float, support_kind=""
+):
+    return present_for_grasp(
+        rest_on_support(prim, support_z), grasp_type, params, support_kind
+    )
 
 
-def present_for_grasp(prim: Primitive, grasp_type: GraspType, params: GraspParams):
+def present_for_grasp(
+    prim: Primitive, grasp_type: GraspType, params: GraspParams, support_kind=""
+):
     """The fitted primitive ``prim`` (sizes and pose in W) in the frame of its
     symmetries nearest the grasp's canonical hand orientation
     (``orientation.nearest_symmetric_frame``; of a lying cylinder for a
-    cylinder that lies, from the top for a box that ``takes_top_pinch``):
-    the one the arm is known to reach."""
-    top = isinstance(prim, FlatBox) and takes_top_pinch(prim.size)
+    cylinder that lies, from the top for a box pinched from the top on its
+    fixture of ``support_kind``, ``cloud_choice.pinched_from_top``): the
+    one the arm is known to reach."""
+    top = pinched_from_top(prim, support_kind)
     R_WH0 = hand_orientation(grasp_type, is_lying(prim, prim.X_WP), top).matrix()
     return nearest_symmetric_frame(prim, grasp_type, params, R_WH0)
 
@@ -151,11 +160,18 @@ class TruePlacement:
     shape: object
     X_WO: RigidTransform
     support_kind: str
-    support_pieces: list
+    # The fixture under it (``object_placement``'s: ``pieces()`` are its
+    # shapes and poses), which the trial keeps whatever the fit.
+    fixture: object
     # The object's spec for the trial (its pose is set there).
     object: ObjectSpec
     # The object itself when it is a primitive (None for a mesh).
     primitive: Primitive | None
+
+    @property
+    def support_pieces(self) -> list:
+        """[(shape, X_WS)] of the fixture."""
+        return self.fixture.pieces()
 
     def sense(
         self, camera: CameraConfig, *, look_at: np.ndarray | None = None
@@ -197,8 +213,8 @@ def true_placement(
         top = scenario.support.height + X.translation()[2]
         p = np.array([xy[0], xy[1], top + lowest_point(model.shape, R) - SUPPORT_SINK])
         X_WO = RigidTransform(R, p)
-        pieces = support_fixture(kind, half_extents_W(model.shape, R), p, top).pieces()
-        return TruePlacement(model.shape, X_WO, kind, pieces, spec, None)
+        fixture = support_fixture(kind, half_extents_W(model.shape, R), p, top)
+        return TruePlacement(model.shape, X_WO, kind, fixture, spec, None)
     primitive = scenario.make_primitive()
     obj = spec.make(primitive)
     if isinstance(obj, MeshObject):
@@ -212,7 +228,7 @@ def true_placement(
             model.shape,
             placed.X_WO,
             placed.support_kind,
-            placed.support_pieces,
+            placed.fixture,
             dataclasses.replace(spec, X_PO=Transform()),
             None,
         )
@@ -235,7 +251,7 @@ def true_placement(
         model.shape,
         placed.X_WO,
         placed.support_kind,
-        placed.support_pieces,
+        placed.fixture,
         truth_spec,
         dataclasses.replace(at, X_WP=placed.X_WO),
     )
@@ -403,27 +419,9 @@ def grasp_unknown_object(
             f"the cameras saw {cloud.num_points} points of the object: no fit "
             f"could be planned ({fit.reason})"
         )
-    best = ranked[0]
-    g, params, prim, X_WP, planned = (
-        best.grasp_type,
-        best.params,
-        best.prim,
-        best.X_WP,
-        best.planned,
-    )
-    plan = best.plan
+    best, trial = _first_reached(scenario, truth, ranked)
+    g, prim, plan = best.grasp_type, best.prim, best.plan
     t3 = time.perf_counter()
-    X_PO = X_WP.inverse() @ truth.X_WO
-    trial = dataclasses.replace(
-        scenario,
-        primitive=PrimitiveSpec.of(planned),
-        grasp_type=g.value,
-        params=params,
-        primitive_pose=Transform(X_WP),
-        object=dataclasses.replace(truth.object, X_PO=Transform(X_PO)),
-        support=dataclasses.replace(scenario.support, kind=truth.support_kind),
-        hand_reference="plan",
-    )
     outcome = run_trial(trial, plan=plan, meshcat=meshcat)
     return UnknownObjectGrasp(
         cloud=cloud,
@@ -439,6 +437,50 @@ def grasp_unknown_object(
         candidates=ranked,
         choice_wall_time=t3 - t2,
     )
+
+
+def _trial_of(
+    scenario: ValidationScenario, truth: TruePlacement, c
+) -> ValidationScenario:
+    """The trial of cloud candidate ``c``: its plan's primitive approached
+    at its fitted pose, the real object where it is (X_PO = X_WP⁻¹·X_WO)
+    on its support."""
+    X_PO = c.X_WP.inverse() @ truth.X_WO
+    return dataclasses.replace(
+        scenario,
+        primitive=PrimitiveSpec.of(c.planned),
+        grasp_type=c.grasp_type.value,
+        params=c.params,
+        primitive_pose=Transform(c.X_WP),
+        object=dataclasses.replace(truth.object, X_PO=Transform(X_PO)),
+        support=dataclasses.replace(scenario.support, kind=truth.support_kind),
+        hand_reference="plan",
+    )
+
+
+def _first_reached(scenario, truth, ranked):
+    """(the cheapest candidate the arm reaches, its trial: a
+    ``setup.StationSetup`` on the true fixture): each checked in turn as
+    the mesh's choice checks its own (``choice.check``: the station's IK
+    and its approach's clearance from the support, which the robot knows;
+    the object is where the cameras saw it). The fixture is the world's
+    (``truth.fixture``), not one the station would build round the fit (a
+    lying object's cradles at the fitted cylinder's ends). None reached:
+    the cheapest, whose trial then ends ``unreachable``."""
+    for c in ranked:
+        try:
+            setup = resolve_station(_trial_of(scenario, truth, c), c.plan)
+            setup = dataclasses.replace(
+                setup,
+                placement=dataclasses.replace(setup.placement, fixture=truth.fixture),
+            )
+            build_station(setup)
+        except UnreachableError as e:
+            c.check = f"unreachable: {e}"
+            continue
+        c.check = "ok"
+        return c, setup
+    return ranked[0], _trial_of(scenario, truth, ranked[0])
 
 
 def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFit:

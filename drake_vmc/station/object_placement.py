@@ -133,6 +133,27 @@ TOP_PINCH_SUPPORT = "pedestal_top"
 # to stand on edge lies flat, and a lying box always stands.
 FLAT_PINCH_SUPPORT = "pedestal_flat"
 PINCH_SUPPORTS = (TOP_PINCH_SUPPORT, FLAT_PINCH_SUPPORT)
+# The grasps each fixture is made for: the room it leaves the fingers. A
+# post's cradle holds a ball under its equator, the fingers close over its
+# top; the lying cylinder's end cradles leave its middle to the wrap from
+# the top; a narrow pedestal leaves a box's sides to the pinch, or a
+# ball's upper half to the power sphere; the pinch's pedestals leave an
+# edge. The table and a free stand take any grasp (``fixture_takes``).
+FIXTURE_GRASPS = {
+    "post": (GraspType.POWER_SPHERE,),
+    "lying": (GraspType.MEDIUM_WRAP,),
+    "pedestal": (GraspType.POWER_SPHERE, GraspType.LATERAL_PINCH),
+    TOP_PINCH_SUPPORT: (GraspType.LATERAL_PINCH,),
+    FLAT_PINCH_SUPPORT: (GraspType.LATERAL_PINCH,),
+}
+
+
+def fixture_takes(kind: str, grasp_type: GraspType) -> bool:
+    """Whether the fixture of support ``kind`` leaves room for
+    ``grasp_type`` (FIXTURE_GRASPS; any grasp on the table)."""
+    return grasp_type in FIXTURE_GRASPS.get(kind, tuple(GraspType))
+
+
 # A cylinder whose axis is within this many degrees of horizontal lies.
 LYING_WITHIN_DEG = 30.0
 

@@ -30,6 +30,7 @@ from drake_vmc.station.scenario import (
     ValidationScenario,
     weight_warning,
 )
+from drake_vmc.station.setup import StationSetup
 from drake_vmc.station.station import Station, build_station
 from drake_vmc.station.verdict import (
     DIGITS,
@@ -145,7 +146,7 @@ def criterion(config: ValidationConfig) -> Criterion:
 
 
 def run_trial(
-    scenario: ValidationScenario,
+    scenario: ValidationScenario | StationSetup,
     *,
     plan: GraspPlan | None = None,
     meshcat: Meshcat | None = None,
@@ -164,15 +165,18 @@ def run_trial(
     ``plan`` and ``extend`` are passed to ``station.build_station``;
     ``inputs`` maps the station's input ports (``hand_position_reference``,
     ``arm_desired_state``: a scenario's "input_port" references) to the
-    systems that feed them (a ``TrajectorySource``, say).
+    systems that feed them (a ``TrajectorySource``, say). A
+    ``setup.StationSetup`` (``resolve_station``'s, changed) is assembled as
+    it is.
     """
-    config: ValidationConfig = scenario.validation
+    given = scenario.scenario if isinstance(scenario, StationSetup) else scenario
+    config: ValidationConfig = given.validation
     wall0 = time.perf_counter()
     try:
         station = build_station(scenario, meshcat, plan=plan, extend=extend)
     except UnreachableError as e:
         return _not_run(Reason.UNREACHABLE, str(e), wall0, plan, config)
-    warnings = object_warnings(scenario, station.object_model.mass)
+    warnings = object_warnings(given, station.object_model.mass)
     plan = station.plan
     plant = station.plant
     root, (state_log, contact_log, digit_log, torque_log) = _trial_diagram(
