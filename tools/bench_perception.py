@@ -124,6 +124,9 @@ def _camera_row(got) -> dict:
         fit_s=got.fit_wall_time,
         choice_s=got.choice_wall_time,
         chosen=got.grasp_type.value,
+        # Every candidate with its terms, cost and check, the chosen first
+        # reached: the record of the camera's choice, as a mesh's keeps its.
+        candidates=[c.to_dict() for c in got.candidates],
     )
 
 

@@ -381,8 +381,10 @@ def grasp_unknown_object(
     canonical hand orientation (``present_for_grasp``); the grasp is planned
     on it, and the trial's hand approaches the fitted pose while the object
     stays where it is (``ValidationScenario.primitive_pose``, the object at
-    X_PO = X_WP⁻¹·X_WO); an arm that cannot reach the fitted pose is an
-    ``unreachable`` outcome. Raises PerceptionError when the cameras see
+    X_PO = X_WP⁻¹·X_WO) on the fixture it stands on. The candidates are
+    checked in turn and the first the arm reaches is tried
+    (``_first_reached``); none reached is an ``unreachable`` outcome.
+    Raises PerceptionError when the cameras see
     nothing of it or nothing graspable fits what they saw.
     ``mesh_as_planned``: see ``true_placement``. ``strategy`` "scored":
     every graspable fit of the cloud is a candidate and the cheapest is
