@@ -98,7 +98,7 @@ def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
     re-timed, the hand closes on it from all sides and holds it (measured
     with the wrist turning as planned: dropped / held at 2.1-2.3 cm, both
     held at 2.0 cm, both dropped at 2.4 cm). With the palm oriented first
-    (``wrist_first``) both hold it, up to 2.8 cm."""
+    (``free_wrist`` "settled_first") both hold it, up to 2.8 cm."""
     plan = middle_plans["power_sphere"]
     X_PO = RigidTransform([-0.022, 0.0, 0.0])
     cfg = ValidationConfig()
@@ -109,30 +109,39 @@ def test_synchronised_closure_holds_the_ball_the_little_finger_would_push_off(
     print(f"\nas recorded: {plain.reason}; synchronised: {synced.reason}")
     assert plain.reason == "dropped" and synced.success
     for sync in (False, True):
-        cfg = ValidationConfig(synchronous_closure=sync, wrist_first=True)
+        cfg = ValidationConfig(synchronous_closure=sync, free_wrist="settled_first")
         assert validate_grasp(plan, X_PO=X_PO, config=cfg).success
 
 
-def test_wrist_first_holds_a_free_wrist_and_keeps_the_digits(middle_plans):
+def test_a_free_wrist_is_replayed_held_or_settled_first(middle_plans):
+    """The power sphere's free wrist turns in its plan; held, it stays at
+    its preshape angle, settled first, at its settled angle, the digits'
+    paths unchanged either way; a sprung wrist (the wrap's) keeps its
+    timing in every mode; an unknown mode is a clear error."""
     plan = middle_plans["power_sphere"]
     grid, synced = closure_samples(plan)
-    grid2, first = closure_samples(plan, wrist_first=True)
-    np.testing.assert_array_equal(grid, grid2)
     wr = [i for i, n in enumerate(plan.joint_names) if n.startswith("rh_WRJ")]
     others = [i for i in range(len(plan.joint_names)) if i not in wr]
-    np.testing.assert_array_equal(first[others], synced[others])
-    for i in wr:
-        np.testing.assert_allclose(first[i], plan.q_final[i], atol=1e-12)
-    # The power sphere's free wrist does turn in the plan.
     assert np.ptp(synced[wr], axis=1).max() > 0.01
-    # A sprung wrist (the wrap's) keeps its timing.
+    for mode, k in (("settled_first", -1), ("held", 0)):
+        grid2, out = closure_samples(plan, free_wrist=mode)
+        np.testing.assert_array_equal(grid, grid2)
+        np.testing.assert_array_equal(out[others], synced[others])
+        for i in wr:
+            np.testing.assert_allclose(out[i], synced[i, k], atol=1e-12)
+    np.testing.assert_allclose(synced[wr, -1], plan.q_final[wr], atol=1e-12)
     wrap = middle_plans["medium_wrap"]
-    np.testing.assert_array_equal(
-        closure_samples(wrap, wrist_first=True)[1], closure_samples(wrap)[1]
-    )
+    for mode in ("settled_first", "held"):
+        np.testing.assert_array_equal(
+            closure_samples(wrap, free_wrist=mode)[1], closure_samples(wrap)[1]
+        )
+    with pytest.raises(ValueError, match="free_wrist must be one of"):
+        closure_samples(plan, free_wrist="first")
+    with pytest.raises(ValueError, match="ValidationConfig.free_wrist"):
+        ValidationConfig(free_wrist=True)
 
 
-def test_wrist_first_lets_the_ball_move_less_in_the_hand():
+def test_the_wrist_settled_first_lets_the_ball_move_less_in_the_hand():
     """The 4.5 cm ball on its cradle: its plan's wrist turns 0.065 rad while
     the fingers close. Turning during the closure, the palm pushes the ball
     into the cradle and swings it when the lift frees it; oriented first,
@@ -143,7 +152,7 @@ def test_wrist_first_lets_the_ball_move_less_in_the_hand():
 
     plan = plan_grasp(Sphere(radius=0.045))
     turned = validate_grasp(plan, config=ValidationConfig())
-    first = validate_grasp(plan, config=ValidationConfig(wrist_first=True))
+    first = validate_grasp(plan, config=ValidationConfig(free_wrist="settled_first"))
     print(
         f"\nslip as planned {turned.slip * 1e3:.1f} mm, first {first.slip * 1e3:.1f} mm"
     )

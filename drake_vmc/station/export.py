@@ -135,7 +135,7 @@ def _hand_trajectory(setup: StationSetup) -> tuple[PiecewisePolynomial, float]:
         setup.close_time,
         start_time=start,
         synchronous=config.synchronous_closure,
-        wrist_first=config.wrist_first,
+        free_wrist=config.free_wrist,
     )
     times = np.array(ref.get_segment_times())
     q = np.column_stack([ref.value(t).ravel() for t in times])

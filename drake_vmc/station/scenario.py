@@ -25,6 +25,7 @@ from drake_vmc.common.limits import MAX_OBJECT_MASS, check_range
 from drake_vmc.common.primitives import Primitive, make_primitive
 from drake_vmc.station.real_objects import MeshObject, RealObject
 from drake_vmc.station.tactile import TactileConfig
+from drake_vmc.vmc.closure_replay import FREE_WRIST_MODES
 from drake_vmc.vmc.placement import default_params
 from drake_vmc.vmc.planner_config import PlannerConfig
 
@@ -300,12 +301,14 @@ class ValidationConfig(YamlLoadable):
     # object together (closure_replay.closure_samples; the online planner
     # streams its references as computed).
     synchronous_closure: bool = True
-    # A replayed plan's free wrist (the power sphere's) holds its settled
-    # angle from the start, so that the palm is oriented before the fingers
-    # close (closure_replay.closure_samples); false: it turns as planned.
-    # Off by default: the palm turned first meets some balls with its open
-    # fingers before they close (results/choice/README.md).
-    wrist_first: bool = False
+    # How a replayed plan's free wrist (the power sphere's) moves
+    # (closure_replay.FREE_WRIST_MODES): "replayed", as planned; "held", at
+    # its preshape angle (the replica's turn, its way to settle about the
+    # primitive, would press a supported object into its support and swing
+    # it at the lift); "settled_first", at its settled angle from the start
+    # (the palm turned first meets some balls with its open fingers before
+    # they close: results/choice/README.md).
+    free_wrist: str = "replayed"
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:
     # position controlled through contact they lag their references and are
@@ -352,7 +355,7 @@ class ValidationConfig(YamlLoadable):
             skip=(
                 "approach_direction",
                 "synchronous_closure",
-                "wrist_first",
+                "free_wrist",
                 "finger_coupling",
                 "touch_hold",
             ),
@@ -362,7 +365,12 @@ class ValidationConfig(YamlLoadable):
                 "ValidationConfig.finger_coupling must be one of "
                 f"{', '.join(FINGER_COUPLINGS)}, got {self.finger_coupling!r}"
             )
-        for name in ("synchronous_closure", "wrist_first", "touch_hold"):
+        if self.free_wrist not in FREE_WRIST_MODES:
+            raise ValueError(
+                "ValidationConfig.free_wrist must be one of "
+                f"{', '.join(FREE_WRIST_MODES)}, got {self.free_wrist!r}"
+            )
+        for name in ("synchronous_closure", "touch_hold"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(
                     f"ValidationConfig.{name} must be true or false, "

@@ -208,7 +208,7 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup, support_
             setup.phases.close,
             setup.close_time,
             scenario.validation.synchronous_closure,
-            scenario.validation.wrist_first,
+            scenario.validation.free_wrist,
         )
         src = builder.AddNamedSystem(
             "hand_trajectory",

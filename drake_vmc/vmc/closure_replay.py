@@ -8,17 +8,20 @@ digits meet it alone and push it. A synchronised replay keeps every digit's
 path (the same configurations, in the same order) and only re-times it, so
 that each digit reaches the surface when the last one does; the grasp then
 closes on the object from all sides at once, as a hand executing a
-precomputed grasp is commanded to. The wrist keeps its timing, except that
-with ``wrist_first`` a free wrist (``GraspParams.wrist_stiffness`` 0, the
-power sphere's) holds its settled angle throughout: the palm takes its
-planned orientation during the approach, before any finger closes. A free
-wrist turns the whole hand round the object as the virtual fingers settle
-(3-5 degrees on 8-10 cm objects); replayed, that turn comes while the
-fingers close on an object its support holds, pushes the object into the
-support, and swings it by what is left of the turn when the lift frees
-it. A sprung wrist (the wrap's, the pinch's) turns well under a degree,
-and that small turn is part of how its fingers meet the object: it keeps
-its timing.
+precomputed grasp is commanded to.
+
+A free wrist (``GraspParams.wrist_stiffness`` 0, the power sphere's) turns
+the whole replica hand round the object as its virtual fingers settle
+(3-5 degrees on 8-10 cm objects): that turn is how the replica reaches
+its equilibrium about the primitive. Replayed (``free_wrist``
+"replayed"), it comes while the fingers close on an object its support
+holds, presses the object into the support, and swings it by what is
+left of the turn when the lift frees it; "settled_first" holds the
+settled angle throughout (the palm oriented during the approach, before
+any finger closes); "held" keeps the wrist at its preshape angle, the
+replica's turn not replayed at all. A sprung wrist (the wrap's, the
+pinch's) turns well under a degree, and that small turn is part of how
+its fingers meet the object: it keeps its timing in every mode.
 
 Functions take a ``plan.GraspPlan`` (not imported here: the plan record
 replays itself through this module, ``GraspPlan.trajectory``).
@@ -34,26 +37,35 @@ from drake_vmc.common.robots import digit_joint_indices
 # Digits that reach the surface before this fraction of the closure (the
 # pinch's index, already beside the box in its preshape) keep their timing.
 MIN_ARRIVAL_FRACTION = 0.05
+# How a replayed plan's free wrist moves (see the module docstring).
+FREE_WRIST_MODES = ("replayed", "settled_first", "held")
 
 
 def closure_samples(
-    plan, synchronous: bool = True, wrist_first: bool = False
+    plan, synchronous: bool = True, free_wrist: str = "replayed"
 ) -> tuple[np.ndarray, np.ndarray]:
     """(times, samples): the plan's trajectory at its breakpoints, virtual
     time from 0, as (m,) and (24, m), with each digit re-timed when
-    ``synchronous`` and a free wrist at its settled angle throughout when
-    ``wrist_first``.
+    ``synchronous`` and a free wrist moved as ``free_wrist`` says
+    (FREE_WRIST_MODES: as planned, at its settled angle throughout, or at
+    its preshape angle throughout).
 
     Re-timing: with ``a`` a digit's arrival time and ``s`` the last
     digit's, the digit's clock runs at ``a/s`` until ``s`` and then at
     ``(T − a)/(T − s)`` to the end of the closure ``T``; the settling
     segment after it is unchanged. The wrist keeps its timing.
     """
+    if free_wrist not in FREE_WRIST_MODES:
+        raise ValueError(
+            f"free_wrist must be one of {', '.join(FREE_WRIST_MODES)}, "
+            f"got {free_wrist!r}"
+        )
     grid, out = _retimed(plan, synchronous)
-    if wrist_first and plan.params.wrist_stiffness == 0:
+    if free_wrist != "replayed" and plan.params.wrist_stiffness == 0:
+        k = -1 if free_wrist == "settled_first" else 0
         for i, name in enumerate(plan.joint_names):
             if name.startswith("rh_WR"):
-                out[i] = out[i, -1]
+                out[i] = out[i, k]
     return grid, out
 
 
@@ -88,11 +100,11 @@ def replay_trajectory(
     t0: float,
     close_time: float,
     synchronous: bool = True,
-    wrist_first: bool = False,
+    free_wrist: str = "replayed",
 ) -> PiecewisePolynomial:
     """The plan's references held until ``t0``, then replayed over
     ``close_time`` (time-scaled; see ``closure_samples``), then held."""
-    tau, samples = closure_samples(plan, synchronous, wrist_first)
+    tau, samples = closure_samples(plan, synchronous, free_wrist)
     times = np.concatenate([[0.0], t0 + tau * (close_time / tau[-1])])
     return PiecewisePolynomial.FirstOrderHold(
         times, np.column_stack([samples[:, 0], samples])

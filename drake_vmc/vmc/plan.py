@@ -105,22 +105,22 @@ class GraspPlan:
         *,
         start_time: float = 0.0,
         synchronous: bool = True,
-        wrist_first: bool = False,
+        free_wrist: str = "replayed",
     ) -> PiecewisePolynomial:
         """The real hand's references (24, Shadow order, J1/J2 coupled by
         ``robots.coupled_reference``) as a first-order-hold trajectory that a
         ``TrajectorySource`` plays: the preshape held until ``start_time``
         (s), the closure over ``close_time`` (s; default its virtual
         duration) with the digits re-timed to arrive together
-        (``closure_replay``; ``synchronous`` False: as recorded; with
-        ``wrist_first`` the wrist at its settled angle throughout), then
-        the settled grasp held."""
+        (``closure_replay``; ``synchronous`` False: as recorded; a free
+        wrist moved as ``free_wrist`` says, ``closure_replay.
+        FREE_WRIST_MODES``), then the settled grasp held."""
         T = self.closure_duration if close_time is None else float(close_time)
         if not (np.isfinite(T) and T > 0):
             raise ValueError(f"close_time must be > 0 s, got {close_time!r}")
         if not (np.isfinite(start_time) and start_time >= 0):
             raise ValueError(f"start_time must be >= 0 s, got {start_time!r}")
-        tau, samples = closure_samples(self, synchronous, wrist_first)
+        tau, samples = closure_samples(self, synchronous, free_wrist)
         times = start_time + tau * (T / tau[-1])
         if start_time > 0:
             times = np.concatenate([[0.0], times])
