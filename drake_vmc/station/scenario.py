@@ -307,7 +307,8 @@ class ValidationConfig(YamlLoadable):
     # primitive, would press a supported object into its support and swing
     # it at the lift); "settled_first", at its settled angle from the start
     # (the palm turned first meets some balls with its open fingers before
-    # they close: results/choice/README.md).
+    # they close: results/choice/README.md); "latched", replayed and, from
+    # the lift on, held where the closure left it (wrist_latch.WristLatch).
     free_wrist: str = "replayed"
     # The references reach the settled grasp at the end of close_time; the
     # arm lifts this long (s), >= 0, later, when the fingers have closed:

@@ -63,6 +63,7 @@ from drake_vmc.station.scenario import ONLINE_REFERENCES, ValidationScenario
 from drake_vmc.station.setup import StationSetup, resolve_station
 from drake_vmc.station.tactile import TactilePrimitiveEstimator
 from drake_vmc.station.touch_hold import TouchHold
+from drake_vmc.station.wrist_latch import WristLatch
 from drake_vmc.vmc.closure_replay import replay_trajectory
 from drake_vmc.vmc.placement import preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
@@ -165,18 +166,9 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup, support_
         builder.Connect(
             hand_gain.get_output_port(), plant.get_desired_state_input_port(hand)
         )
-    target = hand_gain.get_input_port()
-    hold = None
-    if scenario.validation.touch_hold:
-        hold = builder.AddNamedSystem(
-            "touch_hold",
-            TouchHold(scenario.validation.time_step, end_time=setup.phases.lift),
-        )
-        builder.Connect(hold.get_output_port(), target)
-        builder.Connect(
-            plant.get_state_output_port(hand), hold.get_hand_state_input_port()
-        )
-        target = hold.get_hand_position_reference_input_port()
+    target, hold = _add_reference_filters(
+        builder, plant, hand, setup, hand_gain.get_input_port()
+    )
     source = scenario.hand_reference
     if source == "input_port":
         builder.ExportInput(target, "hand_position_reference")
@@ -218,6 +210,34 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup, support_
         q_hand0 = replay.value(replay.start_time()).ravel()
     plant.SetDefaultPositions(hand, coupled_reference(q_hand0))
     return hold
+
+
+def _add_reference_filters(builder, plant, hand, setup: StationSetup, target):
+    """(the port the hand's references go into, the touch hold or None):
+    the touch reflex (``touch_hold.TouchHold``, with ``touch_hold``) and the
+    free wrist's latch (``wrist_latch.WristLatch``, with ``free_wrist``
+    "latched" on a free wrist), each in front of ``target``."""
+    config, grasp = setup.scenario.validation, setup.grasp
+    hold = None
+    if config.touch_hold:
+        hold = builder.AddNamedSystem(
+            "touch_hold", TouchHold(config.time_step, end_time=setup.phases.lift)
+        )
+        builder.Connect(hold.get_output_port(), target)
+        builder.Connect(
+            plant.get_state_output_port(hand), hold.get_hand_state_input_port()
+        )
+        target = hold.get_hand_position_reference_input_port()
+    if config.free_wrist == "latched" and grasp.params.wrist_stiffness == 0:
+        latch = builder.AddNamedSystem(
+            "wrist_latch", WristLatch(config.time_step, setup.phases.lift)
+        )
+        builder.Connect(latch.get_output_port(), target)
+        builder.Connect(
+            plant.get_state_output_port(hand), latch.get_hand_state_input_port()
+        )
+        target = latch.get_hand_position_reference_input_port()
+    return target, hold
 
 
 def _add_tactile_estimator(

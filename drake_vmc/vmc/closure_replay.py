@@ -19,7 +19,9 @@ holds, presses the object into the support, and swings it by what is
 left of the turn when the lift frees it; "settled_first" holds the
 settled angle throughout (the palm oriented during the approach, before
 any finger closes); "held" keeps the wrist at its preshape angle, the
-replica's turn not replayed at all. A sprung wrist (the wrap's, the
+replica's turn not replayed at all; "latched" replays it and, from the
+lift on, holds the wrist where the closure left it (the station's
+``wrist_latch.WristLatch``: a replay here). A sprung wrist (the wrap's, the
 pinch's) turns well under a degree, and that small turn is part of how
 its fingers meet the object: it keeps its timing in every mode.
 
@@ -38,7 +40,7 @@ from drake_vmc.common.robots import digit_joint_indices
 # pinch's index, already beside the box in its preshape) keep their timing.
 MIN_ARRIVAL_FRACTION = 0.05
 # How a replayed plan's free wrist moves (see the module docstring).
-FREE_WRIST_MODES = ("replayed", "settled_first", "held")
+FREE_WRIST_MODES = ("replayed", "settled_first", "held", "latched")
 
 
 def closure_samples(
@@ -47,8 +49,9 @@ def closure_samples(
     """(times, samples): the plan's trajectory at its breakpoints, virtual
     time from 0, as (m,) and (24, m), with each digit re-timed when
     ``synchronous`` and a free wrist moved as ``free_wrist`` says
-    (FREE_WRIST_MODES: as planned, at its settled angle throughout, or at
-    its preshape angle throughout).
+    (FREE_WRIST_MODES: as planned, at its settled angle throughout, at its
+    preshape angle throughout; "latched" is replayed as planned, the
+    station holding it from the lift on).
 
     Re-timing: with ``a`` a digit's arrival time and ``s`` the last
     digit's, the digit's clock runs at ``a/s`` until ``s`` and then at
@@ -61,7 +64,7 @@ def closure_samples(
             f"got {free_wrist!r}"
         )
     grid, out = _retimed(plan, synchronous)
-    if free_wrist != "replayed" and plan.params.wrist_stiffness == 0:
+    if free_wrist in ("settled_first", "held") and plan.params.wrist_stiffness == 0:
         k = -1 if free_wrist == "settled_first" else 0
         for i, name in enumerate(plan.joint_names):
             if name.startswith("rh_WR"):
