@@ -2,6 +2,7 @@
 killed sweep resumed without a trial lost or repeated, a failing trial
 recorded, and the report's figures from a results file."""
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -145,6 +146,7 @@ def test_perturbation_moves_and_turns_in_the_primitive_frame():
         ("kind: pose", "axes"),
         ("kind: params\nparams: [gamma]\nfactors: [1.1]", "params"),
         ("translations: [-0.01]", "translations"),
+        ("free_wrist: loose", "free_wrist"),
     ],
 )
 def test_bad_spec_names_the_field(tmp_path, text, field):
@@ -152,6 +154,15 @@ def test_bad_spec_names_the_field(tmp_path, text, field):
     f.write_text(text + "\n")
     with pytest.raises(ValueError, match=field):
         ExperimentSpec.load(f)
+
+
+def test_a_spec_passes_the_free_wrists_mode_to_its_trials():
+    """Every trial of a spec with ``free_wrist`` carries it into its record
+    (the default, "replayed", is left out: older records stay comparable)."""
+    spec = ExperimentSpec.load(shipped_spec("e1_size", quick=True))
+    assert all("free_wrist" not in t.to_dict() for t in trials(spec))
+    latched = dataclasses.replace(spec, free_wrist="latched")
+    assert {t.to_dict()["free_wrist"] for t in trials(latched)} == {"latched"}
 
 
 def _synthetic_records():

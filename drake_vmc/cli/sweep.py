@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from drake_vmc.cli.args import output_file, output_folder
+from drake_vmc.vmc.closure_replay import FREE_WRIST_MODES
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -21,7 +22,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError("give --workers or --scheduler, not both")
     spec = ExperimentSpec.load(resolve_spec(args.spec, quick=args.quick))
     # The hand's options override the spec's (its records say so).
-    for name in ("hand_reference", "finger_coupling", "touch_hold"):
+    for name in ("hand_reference", "finger_coupling", "touch_hold", "free_wrist"):
         value = getattr(args, name)
         if value is not None:
             spec = dataclasses.replace(spec, **{name: value})
@@ -129,6 +130,12 @@ def add_subcommands(sub) -> None:
         const=True,
         default=None,
         help="a digit that touches first waits for the others (ValidationConfig)",
+    )
+    p.add_argument(
+        "--free-wrist",
+        choices=FREE_WRIST_MODES,
+        help="how a replayed plan's free wrist moves (ValidationConfig), "
+        "overriding the spec's",
     )
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("report", help="figures and tables of sweep results")

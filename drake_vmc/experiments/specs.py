@@ -35,6 +35,7 @@ from drake_vmc.common.grasps import (
 )
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.station.scenario import SupportSpec
+from drake_vmc.vmc.closure_replay import FREE_WRIST_MODES
 
 # The published object set (m): cylinder radius, sphere radius, box
 # half-thickness.
@@ -146,6 +147,8 @@ class TrialSpec:
     hand_reference: str = "plan"
     finger_coupling: str = "rigid"
     touch_hold: bool = False
+    # How a replayed plan's free wrist moves (``ValidationConfig``'s).
+    free_wrist: str = "replayed"
 
     def _shown(self):
         return _presented(
@@ -240,6 +243,7 @@ class TrialSpec:
             ("hand_reference", "plan"),
             ("finger_coupling", "rigid"),
             ("touch_hold", False),
+            ("free_wrist", "replayed"),
         ):
             if d[k] == default:
                 del d[k]
@@ -309,6 +313,9 @@ class ExperimentSpec(YamlLoadable):
     hand_reference: str = "plan"
     finger_coupling: str = "rigid"
     touch_hold: bool = False
+    # How a replayed plan's free wrist moves (``ValidationConfig``'s,
+    # ``closure_replay.FREE_WRIST_MODES``).
+    free_wrist: str = "replayed"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -372,6 +379,7 @@ class ExperimentSpec(YamlLoadable):
             ("disposition", ("stand", "table")),
             ("hand_reference", ("plan", "online", "online_tactile")),
             ("finger_coupling", ("rigid", "tendon")),
+            ("free_wrist", FREE_WRIST_MODES),
             ("choice", ("rules", "scored")),
             ("split", ("all", "tune", "test")),
         ):
@@ -440,6 +448,7 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
             hand_reference=spec.hand_reference,
             finger_coupling=spec.finger_coupling,
             touch_hold=spec.touch_hold,
+            free_wrist=spec.free_wrist,
         )
         for f in files
         for c in collisions
@@ -497,6 +506,7 @@ def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
             hand_reference=spec.hand_reference,
             finger_coupling=spec.finger_coupling,
             touch_hold=spec.touch_hold,
+            free_wrist=spec.free_wrist,
         )
         if kind == "size":
             for s in spec.object_sizes.get(shape, OBJECT_SET[shape]):

@@ -108,7 +108,9 @@ def run_one(trial: TrialSpec, plan) -> dict:
             support=trial.support(),
             hand_reference=trial.hand_reference,
             config=ValidationConfig(
-                finger_coupling=trial.finger_coupling, touch_hold=trial.touch_hold
+                finger_coupling=trial.finger_coupling,
+                touch_hold=trial.touch_hold,
+                free_wrist=trial.free_wrist,
             ),
         )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
