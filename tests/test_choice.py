@@ -201,21 +201,9 @@ def test_the_camera_scores_each_fit_of_its_cloud_as_the_mesh_pipeline_does():
     candidate measured on the cloud's points, cheapest first; the can is
     wrapped, and its cost is the mesh pipeline's weighing of its terms."""
     from drake_vmc.objects.choice import DEFAULT_WEIGHTS
-    from drake_vmc.objects.fitting import fit_primitive
     from drake_vmc.objects.scoring import cost
-    from drake_vmc.perception.cloud_choice import cloud_candidates
-    from drake_vmc.perception.unknown_object import _present_fit
 
-    points, normals = _can_cloud()
-    fit = fit_primitive(points, normals=normals)
-    ranked = cloud_candidates(
-        fit,
-        points,
-        normals,
-        support_z=0.2,
-        support_kind="table",
-        present=_present_fit,
-    )
+    _, ranked = _ranked_on(*_can_cloud())
     assert ranked[0].kind == "cylinder"
     assert ranked[0].grasp_type is GraspType.MEDIUM_WRAP
     costs = [c.cost for c in ranked]
@@ -269,6 +257,26 @@ def test_a_rest_the_mesh_does_not_have_is_a_clear_error(tmp_path):
         mesh_candidates(path, disposition="table", rest=99)
 
 
+def _ranked_on(points, normals, support_kind="table", **kw):
+    """(the cloud's fit, its candidates) on a ``support_kind`` support whose
+    top is at z 0.2 m (``cloud_choice.cloud_candidates``)."""
+    from drake_vmc.objects.fitting import fit_primitive
+    from drake_vmc.perception.cloud_choice import cloud_candidates
+    from drake_vmc.perception.unknown_object import _present_fit
+
+    fit = fit_primitive(points, normals=normals)
+    ranked = cloud_candidates(
+        fit,
+        points,
+        normals,
+        support_z=0.2,
+        support_kind=support_kind,
+        present=_present_fit,
+        **kw,
+    )
+    return fit, ranked
+
+
 def _can_cloud():
     """The visible half (facing +x) of a standing can (r 3.3 cm, 12 cm
     tall): its points and normals."""
@@ -293,24 +301,11 @@ def test_the_camera_takes_only_the_grasps_its_fixture_is_made_for():
     """On a stand the object was put for a grasp: the cloud's candidates
     are the grasps that fixture leaves room for (a post's ball the power
     sphere, the pinch's pedestals the pinch), the table any."""
-    from drake_vmc.objects.fitting import fit_primitive
-    from drake_vmc.perception.cloud_choice import cloud_candidates
-    from drake_vmc.perception.unknown_object import _present_fit
     from drake_vmc.station.object_placement import FIXTURE_GRASPS, fixture_takes
 
-    points, normals = _ball_cloud()
-    fit = fit_primitive(points, normals=normals)
     grasps = {}
     for kind in ("table", *FIXTURE_GRASPS):
-        ranked = cloud_candidates(
-            fit,
-            points,
-            normals,
-            support_z=0.2,
-            support_kind=kind,
-            present=_present_fit,
-            strategy="scored",
-        )
+        _, ranked = _ranked_on(*_ball_cloud(), kind, strategy="scored")
         grasps[kind] = {c.grasp_type for c in ranked}
     both = {GraspType.POWER_SPHERE, GraspType.LATERAL_PINCH}
     assert grasps["table"] == both and grasps["pedestal"] == both
@@ -328,22 +323,10 @@ def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
     its check saying why; the trial keeps the world's fixture, not one
     built round the fit. None reached, the cheapest is tried."""
     import drake_vmc.perception.unknown_object as uo
-    from drake_vmc.objects.fitting import fit_primitive
-    from drake_vmc.perception.cloud_choice import cloud_candidates
     from drake_vmc.station.arm_ik import UnreachableError
     from drake_vmc.station.scenario import ValidationScenario
 
-    points, normals = _ball_cloud()
-    fit = fit_primitive(points, normals=normals)
-    ranked = cloud_candidates(
-        fit,
-        points,
-        normals,
-        support_z=0.2,
-        support_kind="table",
-        present=uo._present_fit,
-        strategy="scored",
-    )
+    _, ranked = _ranked_on(*_ball_cloud(), strategy="scored")
     assert len(ranked) >= 2
     first = ranked[0]
 
@@ -392,9 +375,7 @@ def test_the_camera_wraps_a_lying_object_at_its_centre_of_mass():
     hammer's head): the centre of mass is on the fitted axis, level with
     the points' centroid, and the wrap slides there, the planned cylinder
     shortened by twice the slide, as a mesh's lying wrap is."""
-    from drake_vmc.objects.fitting import fit_primitive
-    from drake_vmc.perception.cloud_choice import cloud_candidates, cloud_com
-    from drake_vmc.perception.unknown_object import _present_fit
+    from drake_vmc.perception.cloud_choice import cloud_com
 
     rng = np.random.default_rng(0)
     x = np.r_[rng.uniform(-0.1, 0.1, 3000), rng.uniform(0.04, 0.1, 3000)]
@@ -403,14 +384,11 @@ def test_the_camera_wraps_a_lying_object_at_its_centre_of_mass():
     points = np.array([0.75, 0.0, 0.25]) + np.column_stack(
         [x, 0.018 * normals[:, 1], 0.018 * normals[:, 2]]
     )
-    fit = fit_primitive(points, normals=normals)
+    fit, ranked = _ranked_on(points, normals, "lying")
     assert fit.kind == "cylinder"
     com = cloud_com(fit, points)
     assert abs(com[0] - points[:, 0].mean()) < 0.003
     assert np.hypot(com[1], com[2] - 0.25) < 0.003
-    ranked = cloud_candidates(
-        fit, points, normals, support_z=0.2, support_kind="lying", present=_present_fit
-    )
     wrap = ranked[0]
     assert wrap.grasp_type is GraspType.MEDIUM_WRAP
     shift = wrap.X_WP.translation() - wrap.prim.X_WP.translation()
