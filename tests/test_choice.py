@@ -318,40 +318,45 @@ def test_the_camera_takes_only_the_grasps_its_fixture_is_made_for():
 
 
 def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
-    """As the mesh's choice checks its candidates, the camera's takes the
-    cheapest the arm reaches: the first made unreachable is passed over,
-    its check saying why; the trial keeps the world's fixture, not one
-    built round the fit. None reached, the cheapest is tried."""
+    """As the mesh's choice checks its candidates, the camera's tries them
+    in turn until the arm reaches one: the first made unreachable is passed
+    over, its check saying why; each trial stands on the world's fixture,
+    not one built round the fit. None reached, the cheapest's outcome."""
     import drake_vmc.perception.unknown_object as uo
-    from drake_vmc.station.arm_ik import UnreachableError
-    from drake_vmc.station.scenario import ValidationScenario
+    from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
+    from drake_vmc.station.trial import no_trial
+    from drake_vmc.station.verdict import Reason
 
     _, ranked = _ranked_on(*_ball_cloud(), strategy="scored")
     assert len(ranked) >= 2
-    first = ranked[0]
+    first, tried = ranked[0], []
 
-    def build(setup, meshcat=None, **_):
-        if setup.grasp.plan is first.plan:
-            raise UnreachableError("the pre-grasp is out of reach")
-        return None
+    def trial(setup, *, plan=None, meshcat=None):
+        tried.append(setup)
+        if plan is first.plan:
+            return no_trial(
+                Reason.UNREACHABLE, "the pre-grasp is out of reach", ValidationConfig()
+            )
+        return no_trial(Reason.DROPPED, "", ValidationConfig())
 
-    monkeypatch.setattr(uo, "build_station", build)
+    monkeypatch.setattr(uo, "run_trial", trial)
     scenario = ValidationScenario()
     truth = uo.true_placement(scenario)
-    best, setup = uo._first_reached(scenario, truth, ranked)
+    best, outcome = uo._first_reached(scenario, truth, ranked)
     assert best is ranked[1] and best.check == "ok"
-    assert first.check.startswith("unreachable: the pre-grasp")
-    assert setup.grasp.grasp_type is best.grasp_type
-    assert setup.placement.X_WP.IsNearlyEqualTo(best.X_WP, 1e-12)
-    assert setup.placement.fixture is truth.fixture
+    assert outcome.reason is Reason.DROPPED
+    assert first.check == "unreachable: the pre-grasp is out of reach"
+    assert [s.grasp.plan for s in tried] == [first.plan, best.plan]
+    assert all(s.placement.fixture is truth.fixture for s in tried)
+    assert tried[1].placement.X_WP.IsNearlyEqualTo(best.X_WP, 1e-12)
 
-    def never(setup, meshcat=None, **_):
-        raise UnreachableError("nothing reached")
+    def never(setup, *, plan=None, meshcat=None):
+        return no_trial(Reason.UNREACHABLE, "nothing reached", ValidationConfig())
 
-    monkeypatch.setattr(uo, "build_station", never)
-    best, _ = uo._first_reached(scenario, truth, ranked)
-    assert best is ranked[0]
-    assert all(c.check.startswith("unreachable") for c in ranked)
+    monkeypatch.setattr(uo, "run_trial", never)
+    best, outcome = uo._first_reached(scenario, truth, ranked)
+    assert best is ranked[0] and outcome.reason is Reason.UNREACHABLE
+    assert all(c.check == "unreachable: nothing reached" for c in ranked)
 
 
 def test_the_camera_puts_the_centre_of_mass_at_the_fitted_centre():

@@ -161,8 +161,7 @@ def cloud_candidates(
     kinds = [fit.kind] if fit.kind else []
     if strategy == "scored":
         kinds += [k for k, f in fit.fits.items() if k != fit.kind and f.graspable]
-    kinds = [k for k in kinds if fit.fits[k].primitive is not None]
-    kinds = [k for k in kinds if fit.fits[k].graspable]
+    kinds = [k for k in kinds if fit.fits[k].primitive and fit.fits[k].graspable]
     suited = [
         k
         for k in kinds

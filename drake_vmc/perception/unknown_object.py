@@ -69,9 +69,8 @@ from drake_vmc.station.scenario import (
     ValidationScenario,
 )
 from drake_vmc.station.setup import resolve_station
-from drake_vmc.station.station import build_station
-from drake_vmc.station.trial import run_trial
-from drake_vmc.station.verdict import GraspOutcome
+from drake_vmc.station.trial import no_trial, run_trial
+from drake_vmc.station.verdict import GraspOutcome, Reason
 from drake_vmc.vmc.placement import default_X_PH
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planner_config import PlannerConfig
@@ -382,8 +381,9 @@ def grasp_unknown_object(
     on it, and the trial's hand approaches the fitted pose while the object
     stays where it is (``ValidationScenario.primitive_pose``, the object at
     X_PO = X_WP⁻¹·X_WO) on the fixture it stands on. The candidates are
-    checked in turn and the first the arm reaches is tried
-    (``_first_reached``); none reached is an ``unreachable`` outcome.
+    tried in turn until the arm reaches one (``_first_reached``); none
+    reached is an ``unreachable`` outcome. ``choice_wall_time`` is the
+    ranking's.
     Raises PerceptionError when the cameras see
     nothing of it or nothing graspable fits what they saw.
     ``mesh_as_planned``: see ``true_placement``. ``strategy`` "scored":
@@ -421,10 +421,9 @@ def grasp_unknown_object(
             f"the cameras saw {cloud.num_points} points of the object: no fit "
             f"could be planned ({fit.reason})"
         )
-    best, trial = _first_reached(scenario, truth, ranked)
-    g, prim, plan = best.grasp_type, best.prim, best.plan
     t3 = time.perf_counter()
-    outcome = run_trial(trial, plan=plan, meshcat=meshcat)
+    best, outcome = _first_reached(scenario, truth, ranked, meshcat)
+    g, prim, plan = best.grasp_type, best.prim, best.plan
     return UnknownObjectGrasp(
         cloud=cloud,
         fit=fit,
@@ -460,29 +459,34 @@ def _trial_of(
     )
 
 
-def _first_reached(scenario, truth, ranked):
-    """(the cheapest candidate the arm reaches, its trial: a
-    ``setup.StationSetup`` on the true fixture): each checked in turn as
-    the mesh's choice checks its own (``choice.check``: the station's IK
-    and its approach's clearance from the support, which the robot knows;
-    the object is where the cameras saw it). The fixture is the world's
-    (``truth.fixture``), not one the station would build round the fit (a
-    lying object's cradles at the fitted cylinder's ends). None reached:
-    the cheapest, whose trial then ends ``unreachable``."""
+def _first_reached(scenario, truth, ranked, meshcat=None):
+    """(the cheapest candidate the arm reaches, its trial's outcome): each
+    tried in turn on the world's fixture (``truth.fixture``, not one the
+    station would build round the fit: a lying object's cradles at the
+    fitted cylinder's ends). A trial the arm cannot reach (the station's
+    IK and its approach's clearance from the support, as the mesh's
+    choice checks its candidates, ``choice.check``) ends before any
+    physics runs, and the next candidate is tried; each candidate's
+    ``check`` says which. None reached: the cheapest, ``unreachable``."""
+    first = None
     for c in ranked:
+        trial = _trial_of(scenario, truth, c)
         try:
-            setup = resolve_station(_trial_of(scenario, truth, c), c.plan)
+            setup = resolve_station(trial, c.plan)
+        except UnreachableError as e:
+            outcome = no_trial(Reason.UNREACHABLE, str(e), scenario.validation)
+        else:
             setup = dataclasses.replace(
                 setup,
                 placement=dataclasses.replace(setup.placement, fixture=truth.fixture),
             )
-            build_station(setup)
-        except UnreachableError as e:
-            c.check = f"unreachable: {e}"
-            continue
-        c.check = "ok"
-        return c, setup
-    return ranked[0], _trial_of(scenario, truth, ranked[0])
+            outcome = run_trial(setup, plan=c.plan, meshcat=meshcat)
+        if outcome.reason is not Reason.UNREACHABLE:
+            c.check = "ok"
+            return c, outcome
+        c.check = f"unreachable: {outcome.detail}"
+        first = first or (c, outcome)
+    return first
 
 
 def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFit:
