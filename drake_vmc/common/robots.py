@@ -77,7 +77,7 @@ X_FH = RigidTransform(RollPitchYaw(np.pi / 2, np.pi, np.pi / 2), np.zeros(3))
 
 def digit_joint_indices(joint_names, digit: str) -> np.ndarray:
     """Indices into ``joint_names`` (Shadow names) of the joints that move
-    ``digit`` (ff, mf, rf, lf, th)."""
+    ``digit`` (ff, mf, rf, lf, th; "wr" the wrist's)."""
     prefix = f"rh_{digit.upper()}J"
     return np.array([i for i, n in enumerate(joint_names) if n.startswith(prefix)], int)
 

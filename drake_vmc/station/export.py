@@ -135,6 +135,8 @@ def _hand_trajectory(setup: StationSetup) -> tuple[PiecewisePolynomial, float]:
         setup.close_time,
         start_time=start,
         synchronous=config.synchronous_closure,
+        # "latched" exports the replay: the latch is feedback (the wrist's
+        # angle at the lift) that the robot's controller applies.
         free_wrist=config.free_wrist,
     )
     times = np.array(ref.get_segment_times())

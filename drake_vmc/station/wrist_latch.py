@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
-from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.common.robots import HAND_JOINT_NAMES, digit_joint_indices
 
 
 class WristLatch(LeafSystem):
@@ -41,9 +41,7 @@ class WristLatch(LeafSystem):
     def __init__(self, period: float, lift_time: float):
         super().__init__()
         n = len(HAND_JOINT_NAMES)
-        self._wrist = [
-            i for i, name in enumerate(HAND_JOINT_NAMES) if name.startswith("rh_WR")
-        ]
+        self._wrist = digit_joint_indices(HAND_JOINT_NAMES, "wr")
         self._lift_time = float(lift_time)
         self._ref = self.DeclareVectorInputPort("hand_position_reference", n)
         self._q = self.DeclareVectorInputPort("hand_state", 2 * n)

@@ -66,9 +66,8 @@ def closure_samples(
     grid, out = _retimed(plan, synchronous)
     if free_wrist in ("settled_first", "held") and plan.params.wrist_stiffness == 0:
         k = -1 if free_wrist == "settled_first" else 0
-        for i, name in enumerate(plan.joint_names):
-            if name.startswith("rh_WR"):
-                out[i] = out[i, k]
+        for i in digit_joint_indices(plan.joint_names, "wr"):
+            out[i] = out[i, k]
     return grid, out
 
 
