@@ -178,6 +178,49 @@ def test_an_object_too_large_for_the_hand_is_refused():
         fit_primitive(points)
 
 
+def _one_view(extents, view, noise, rng):
+    """The faces of a box of ``extents`` that a camera along ``view`` sees."""
+    mesh = trimesh.creation.box(extents)
+    p, face = trimesh.sample.sample_surface(mesh, 2000, seed=3)
+    v = np.asarray(view, dtype=float) / np.linalg.norm(view)
+    seen = mesh.face_normals[face] @ v > 0.05
+    return p[seen] + rng.normal(0, noise, (seen.sum(), 3))
+
+
+def test_one_view_of_a_compact_object_is_the_ball_that_spans_it():
+    """A 4-5 cm block seen from one side: whatever the free sphere makes of
+    its faces, the object is a ball about its size, centred in it (not on
+    the face seen); at least one view needs the spanning ball, which
+    ``enclose=False`` refuses."""
+    rng = np.random.default_rng(1)
+    spanned = 0
+    for extents in [(0.05, 0.04, 0.04), (0.045, 0.045, 0.045), (0.052, 0.045, 0.04)]:
+        for view in [(0.15, 0.1, 1), (0.3, 0.2, 1), (0.5, 0.0, 1)]:
+            for noise in (0.0005, 0.001, 0.002):
+                p = _one_view(extents, view, noise, rng)
+                fit = fit_primitive(p)
+                assert fit.kind == "sphere", fit.reason
+                assert 0.02 <= fit.primitive.radius <= 0.5 * np.linalg.norm(extents)
+                assert np.linalg.norm(fit.primitive.X_WP.translation()) < 0.01
+                if fit.reason.startswith("sphere: the ball that spans"):
+                    spanned += 1
+                    with pytest.raises(FitError, match="no graspable primitive"):
+                        fit_primitive(p, enclose=False)
+    assert spanned >= 1
+
+
+def test_an_object_larger_than_any_ball_is_refused():
+    """A 6 x 10 x 15 cm box, too thick to pinch and too long for any ball
+    the hand closes on, is refused from any view, and whole."""
+    rng = np.random.default_rng(2)
+    extents = (0.06, 0.1, 0.15)
+    for view in [(0.15, 0.1, 1), (1, 0.3, 0.5), (0.2, 1, 0.2)]:
+        with pytest.raises(FitError, match="no graspable primitive"):
+            fit_primitive(_one_view(extents, view, 0.001, rng))
+    with pytest.raises(FitError, match="no graspable primitive"):
+        fit_primitive(_sampled(trimesh.creation.box(extents))[0])
+
+
 EVERYDAY = {
     "pb_ball_6cm": "sphere",
     "gr_adroit_ball": "sphere",

@@ -38,6 +38,15 @@ graspable fit with the lowest score wins, ties within 25 % going to the
 simpler shape (sphere, then cylinder, then box), so that a slightly noisy
 ball is a ball. A flat object is a flat box (pinched by an edge); an
 elongated one a cylinder (wrapped across its narrow part).
+
+Where no shape fits graspably (a lumpy toy, a bolt's head, or one view of
+an object, whose flat face a free sphere fits with a radius of metres), an
+object no larger than the largest graspable ball is that ball: the sphere
+fit with its radius at most half the object's largest extent. The power
+sphere's fingers close on a ball; one that spans the object encloses what
+they close on, and the published mapping sends such near-isotropic
+objects to the sphere grasp. An object larger than that ball (a plate, a
+6 cm-thick book) stays ungraspable.
 """
 
 from __future__ import annotations
@@ -48,7 +57,13 @@ import numpy as np
 
 from drake_vmc.common.primitives import Sphere
 from drake_vmc.objects.point_clouds import _surface_points, estimate_normals
-from drake_vmc.objects.shape_fits import FitError, _box, _cylinder, _sphere
+from drake_vmc.objects.shape_fits import (
+    FitError,
+    _box,
+    _cylinder,
+    _enclosing_sphere,
+    _sphere,
+)
 
 # Graspable sizes (m): sphere radius, cylinder radius, box half-thickness
 # (with the other two half-extents at least FLAT times it: the published
@@ -176,11 +191,15 @@ def fit_primitive(
     normals=None,
     kind: str | None = None,
     seed: int = 0,
+    enclose: bool = True,
 ) -> PrimitiveFit:
     """Fits sphere, cylinder and box to ``points`` ((N, 3), m, any frame F)
     and chooses one (``kind`` forces it). The primitive's ``X_WP`` is its
-    pose in F. Raises FitError on too few or non-finite points, or when no
-    shape is graspable (with each fit's size)."""
+    pose in F. Where no shape fits graspably and ``enclose``, the object
+    is the ball that spans it when a graspable ball can
+    (see the module docstring). Raises FitError on too
+    few or non-finite points, or when no shape is graspable (with each
+    fit's size)."""
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise FitError(f"points must be an (N, 3) array, got shape {p.shape}")
@@ -234,18 +253,14 @@ def fit_primitive(
     n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     tau = max(2e-3, 0.02 * extent)
     spread = float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
-    fits = {}
-    for k, fn in (
-        ("sphere", lambda: _sphere(p, tau, rng)),
-        ("cylinder", lambda: _cylinder(p, n, tau, rng)),
-        ("box", lambda: _box(p, n, tau, rng)),
-    ):
+
+    def shape_fit(k: str, fn) -> ShapeFit | None:
         try:
             prim, res, std = fn()
         except (FitError, ValueError, np.linalg.LinAlgError):
-            continue
+            return None
         rms = float(np.sqrt(np.mean(res**2)))
-        fits[k] = ShapeFit(
+        return ShapeFit(
             kind=k,
             primitive=prim,
             rms=rms,
@@ -255,6 +270,28 @@ def fit_primitive(
             graspable=_graspable(k, prim),
             **std,
         )
+
+    fits = {}
+    for k, fn in (
+        ("sphere", lambda: _sphere(p, tau, rng)),
+        ("cylinder", lambda: _cylinder(p, n, tau, rng)),
+        ("box", lambda: _box(p, n, tau, rng)),
+    ):
+        f = shape_fit(k, fn)
+        if f is not None:
+            fits[k] = f
+    if enclose and kind is None and not any(f.graspable for f in fits.values()):
+        ball = shape_fit(
+            "sphere", lambda: _enclosing_sphere(p, n, tau, GRASPABLE["sphere"])
+        )
+        if ball is not None and ball.graspable:
+            free = ", ".join(_describe(f) for f in fits.values())
+            chosen = _choose({**fits, "sphere": ball}, None)
+            return dataclasses.replace(
+                chosen,
+                reason=f"sphere: the ball that spans the points, as no shape "
+                f"fits them graspably ({free}); {chosen.reason}",
+            )
     return _choose(fits, kind)
 
 

@@ -104,6 +104,43 @@ def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
     return prim, res, dict(info, size=float(r), centre=c)
 
 
+def _enclosing_sphere(p: np.ndarray, n: np.ndarray, tau: float, radii) -> tuple:
+    """The sphere fit with its radius bounded to ``radii`` (lo, hi) and to
+    half the points' largest extent (the 1-99 % span along their principal
+    axes): the ball that spans the object. Its centre starts that radius
+    behind the points' mean normal, so that a one-sided view (a flat face)
+    puts it behind the face rather than on it. Raises FitError when the
+    object is larger than the largest ball or smaller than the smallest."""
+    from scipy.optimize import least_squares
+
+    m = p.mean(axis=0)
+    _, _, Vt = np.linalg.svd(p - m, full_matrices=False)
+    q = (p - m) @ Vt.T
+    span = float((np.percentile(q, 99, axis=0) - np.percentile(q, 1, axis=0)).max())
+    lo, hi = radii
+    if not 2 * lo <= span <= 2 * hi:
+        raise FitError(
+            f"enclosing sphere: the points span {span * 100:.1f} cm, outside "
+            f"[{2 * lo * 100:.1f}, {2 * hi * 100:.1f}] cm"
+        )
+    r_max = 0.5 * span
+    c0 = m - r_max * n.mean(axis=0)
+    sol = least_squares(
+        lambda x: np.linalg.norm(p - x[:3], axis=1) - x[3],
+        np.r_[c0, r_max],
+        bounds=(np.r_[np.full(3, -np.inf), lo], np.r_[np.full(3, np.inf), r_max]),
+        loss="soft_l1",
+        f_scale=tau,
+        max_nfev=SPHERE_MAX_NFEV,
+    )
+    c, r = sol.x[:3], float(sol.x[3])
+    res = np.linalg.norm(p - c, axis=1) - r
+    std = _param_std(sol, res)
+    prim = _make(Sphere, radius=r, X_WP=RigidTransform(c))
+    info = dict(size_std=std[3], centre_std=float(np.linalg.norm(std[:3])))
+    return prim, res, dict(info, size=r, centre=c)
+
+
 def _param_std(sol, res) -> np.ndarray:
     J = sol.jac
     dof = max(len(res) - J.shape[1], 1)
