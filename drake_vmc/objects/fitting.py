@@ -253,46 +253,57 @@ def fit_primitive(
     n = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
     tau = max(2e-3, 0.02 * extent)
     spread = float(np.sqrt(((p - p.mean(axis=0)) ** 2).sum(axis=1).mean()))
-
-    def shape_fit(k: str, fn) -> ShapeFit | None:
-        try:
-            prim, res, std = fn()
-        except (FitError, ValueError, np.linalg.LinAlgError):
-            return None
-        rms = float(np.sqrt(np.mean(res**2)))
-        return ShapeFit(
-            kind=k,
-            primitive=prim,
-            rms=rms,
-            median=float(np.median(np.abs(res))),
-            inlier_fraction=float(np.mean(np.abs(res) < tau)),
-            score=rms / max(spread, 1e-6),
-            graspable=_graspable(k, prim),
-            **std,
-        )
-
     fits = {}
     for k, fn in (
         ("sphere", lambda: _sphere(p, tau, rng)),
         ("cylinder", lambda: _cylinder(p, n, tau, rng)),
         ("box", lambda: _box(p, n, tau, rng)),
     ):
-        f = shape_fit(k, fn)
+        f = _shape_fit(k, fn, tau, spread)
         if f is not None:
             fits[k] = f
     if enclose and kind is None and not any(f.graspable for f in fits.values()):
-        ball = shape_fit(
-            "sphere", lambda: _enclosing_sphere(p, n, tau, GRASPABLE["sphere"])
-        )
-        if ball is not None and ball.graspable:
-            free = ", ".join(_describe(f) for f in fits.values())
-            chosen = _choose({**fits, "sphere": ball}, None)
-            return dataclasses.replace(
-                chosen,
-                reason=f"sphere: the ball that spans the points, as no shape "
-                f"fits them graspably ({free}); {chosen.reason}",
-            )
+        spanned = _spanning_ball(fits, p, n, tau, spread)
+        if spanned is not None:
+            return spanned
     return _choose(fits, kind)
+
+
+def _shape_fit(kind: str, fn, tau: float, spread: float) -> ShapeFit | None:
+    """``fn``'s fit (primitive, residuals, uncertainty) reported as a
+    ShapeFit (None when the fit failed)."""
+    try:
+        prim, res, std = fn()
+    except (FitError, ValueError, np.linalg.LinAlgError):
+        return None
+    rms = float(np.sqrt(np.mean(res**2)))
+    return ShapeFit(
+        kind=kind,
+        primitive=prim,
+        rms=rms,
+        median=float(np.median(np.abs(res))),
+        inlier_fraction=float(np.mean(np.abs(res) < tau)),
+        score=rms / max(spread, 1e-6),
+        graspable=_graspable(kind, prim),
+        **std,
+    )
+
+
+def _spanning_ball(fits: dict, p, n, tau: float, spread: float) -> PrimitiveFit | None:
+    """The ball that spans the points chosen (see the module docstring),
+    None when the object is larger than any graspable ball."""
+    ball = _shape_fit(
+        "sphere", lambda: _enclosing_sphere(p, n, tau, GRASPABLE["sphere"]), tau, spread
+    )
+    if ball is None or not ball.graspable:
+        return None
+    free = ", ".join(_describe(f) for f in fits.values())
+    chosen = _choose({**fits, "sphere": ball}, None)
+    return dataclasses.replace(
+        chosen,
+        reason=f"sphere: the ball that spans the points, as no shape fits them "
+        f"graspably ({free}); {chosen.reason}",
+    )
 
 
 def _choose(fits: dict, kind: str | None) -> PrimitiveFit:
