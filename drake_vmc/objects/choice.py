@@ -54,6 +54,7 @@ from drake_vmc.objects.scoring import (
     SurfaceDistance,
     candidate_terms,
     cost,
+    weight_unsupported,
 )
 from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.scenario import ValidationConfig
@@ -320,11 +321,18 @@ def check(
     mass: float | None = None,
     config: ValidationConfig | None = None,
 ) -> str:
-    """Why the candidate cannot be tried ("ok" when it can): it does not
+    """Why the candidate cannot be tried ("ok" when it can): no pad of its
+    plan carries the weight (``scoring.weight_unsupported``), it does not
     stand on its support without the robot, or the arm cannot reach it
     (the station's IK and its approach's clearance from the support, as
     the trial builds them: ``station.build_station``)."""
     shown = ranked.candidate.presentation
+    if ranked.terms is not None:
+        why = weight_unsupported(
+            ranked.terms, ranked.candidate.grasp_type, shown.presented == "lying"
+        )
+        if why:
+            return why
     unstable = why_unstable(path, shown, ranked.candidate.grasp_type)
     if unstable:
         return unstable

@@ -40,6 +40,10 @@ weighs them (``ScoreWeights``). The terms:
   chose for the whole object (``fitting.fit_primitive``: the graspable
   shape that fits it best, a near tie going to the simpler), else 0.
 
+A candidate whose closure lies across the object's weight and whose plan
+has no pad under it (``weight_unsupported``) is not tried at all: the
+choice's check leaves it out, the camera's as well.
+
 Frames (the package key): W world, P the primitive, H the hand base, O the
 object (a mesh's own frame).
 """
@@ -250,6 +254,32 @@ def candidate_terms(
         touching=int(touching),
         overhang=1.0 - pushes_up,
     )
+
+
+def weight_unsupported(
+    terms: CandidateTerms, grasp_type: GraspType, lying: bool
+) -> str:
+    """Why the grasp cannot carry the object's weight ("" when it can): a
+    grasp whose closure lies across the weight (the power sphere; the wrap
+    round a lying cylinder, ``lying``) holds it on a pad that pushes up,
+    and where no planned fingertip does (``overhang`` >= 1: every pad
+    presses sideways or down) the weight pulls the object out through the
+    hand's open side, against friction alone. The pinches and the wrap
+    round a standing cylinder close across the weight's direction, and
+    friction along their pads carries it by design. The bound 1 is the
+    term's definition (no pad pushes up), not a fitted constant; on the
+    tune halves' candidate tables 1 of the 17 such candidates tried held
+    (the stands' 6 and the table's 11)."""
+    across = grasp_type is GraspType.POWER_SPHERE or (
+        grasp_type is GraspType.MEDIUM_WRAP and lying
+    )
+    if across and terms.overhang >= 1.0:
+        return (
+            f"no fingertip under it: the {grasp_type.value} closes across its "
+            f"weight and no planned pad pushes up (overhang "
+            f"{terms.overhang:.2f} >= 1)"
+        )
+    return ""
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -44,6 +44,7 @@ from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
     presented_scenario,
 )
+from drake_vmc.objects.scoring import weight_unsupported
 from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
 from drake_vmc.perception.cloud_choice import cloud_candidates, pinched_from_top
@@ -467,9 +468,17 @@ def _first_reached(scenario, truth, ranked, meshcat=None):
     IK and its approach's clearance from the support, as the mesh's
     choice checks its candidates, ``choice.check``) ends before any
     physics runs, and the next candidate is tried; each candidate's
-    ``check`` says which. None reached: the cheapest, ``unreachable``."""
+    ``check`` says which. A candidate no pad of whose plan carries the
+    weight (``scoring.weight_unsupported``) is not tried, as the mesh's
+    check leaves it out. None reached: the cheapest tried,
+    ``unreachable``; none tried, a NoGraspError with each one's check."""
     first = None
     for c in ranked:
+        lying = isinstance(c.planned, Cylinder) and is_lying(c.prim, c.X_WP)
+        why = weight_unsupported(c.terms, c.grasp_type, lying)
+        if why:
+            c.check = why
+            continue
         trial = _trial_of(scenario, truth, c)
         try:
             setup = resolve_station(trial, c.plan)
@@ -486,6 +495,11 @@ def _first_reached(scenario, truth, ranked, meshcat=None):
             return c, outcome
         c.check = f"unreachable: {outcome.detail}"
         first = first or (c, outcome)
+    if first is None:
+        raise NoGraspError(
+            "no candidate of the cloud can be tried: "
+            + "; ".join(f"{c.kind} {c.grasp_type.value}: {c.check}" for c in ranked)
+        )
     return first
 
 
