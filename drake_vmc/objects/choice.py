@@ -329,7 +329,7 @@ def check(
     shown = ranked.candidate.presentation
     if ranked.terms is not None:
         why = weight_unsupported(
-            ranked.terms, ranked.candidate.grasp_type, shown.presented == "lying"
+            ranked.terms, ranked.candidate.grasp_type, shown.how == "lying"
         )
         if why:
             return why
