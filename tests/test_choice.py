@@ -402,3 +402,92 @@ def test_the_camera_wraps_a_lying_object_at_its_centre_of_mass():
     assert wrap.planned.length == pytest.approx(
         wrap.prim.length - 2.0 * np.linalg.norm(shift), abs=1e-6
     )
+
+
+def test_a_grasp_across_the_weight_needs_a_pad_under_it():
+    """On a stand, the power sphere and the wrap round a lying cylinder
+    close across the weight: with no planned pad pushing up (overhang >=
+    1) the check leaves them out. The pinches and the standing wrap hold
+    by friction along their pads whatever the overhang; on the table the
+    pads stop on it by design."""
+    from drake_vmc.objects.scoring import CandidateTerms, weight_unsupported
+
+    def terms(overhang):
+        return CandidateTerms(
+            bulge=0.0,
+            hollow=0.0,
+            approach_hit=0.0,
+            com_arm=0.0,
+            load=0.1,
+            residual=0.0,
+            touching=5,
+            overhang=overhang,
+        )
+
+    sphere, wrap = GraspType.POWER_SPHERE, GraspType.MEDIUM_WRAP
+    on = "pedestal"
+    assert "no fingertip under it" in weight_unsupported(terms(1.2), sphere, False, on)
+    assert "no fingertip under it" in weight_unsupported(
+        terms(1.0), wrap, True, "lying"
+    )
+    assert weight_unsupported(terms(0.9), sphere, False, on) == ""
+    assert weight_unsupported(terms(1.0), wrap, False, "auto") == ""
+    assert weight_unsupported(terms(1.0), GraspType.LATERAL_PINCH, False, on) == ""
+    # On the table the pads stop on it by design: the score weighs it.
+    assert weight_unsupported(terms(1.2), sphere, False, "table") == ""
+
+
+def test_the_check_leaves_out_a_lying_wrap_with_no_pad_under_it(tmp_path):
+    """``choice.check`` of a lying bar's wrap: with its plan's pads all
+    pressing sideways it is not tried; as planned (a pad under the bar)
+    the check goes on to whether it stands and is reached."""
+    from drake_vmc.objects.choice import check, measure
+
+    bar = _export(
+        trimesh.creation.cylinder(radius=0.02, height=0.12, sections=48),
+        tmp_path,
+        "bar",
+    )
+    wrap = next(c for c in mesh_candidates(bar) if c.source == "lying wrap")
+    ranked = measure(bar, wrap, mass=0.1)
+    assert ranked.terms.overhang < 1.0
+    assert not check(bar, ranked, mass=0.1).startswith("no fingertip")
+    flat = dataclasses.replace(
+        ranked, terms=dataclasses.replace(ranked.terms, overhang=1.1)
+    )
+    assert check(bar, flat, mass=0.1).startswith("no fingertip under it")
+
+
+def test_the_camera_leaves_out_a_ball_with_no_pad_under_it(monkeypatch):
+    """The camera's candidates pass the same check: a power sphere whose
+    pads all press sideways is not tried and the pinch is; none left, a
+    NoGraspError saying why."""
+    import drake_vmc.perception.unknown_object as uo
+    from drake_vmc.perception.cameras import NoGraspError
+    from drake_vmc.station.scenario import (
+        SupportSpec,
+        ValidationConfig,
+        ValidationScenario,
+    )
+    from drake_vmc.station.trial import no_trial
+    from drake_vmc.station.verdict import Reason
+
+    _, ranked = _ranked_on(*_ball_cloud(), "pedestal", strategy="scored")
+    for c in ranked:
+        if c.grasp_type is GraspType.POWER_SPHERE:
+            c.terms = dataclasses.replace(c.terms, overhang=1.2)
+    tried = []
+
+    def trial(setup, *, plan=None, meshcat=None):
+        tried.append(plan)
+        return no_trial(Reason.DROPPED, "", ValidationConfig())
+
+    monkeypatch.setattr(uo, "run_trial", trial)
+    scenario = ValidationScenario(support=SupportSpec(kind="pedestal"))
+    truth = uo.true_placement(scenario)
+    best, _ = uo._first_reached(scenario, truth, ranked)
+    assert best.grasp_type is GraspType.LATERAL_PINCH and tried == [best.plan]
+    balls = [c for c in ranked if c.grasp_type is GraspType.POWER_SPHERE]
+    assert balls and all(c.check.startswith("no fingertip under it") for c in balls)
+    with pytest.raises(NoGraspError, match="no candidate of the cloud can be tried"):
+        uo._first_reached(scenario, truth, balls)

@@ -329,7 +329,10 @@ def check(
     shown = ranked.candidate.presentation
     if ranked.terms is not None:
         why = weight_unsupported(
-            ranked.terms, ranked.candidate.grasp_type, shown.how == "lying"
+            ranked.terms,
+            ranked.candidate.grasp_type,
+            shown.how == "lying",
+            shown.support.kind,
         )
         if why:
             return why

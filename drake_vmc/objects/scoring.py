@@ -257,7 +257,7 @@ def candidate_terms(
 
 
 def weight_unsupported(
-    terms: CandidateTerms, grasp_type: GraspType, lying: bool
+    terms: CandidateTerms, grasp_type: GraspType, lying: bool, support_kind: str
 ) -> str:
     """Why the grasp cannot carry the object's weight ("" when it can): a
     grasp whose closure lies across the weight (the power sphere; the wrap
@@ -267,13 +267,21 @@ def weight_unsupported(
     hand's open side, against friction alone. The pinches and the wrap
     round a standing cylinder close across the weight's direction, and
     friction along their pads carries it by design. The bound 1 is the
-    term's definition (no pad pushes up), not a fitted constant; on the
-    tune halves' candidate tables 1 of the 17 such candidates tried held
-    (the stands' 6 and the table's 11)."""
+    term's definition (no pad pushes up), not a fitted constant.
+
+    On a stand only (``support_kind`` not "table"): a fixture leaves room
+    under the object (a pedestal narrower than it, cradles at its ends), so
+    a plan with no pad under it is a primitive the hand closes on the
+    wrong way (a cube's lying cylinder, its pads on top). On the table the
+    plan's pads stop on the table by design (the support plane); a low
+    object's sides are all they can meet, the grip is a squeeze, as the
+    tip pinch's, and the table's score weighs it. Of the tune halves'
+    candidates tried with no pad under them, none of the stands' 6 held,
+    1 of the table's 11 (a brick squeezed by the ball's fingers)."""
     across = grasp_type is GraspType.POWER_SPHERE or (
         grasp_type is GraspType.MEDIUM_WRAP and lying
     )
-    if across and terms.overhang >= 1.0:
+    if across and support_kind != "table" and terms.overhang >= 1.0:
         return (
             f"no fingertip under it: the {grasp_type.value} closes across its "
             f"weight and no planned pad pushes up (overhang "

@@ -475,7 +475,7 @@ def _first_reached(scenario, truth, ranked, meshcat=None):
     first = None
     for c in ranked:
         lying = isinstance(c.planned, Cylinder) and is_lying(c.prim, c.X_WP)
-        why = weight_unsupported(c.terms, c.grasp_type, lying)
+        why = weight_unsupported(c.terms, c.grasp_type, lying, truth.support_kind)
         if why:
             c.check = why
             continue
