@@ -202,10 +202,13 @@ def test_one_view_of_a_compact_object_is_the_ball_that_spans_it():
                 assert fit.kind == "sphere", fit.reason
                 assert 0.02 <= fit.primitive.radius <= 0.5 * np.linalg.norm(extents)
                 assert np.linalg.norm(fit.primitive.X_WP.translation()) < 0.01
-                if fit.reason.startswith("sphere: the ball that spans"):
+                if fit.reason.startswith("the sphere is the ball that spans"):
                     spanned += 1
                     with pytest.raises(FitError, match="no graspable primitive"):
                         fit_primitive(p, enclose=False)
+                # One camera's view: a graspable sphere, the ball where the
+                # free fit is not.
+                assert fit_primitive(p, one_view=True).fits["sphere"].graspable
     assert spanned >= 1
 
 

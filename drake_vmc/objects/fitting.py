@@ -42,7 +42,10 @@ elongated one a cylinder (wrapped across its narrow part).
 Where no shape fits graspably (a lumpy toy, a bolt's head, or one view of
 an object, whose flat face a free sphere fits with a radius of metres), an
 object no larger than the largest graspable ball is that ball: the sphere
-fit with its radius at most half the object's largest extent. The power
+fit with its radius at most half the object's largest extent. From one
+view (``one_view``: a camera's cloud, a cap of the object) the free
+sphere is the least reliable fit, and the spanning ball stands for it
+wherever it is not graspable, whatever else fits. The power
 sphere's fingers close on a ball; one that spans the object encloses what
 they close on, and the published mapping sends such near-isotropic
 objects to the sphere grasp. An object larger than that ball (a plate, a
@@ -192,14 +195,17 @@ def fit_primitive(
     kind: str | None = None,
     seed: int = 0,
     enclose: bool = True,
+    one_view: bool = False,
 ) -> PrimitiveFit:
     """Fits sphere, cylinder and box to ``points`` ((N, 3), m, any frame F)
     and chooses one (``kind`` forces it). The primitive's ``X_WP`` is its
     pose in F. Where no shape fits graspably and ``enclose``, the object
-    is the ball that spans it when a graspable ball can
-    (see the module docstring). Raises FitError on too
-    few or non-finite points, or when no shape is graspable (with each
-    fit's size)."""
+    is the ball that spans it when a graspable ball can (see the module
+    docstring); with ``one_view`` (the points one camera sees), that ball
+    stands for the sphere wherever the free sphere is not graspable, and
+    competes with the other shapes. Raises FitError on too few or
+    non-finite points, or when no shape is graspable (with each fit's
+    size)."""
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise FitError(f"points must be an (N, 3) array, got shape {p.shape}")
@@ -262,10 +268,13 @@ def fit_primitive(
         f = _shape_fit(k, fn, tau, spread)
         if f is not None:
             fits[k] = f
-    if enclose and kind is None and not any(f.graspable for f in fits.values()):
-        spanned = _spanning_ball(fits, p, n, tau, spread)
-        if spanned is not None:
-            return spanned
+    sphere = fits.get("sphere")
+    none = not any(f.graspable for f in fits.values())
+    if enclose and kind is None and (none or one_view):
+        if sphere is None or not sphere.graspable:
+            spanned = _spanning_ball(fits, p, n, tau, spread)
+            if spanned is not None:
+                return spanned
     return _choose(fits, kind)
 
 
@@ -301,8 +310,8 @@ def _spanning_ball(fits: dict, p, n, tau: float, spread: float) -> PrimitiveFit 
     chosen = _choose({**fits, "sphere": ball}, None)
     return dataclasses.replace(
         chosen,
-        reason=f"sphere: the ball that spans the points, as no shape fits them "
-        f"graspably ({free}); {chosen.reason}",
+        reason=f"the sphere is the ball that spans the points, the free fits "
+        f"being {free}; {chosen.reason}",
     )
 
 

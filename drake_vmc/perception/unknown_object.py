@@ -509,7 +509,9 @@ def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFi
     the tip pinch takes the points' box graspable fit or not
     (``cloud_choice``): a fit of no kind, with every shape's report."""
     try:
-        return fit_primitive(cloud.points, normals=cloud.normals, seed=camera.seed)
+        return fit_primitive(
+            cloud.points, normals=cloud.normals, seed=camera.seed, one_view=True
+        )
     except FitError as e:
         lo, hi = cloud.points.min(axis=0), cloud.points.max(axis=0)
         why = (
