@@ -45,7 +45,8 @@ object no larger than the largest graspable ball is that ball: the sphere
 fit with its radius at most half the object's largest extent. From one
 view (``one_view``: a camera's cloud, a cap of the object) the free
 sphere is the least reliable fit, and the spanning ball stands for it
-wherever it is not graspable, whatever else fits. The power
+wherever it is not graspable, whatever else fits: a fit the camera's
+choice tries, the chosen shape staying the best graspable one. The power
 sphere's fingers close on a ball; one that spans the object encloses what
 they close on, and the published mapping sends such near-isotropic
 objects to the sphere grasp. An object larger than that ball (a plate, a
@@ -202,8 +203,8 @@ def fit_primitive(
     pose in F. Where no shape fits graspably and ``enclose``, the object
     is the ball that spans it when a graspable ball can (see the module
     docstring); with ``one_view`` (the points one camera sees), that ball
-    stands for the sphere wherever the free sphere is not graspable, and
-    competes with the other shapes. Raises FitError on too few or
+    stands for the sphere in ``fits`` wherever the free sphere is not
+    graspable (the chosen shape unchanged). Raises FitError on too few or
     non-finite points, or when no shape is graspable (with each fit's
     size)."""
     p = np.asarray(points, dtype=float)
@@ -273,6 +274,15 @@ def fit_primitive(
     if enclose and kind is None and (none or one_view):
         if sphere is None or not sphere.graspable:
             spanned = _spanning_ball(fits, p, n, tau, spread)
+            if spanned is not None and not none:
+                # One view: the ball is a fit to try, not the chosen shape.
+                chosen = _choose(fits, kind)
+                return dataclasses.replace(
+                    chosen,
+                    fits=spanned.fits,
+                    reason=f"{chosen.reason}; the sphere tried is the ball "
+                    "that spans the points",
+                )
             if spanned is not None:
                 return spanned
     return _choose(fits, kind)
