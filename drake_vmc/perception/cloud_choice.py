@@ -31,6 +31,7 @@ from drake_vmc.objects.scoring import (
     SurfaceDistance,
     candidate_terms,
     cost,
+    weight_unsupported,
 )
 from drake_vmc.objects.tip_pinch import (
     fit_footprints,
@@ -65,6 +66,13 @@ class CloudCandidate:
     # "" unchecked, "ok" when the arm reaches it, else why not
     # (``unknown_object.grasp_unknown_object`` checks them in turn).
     check: str = ""
+
+    def unsupported(self, support_kind: str) -> str:
+        """Why it is not tried on ``support_kind`` ("" when it is): no pad
+        of its plan carries the weight (``scoring.weight_unsupported``),
+        as the mesh's check leaves such a candidate out."""
+        lying = isinstance(self.planned, Cylinder) and is_lying(self.prim, self.X_WP)
+        return weight_unsupported(self.terms, self.grasp_type, lying, support_kind)
 
     def to_dict(self) -> dict:
         return dict(

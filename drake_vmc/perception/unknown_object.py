@@ -44,7 +44,6 @@ from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
     presented_scenario,
 )
-from drake_vmc.objects.scoring import weight_unsupported
 from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
 from drake_vmc.perception.cloud_choice import cloud_candidates, pinched_from_top
@@ -467,17 +466,13 @@ def _first_reached(scenario, truth, ranked, meshcat=None):
     fitted cylinder's ends). A trial the arm cannot reach (the station's
     IK and its approach's clearance from the support, as the mesh's
     choice checks its candidates, ``choice.check``) ends before any
-    physics runs, and the next candidate is tried; each candidate's
-    ``check`` says which. A candidate no pad of whose plan carries the
-    weight (``scoring.weight_unsupported``) is not tried, as the mesh's
-    check leaves it out. None reached: the cheapest tried,
-    ``unreachable``; none tried, a NoGraspError with each one's check."""
+    physics runs, and the next is tried (one with no pad under it is not:
+    ``CloudCandidate.unsupported``); each one's ``check`` says which. None
+    reached: the cheapest tried, ``unreachable``; none tried, NoGraspError."""
     first = None
     for c in ranked:
-        lying = isinstance(c.planned, Cylinder) and is_lying(c.prim, c.X_WP)
-        why = weight_unsupported(c.terms, c.grasp_type, lying, truth.support_kind)
-        if why:
-            c.check = why
+        c.check = c.unsupported(truth.support_kind)
+        if c.check:
             continue
         trial = _trial_of(scenario, truth, c)
         try:
