@@ -96,12 +96,18 @@ def _sphere(p: np.ndarray, tau: float, rng) -> tuple:
         f_scale=tau,
         max_nfev=SPHERE_MAX_NFEV,
     )
-    c, r = sol.x[:3], abs(sol.x[3])
+    return _sphere_solution(sol, p, abs(sol.x[3]))
+
+
+def _sphere_solution(sol, p: np.ndarray, r: float) -> tuple:
+    """(the sphere of ``sol``'s centre and radius ``r``, its residuals on
+    ``p``, its size, centre and their uncertainty)."""
+    c, r = sol.x[:3], float(r)
     res = np.linalg.norm(p - c, axis=1) - r
     std = _param_std(sol, res)
-    prim = _make(Sphere, radius=float(r), X_WP=RigidTransform(c))
+    prim = _make(Sphere, radius=r, X_WP=RigidTransform(c))
     info = dict(size_std=std[3], centre_std=float(np.linalg.norm(std[:3])))
-    return prim, res, dict(info, size=float(r), centre=c)
+    return prim, res, dict(info, size=r, centre=c)
 
 
 def _enclosing_sphere(p: np.ndarray, n: np.ndarray, tau: float, radii) -> tuple:
@@ -133,12 +139,7 @@ def _enclosing_sphere(p: np.ndarray, n: np.ndarray, tau: float, radii) -> tuple:
         f_scale=tau,
         max_nfev=SPHERE_MAX_NFEV,
     )
-    c, r = sol.x[:3], float(sol.x[3])
-    res = np.linalg.norm(p - c, axis=1) - r
-    std = _param_std(sol, res)
-    prim = _make(Sphere, radius=r, X_WP=RigidTransform(c))
-    info = dict(size_std=std[3], centre_std=float(np.linalg.norm(std[:3])))
-    return prim, res, dict(info, size=r, centre=c)
+    return _sphere_solution(sol, p, sol.x[3])
 
 
 def _param_std(sol, res) -> np.ndarray:
