@@ -61,7 +61,7 @@ def _run(case) -> dict:
 
     from drake_vmc.experiments.specs import make_object
     from drake_vmc.objects.fitting import FitError
-    from drake_vmc.perception.cameras import PerceptionError
+    from drake_vmc.perception.cameras import NoGraspError, PerceptionError
     from drake_vmc.perception.unknown_object import (
         grasp_unknown_object,
         mesh_scenario,
@@ -106,7 +106,10 @@ def _run(case) -> dict:
         )
         row.update(_camera_row(got))
     except (PerceptionError, PlanningError, ValueError) as e:
-        row.update(camera="no_fit", camera_success=False, detail=str(e)[:200])
+        # Nothing graspable seen, or no candidate that can be tried: the
+        # mesh's ``no_grasp``; any other failure of the fit, ``no_fit``.
+        what = "no_grasp" if isinstance(e, NoGraspError) else "no_fit"
+        row.update(camera=what, camera_success=False, detail=str(e)[:200])
     row["camera_wall_s"] = time.perf_counter() - t
     return row
 
