@@ -269,22 +269,10 @@ def fit_primitive(
         f = _shape_fit(k, fn, tau, spread)
         if f is not None:
             fits[k] = f
-    sphere = fits.get("sphere")
-    none = not any(f.graspable for f in fits.values())
-    if enclose and kind is None and (none or one_view):
-        if sphere is None or not sphere.graspable:
-            spanned = _spanning_ball(fits, p, n, tau, spread)
-            if spanned is not None and not none:
-                # One view: the ball is a fit to try, not the chosen shape.
-                chosen = _choose(fits, kind)
-                return dataclasses.replace(
-                    chosen,
-                    fits=spanned.fits,
-                    reason=f"{chosen.reason}; the sphere tried is the ball "
-                    "that spans the points",
-                )
-            if spanned is not None:
-                return spanned
+    if enclose and kind is None:
+        spanned = _with_spanning_ball(fits, p, n, tau, spread, one_view)
+        if spanned is not None:
+            return spanned
     return _choose(fits, kind)
 
 
@@ -308,21 +296,42 @@ def _shape_fit(kind: str, fn, tau: float, spread: float) -> ShapeFit | None:
     )
 
 
-def _spanning_ball(fits: dict, p, n, tau: float, spread: float) -> PrimitiveFit | None:
-    """The ball that spans the points chosen (see the module docstring),
-    None when the object is larger than any graspable ball."""
+def _with_spanning_ball(
+    fits: dict, p, n, tau: float, spread: float, one_view: bool
+) -> PrimitiveFit | None:
+    """The fit with the ball that spans the points for its sphere (see the
+    module docstring): chosen where no shape fits graspably; with
+    ``one_view``, a fit to try wherever the free sphere is not graspable,
+    the chosen shape unchanged. None where it does not apply."""
+    sphere = fits.get("sphere")
+    none = not any(f.graspable for f in fits.values())
+    if not (none or one_view):
+        return None
+    ball = None if sphere and sphere.graspable else _spanning_ball(p, n, tau, spread)
+    if ball is None:
+        return None
+    with_ball = {**fits, "sphere": ball}
+    if none:
+        free = ", ".join(_describe(f) for f in fits.values())
+        chosen = _choose(with_ball, None)
+        why = (
+            f"the sphere is the ball that spans the points, the free fits "
+            f"being {free}; {chosen.reason}"
+        )
+    else:
+        # One view: the ball is a fit to try, not the chosen shape.
+        chosen = _choose(fits, None)
+        why = f"{chosen.reason}; the sphere tried is the ball that spans the points"
+    return dataclasses.replace(chosen, fits=with_ball, reason=why)
+
+
+def _spanning_ball(p, n, tau: float, spread: float) -> ShapeFit | None:
+    """The ball that spans the points (see the module docstring), None when
+    the object is larger than any graspable ball."""
     ball = _shape_fit(
         "sphere", lambda: _enclosing_sphere(p, n, tau, GRASPABLE["sphere"]), tau, spread
     )
-    if ball is None or not ball.graspable:
-        return None
-    free = ", ".join(_describe(f) for f in fits.values())
-    chosen = _choose({**fits, "sphere": ball}, None)
-    return dataclasses.replace(
-        chosen,
-        reason=f"the sphere is the ball that spans the points, the free fits "
-        f"being {free}; {chosen.reason}",
-    )
+    return ball if ball is not None and ball.graspable else None
 
 
 def _choose(fits: dict, kind: str | None) -> PrimitiveFit:
