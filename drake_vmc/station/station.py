@@ -218,25 +218,26 @@ def _add_reference_filters(builder, plant, hand, setup: StationSetup, target):
     free wrist's latch (``wrist_latch.WristLatch``, with ``free_wrist``
     "latched" on a free wrist), each in front of ``target``."""
     config, grasp = setup.scenario.validation, setup.grasp
+
+    def insert(name, system):
+        # ``system`` between the references and ``target``, fed the hand's
+        # state; its reference input is the new target.
+        system = builder.AddNamedSystem(name, system)
+        builder.Connect(system.get_output_port(), target)
+        builder.Connect(
+            plant.get_state_output_port(hand), system.get_hand_state_input_port()
+        )
+        return system, system.get_hand_position_reference_input_port()
+
     hold = None
     if config.touch_hold:
-        hold = builder.AddNamedSystem(
+        hold, target = insert(
             "touch_hold", TouchHold(config.time_step, end_time=setup.phases.lift)
         )
-        builder.Connect(hold.get_output_port(), target)
-        builder.Connect(
-            plant.get_state_output_port(hand), hold.get_hand_state_input_port()
-        )
-        target = hold.get_hand_position_reference_input_port()
     if config.free_wrist == "latched" and grasp.params.wrist_stiffness == 0:
-        latch = builder.AddNamedSystem(
+        _, target = insert(
             "wrist_latch", WristLatch(config.time_step, setup.phases.lift)
         )
-        builder.Connect(latch.get_output_port(), target)
-        builder.Connect(
-            plant.get_state_output_port(hand), latch.get_hand_state_input_port()
-        )
-        target = latch.get_hand_position_reference_input_port()
     return target, hold
 
 
