@@ -58,6 +58,7 @@ def test_every_builtin_presentation_is_registered():
         "ball on pedestal",
         "lying wrap",
         "standing wrap",
+        "stood up",
         "side pinch",
         "top pinch",
         "rim pinch",
@@ -71,6 +72,40 @@ def test_a_standing_can_has_wraps_standing_and_lying(tmp_path):
     standing = [x for x in labels if x.startswith("standing wrap")]
     assert len(standing) >= 4
     assert any(x.startswith("lying wrap") for x in labels)
+
+
+def slanted_rod(tmp_path):
+    """A 4 cm rod 10-12 cm long, one end cut square, the other on a 31°
+    slant: it lies on its side in every one of its most probable rests,
+    and stands only on its square end."""
+    v = trimesh.creation.cylinder(radius=0.02, height=0.14, sections=32).vertices
+    top = v[:, 2] > 0
+    v[top, 2] = 0.04 + 0.6 * v[top, 0]
+    return _export(trimesh.convex.convex_hull(v), tmp_path, "slanted_rod")
+
+
+def test_a_rod_that_never_rests_on_its_end_is_also_stood_up(tmp_path):
+    """No rest tried stands the rod: it is stood on either end, at each
+    turn, with its fitted axis vertical; on its square end it stands, on
+    its slanted end it topples (the check's ``stands``). On the table it is
+    taken as it lies, and a can, which rests on its ends, is not stood
+    up again."""
+    from drake_vmc.objects.presentation import stands
+
+    path = slanted_rod(tmp_path)
+    stood = [c for c in mesh_candidates(path) if c.source == "stood up"]
+    assert len(stood) == 8
+    standing = {}
+    for c in stood:
+        m = c.presentation
+        axis_W = m.X_PO.inverse().rotation().col(2)
+        assert abs(abs(axis_W[2]) - 1.0) < 1e-6
+        up = "flipped" in c.variant
+        standing.setdefault(up, stands(path, m, GraspType.MEDIUM_WRAP))
+    assert sorted(standing.values()) == [False, True], standing
+    table = mesh_candidates(path, disposition="table", rest=0)
+    assert not any(c.source == "stood up" for c in table)
+    assert not any(c.source == "stood up" for c in mesh_candidates(can(tmp_path)))
 
 
 def test_the_can_is_wrapped(tmp_path):

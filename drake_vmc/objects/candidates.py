@@ -33,7 +33,6 @@ Frames (the package key): M the mesh's frame, P the primitive.
 
 from __future__ import annotations
 
-import abc
 import dataclasses
 
 import numpy as np
@@ -41,9 +40,15 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.support_plane import SupportPlane
-from drake_vmc.objects.fitting import FitError, PrimitiveFit, planning_primitive
+from drake_vmc.objects.candidate_types import (
+    Candidate,
+    MeshFits,
+    Presentation,
+    fit_all,
+    planned_shape,
+)
+from drake_vmc.objects.fitting import FitError
 from drake_vmc.objects.meshes import (
-    fit_mesh,
     load_mesh,
     mesh_com,
     resting_ups,
@@ -59,6 +64,7 @@ from drake_vmc.objects.presentation import (
     present_lying,
     present_rim,
     present_standing,
+    stands,
     takes_top_pinch,
 )
 from drake_vmc.objects.tip_pinch import PINCH_SITE_SAMPLES, present_tip_pinch
@@ -90,99 +96,6 @@ DISPOSITIONS = ("stand", "table")
 CANDIDATE_RESTS = 3
 
 
-@dataclasses.dataclass
-class Candidate:
-    """One way to grasp the object: the presentation, its grasp, which
-    registry entry made it and in which resting pose (its index in
-    ``resting_ups``; -1: not from a resting pose)."""
-
-    presentation: MeshPresentation
-    grasp_type: GraspType
-    source: str
-    rest: int = -1
-    # Which of the primitive's symmetric frames ("" the first): a turn
-    # about a standing cylinder's axis, say.
-    variant: str = ""
-
-    @property
-    def label(self) -> str:
-        rest = f" rest {self.rest}" if self.rest >= 0 else ""
-        variant = f" {self.variant}" if self.variant else ""
-        return f"{self.source}{rest}{variant}"
-
-
-@dataclasses.dataclass
-class MeshFits:
-    """The shapes fitted to a mesh: the fit of each shape (``fits``), the
-    chosen one when a graspable shape fits the whole object (else None and
-    ``error`` says why none does)."""
-
-    fits: dict
-    whole: PrimitiveFit | None
-    error: FitError | None
-
-    def as_kind(self, kind: str) -> PrimitiveFit | None:
-        """The fit presented as its ``kind`` shape, None when that shape is
-        not graspable."""
-        f = self.fits.get(kind)
-        if f is None or not f.graspable:
-            return None
-        if self.whole is not None and self.whole.kind == kind:
-            return self.whole
-        base = self.whole.reason if self.whole is not None else str(self.error)
-        return PrimitiveFit(
-            kind,
-            f.primitive,
-            self.fits,
-            self.whole.kind if self.whole is not None else "",
-            f"{base}; presented as its {kind} fit",
-        )
-
-
-def fit_all(path: str, seed: int = 0) -> MeshFits:
-    """Every shape's fit to the mesh at ``path`` (``meshes.fit_mesh``)."""
-    try:
-        whole = fit_mesh(path, seed=seed)
-    except FitError as e:
-        return MeshFits(e.fits, None, e)
-    return MeshFits(whole.fits, whole, None)
-
-
-class Presentation(abc.ABC):
-    """An entry of the presentation registry: ``candidates`` gives the ways
-    this presentation puts the mesh at ``path`` before the hand, from its
-    fits and its resting ups (the world's up in M, most probable first),
-    an empty list where it does not apply."""
-
-    name: str = ""
-    grasp_type: GraspType = GraspType.MEDIUM_WRAP
-    # The dispositions (DISPOSITIONS) whose objects it presents.
-    dispositions: tuple[str, ...] = ("stand",)
-
-    @abc.abstractmethod
-    def candidates(
-        self, path: str, fits: MeshFits, ups: tuple[np.ndarray, ...]
-    ) -> list[Candidate]: ...
-
-    def _made(
-        self, shown: MeshPresentation, rest: int = -1, variant: str = ""
-    ) -> Candidate:
-        return Candidate(shown, self.grasp_type, self.name, rest, variant)
-
-
-def _planned(fits: MeshFits, kind: str):
-    """(the fit presented as its ``kind`` shape, the primitive to plan on at
-    P's origin, X_MP), None when that shape is not graspable."""
-    fit = fits.as_kind(kind)
-    if fit is None:
-        return None
-    X_MP = fit.primitive.X_WP
-    primitive = planning_primitive(
-        dataclasses.replace(fit.primitive, X_WP=RigidTransform())
-    )
-    return fit, primitive, X_MP
-
-
 class UprightBall(Presentation):
     """The sphere's power grasp from the top, the object in its cradle on a
     post, in each resting pose (its long side along the fingers)."""
@@ -191,7 +104,7 @@ class UprightBall(Presentation):
     grasp_type = GraspType.POWER_SPHERE
 
     def candidates(self, path, fits, ups):
-        shape = _planned(fits, "sphere")
+        shape = planned_shape(fits, "sphere")
         if shape is None:
             return []
         fit, primitive, X_MP = shape
@@ -244,7 +157,7 @@ class LyingWrap(Presentation):
     grasp_type = GraspType.MEDIUM_WRAP
 
     def candidates(self, path, fits, ups):
-        shape = _planned(fits, "cylinder")
+        shape = planned_shape(fits, "cylinder")
         if shape is None:
             return []
         fit, primitive, X_MP = shape
@@ -264,6 +177,15 @@ class LyingWrap(Presentation):
         return out
 
 
+def _cylinder_axis(fits: MeshFits):
+    """``planned_shape``'s cylinder and its axis in M, None when no
+    cylinder is graspable."""
+    shape = planned_shape(fits, "cylinder")
+    if shape is None:
+        return None
+    return (*shape, shape[2].rotation().col(2))
+
+
 class StandingWrap(Presentation):
     """The medium wrap from the side of a cylinder standing on its table,
     in each resting pose whose axis stands, turned about the axis by each
@@ -277,23 +199,61 @@ class StandingWrap(Presentation):
     dispositions = ("stand", "table")
 
     def candidates(self, path, fits, ups):
-        shape = _planned(fits, "cylinder")
+        shape = _cylinder_axis(fits)
         if shape is None:
             return []
-        fit, primitive, X_MP = shape
-        axis_M = X_MP.rotation().col(2)
+        fit, primitive, X_MP, axis_M = shape
         out = []
         for i, up in enumerate(ups):
             along = float(up @ axis_M)
             if not is_standing_axis(along):
                 continue
-            shown = present_standing(primitive, X_MP, along, fit)
-            for turn in STANDING_TURNS_DEG:
-                X_PO = about_z(np.radians(turn)) @ shown.X_PO
-                variant = f"turn {turn}" if turn else ""
-                out.append(
-                    self._made(dataclasses.replace(shown, X_PO=X_PO), i, variant)
-                )
+            out += self._turned(present_standing(primitive, X_MP, along, fit), i)
+        return out
+
+    def _turned(self, shown, rest: int, end: str = "") -> list[Candidate]:
+        """``shown`` turned about the standing axis by each of
+        STANDING_TURNS_DEG (variant: ``end``, then the turn)."""
+        out = []
+        for turn in STANDING_TURNS_DEG:
+            X_PO = about_z(np.radians(turn)) @ shown.X_PO
+            variant = f"{end} turn {turn}".strip() if turn else end
+            out.append(self._made(dataclasses.replace(shown, X_PO=X_PO), rest, variant))
+        return out
+
+
+class StoodOnEnd(StandingWrap):
+    """The medium wrap from the side of a cylinder stood on either end on
+    its table where none of the resting poses tried stands it so (the
+    published "cylinders upright"), turned as ``StandingWrap``'s.
+
+    Resting poses are ranked by how often a random drop ends in them, and
+    a long or round-ended cylinder seldom lands on its end; a person who
+    puts it on the table stands it there. Such a pose need not be a rest:
+    balanced on an edge, a slender one stays up for a while in a settle
+    with nothing to disturb it, then falls. So it must stand (``unsteady``,
+    ``presentation.stands``) until the fingers have closed round it: its
+    settling, the approach and the closure."""
+
+    name = "stood up"
+    dispositions = ("stand",)
+
+    def unsteady(self, path, shown, config):
+        alone = config.settle_time + config.approach_time + config.close_time
+        if stands(path, shown, self.grasp_type, alone):
+            return ""
+        return f"does not stand for the {alone:.1f} s before the fingers close"
+
+    def candidates(self, path, fits, ups):
+        shape = _cylinder_axis(fits)
+        if shape is None:
+            return []
+        fit, primitive, X_MP, axis_M = shape
+        if any(is_standing_axis(float(up @ axis_M)) for up in ups):
+            return []
+        out = []
+        for along, end in ((1.0, ""), (-1.0, "flipped")):
+            out += self._turned(present_standing(primitive, X_MP, along, fit), -1, end)
         return out
 
 
@@ -446,7 +406,7 @@ class LyingWrapFromTable(LyingWrap):
     dispositions = ("table",)
 
     def candidates(self, path, fits, ups):
-        shape = _planned(fits, "cylinder")
+        shape = planned_shape(fits, "cylinder")
         if shape is None:
             return []
         axis_M = shape[2].rotation().col(2)
@@ -497,6 +457,7 @@ _REGISTRY: list[Presentation] = [
     UprightBall(),
     LyingWrap(),
     StandingWrap(),
+    StoodOnEnd(),
     SidePinch(),
     TopPinch(),
     RimPinch(),
@@ -509,6 +470,12 @@ _REGISTRY: list[Presentation] = [
 def registered_presentations() -> tuple[Presentation, ...]:
     """The presentations the pipeline tries, in registration order."""
     return tuple(_REGISTRY)
+
+
+def presentation_named(name: str) -> Presentation | None:
+    """The registered presentation called ``name`` (a candidate's
+    ``source``), None when none is."""
+    return next((p for p in _REGISTRY if p.name == name), None)
 
 
 def register_presentation(entry: Presentation) -> None:

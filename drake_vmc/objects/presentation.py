@@ -267,11 +267,16 @@ def _stand_scenario(path: str, m: MeshPresentation, grasp_type: GraspType):
     )
 
 
-def stands(path: str, m: MeshPresentation, grasp_type: GraspType) -> bool:
+def stands(
+    path: str,
+    m: MeshPresentation,
+    grasp_type: GraspType,
+    duration: float = TOPPLE_CHECK_TIME,
+) -> bool:
     """Whether the mesh presented as ``m`` stays put on its support, no
-    robot near (it turns less than TOPPLE_TURN_DEG in TOPPLE_CHECK_TIME)."""
+    robot near (it turns less than TOPPLE_TURN_DEG in ``duration`` s)."""
     scenario = _stand_scenario(path, m, grasp_type)
-    return resting_turn(scenario, m.primitive, TOPPLE_CHECK_TIME) < TOPPLE_TURN_DEG
+    return resting_turn(scenario, m.primitive, duration) < TOPPLE_TURN_DEG
 
 
 def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
