@@ -14,6 +14,7 @@ from drake_vmc.objects.candidates import (
     Presentation,
     StandingWrap,
     mesh_candidates,
+    presentation_named,
     register_presentation,
     registered_presentations,
     unregister_presentation,
@@ -21,6 +22,7 @@ from drake_vmc.objects.candidates import (
 from drake_vmc.objects.choice import choose, present_object
 from drake_vmc.objects.fitting import FitError
 from drake_vmc.objects.mesh_grasp import grasp_mesh
+from drake_vmc.station.scenario import ValidationConfig
 
 
 def _export(mesh, tmp_path, name):
@@ -103,6 +105,10 @@ def test_a_rod_that_never_rests_on_its_end_is_also_stood_up(tmp_path):
         up = "flipped" in c.variant
         standing.setdefault(up, stands(path, m, GraspType.MEDIUM_WRAP))
     assert sorted(standing.values()) == [False, True], standing
+    # On its square end it stands until the fingers have closed, too.
+    square = next(c for c in stood if standing["flipped" in c.variant])
+    entry = presentation_named("stood up")
+    assert entry.unsteady(path, square.presentation, ValidationConfig()) == ""
     table = mesh_candidates(path, disposition="table", rest=0)
     assert not any(c.source == "stood up" for c in table)
     assert not any(c.source == "stood up" for c in mesh_candidates(can(tmp_path)))
