@@ -92,7 +92,7 @@ def test_a_rod_that_never_rests_on_its_end_is_also_stood_up(tmp_path):
     its slanted end it topples (the check's ``stands``). On the table it is
     taken as it lies, and a can, which rests on its ends, is not stood
     up again."""
-    from drake_vmc.objects.presentation import stands
+    from drake_vmc.objects.presentation import stands, why_unstable
 
     path = slanted_rod(tmp_path)
     stood = [c for c in mesh_candidates(path) if c.source == "stood up"]
@@ -107,8 +107,9 @@ def test_a_rod_that_never_rests_on_its_end_is_also_stood_up(tmp_path):
     assert sorted(standing.values()) == [False, True], standing
     # On its square end it stands until the fingers have closed, too.
     square = next(c for c in stood if standing["flipped" in c.variant])
-    entry = presentation_named("stood up")
-    assert entry.unsteady(path, square.presentation, ValidationConfig()) == ""
+    hold = presentation_named("stood up").stand_time(ValidationConfig())
+    assert hold == pytest.approx(3.1)
+    assert why_unstable(path, square.presentation, GraspType.MEDIUM_WRAP, hold) == ""
     table = mesh_candidates(path, disposition="table", rest=0)
     assert not any(c.source == "stood up" for c in table)
     assert not any(c.source == "stood up" for c in mesh_candidates(can(tmp_path)))
@@ -272,10 +273,10 @@ def test_what_no_fixture_holds_is_taken_from_the_table(tmp_path, monkeypatch):
 
     real = choice_module.why_unstable
 
-    def fixtures_fail(path, m, grasp_type):
+    def fixtures_fail(path, m, grasp_type, hold=0.0):
         if m.support.kind != "table":
             return "falls off its fixture"
-        return real(path, m, grasp_type)
+        return real(path, m, grasp_type, hold)
 
     monkeypatch.setattr(choice_module, "why_unstable", fixtures_fail)
     path = can(tmp_path)

@@ -17,7 +17,7 @@ from pydrake.math import RigidTransform
 from drake_vmc.common.grasps import GraspType
 from drake_vmc.objects.fitting import FitError, PrimitiveFit, planning_primitive
 from drake_vmc.objects.meshes import fit_mesh
-from drake_vmc.objects.presentation import MeshPresentation
+from drake_vmc.objects.presentation import TOPPLE_CHECK_TIME, MeshPresentation
 from drake_vmc.station.scenario import ValidationConfig
 
 
@@ -95,14 +95,12 @@ class Presentation(abc.ABC):
         self, path: str, fits: MeshFits, ups: tuple[np.ndarray, ...]
     ) -> list[Candidate]: ...
 
-    def unsteady(
-        self, path: str, shown: MeshPresentation, config: ValidationConfig
-    ) -> str:
-        """Why ``shown``, one of this entry's candidates that the check's
-        fixture test passed (``presentation.why_unstable``), still does not
-        stay put until the hand holds it ("" when it does): for an entry
-        whose poses are not the mesh's rests."""
-        return ""
+    def stand_time(self, config: ValidationConfig) -> float:
+        """How long (s) one of its objects must stay put on its fixture, no
+        robot near, for its candidate to be tried
+        (``presentation.why_unstable``): the fixture test's moment, longer
+        for an entry whose poses are not the mesh's rests."""
+        return TOPPLE_CHECK_TIME
 
     def _made(
         self, shown: MeshPresentation, rest: int = -1, variant: str = ""

@@ -64,7 +64,6 @@ from drake_vmc.objects.presentation import (
     present_lying,
     present_rim,
     present_standing,
-    stands,
     takes_top_pinch,
 )
 from drake_vmc.objects.tip_pinch import PINCH_SITE_SAMPLES, present_tip_pinch
@@ -231,18 +230,16 @@ class StoodOnEnd(StandingWrap):
     a long or round-ended cylinder seldom lands on its end; a person who
     puts it on the table stands it there. Such a pose need not be a rest:
     balanced on an edge, a slender one stays up for a while in a settle
-    with nothing to disturb it, then falls. So it must stand (``unsteady``,
-    ``presentation.stands``) until the fingers have closed round it: its
-    settling, the approach and the closure."""
+    with nothing to disturb it, then falls. So it must stand
+    (``stand_time``, ``presentation.why_unstable``) until the fingers have
+    closed round it: its settling, the approach and the closure."""
 
     name = "stood up"
     dispositions = ("stand",)
 
-    def unsteady(self, path, shown, config):
-        alone = config.settle_time + config.approach_time + config.close_time
-        if stands(path, shown, self.grasp_type, alone):
-            return ""
-        return f"does not stand for the {alone:.1f} s before the fingers close"
+    def stand_time(self, config):
+        # Alone until the fingers have closed: settling, approach, closure.
+        return config.settle_time + config.approach_time + config.close_time
 
     def candidates(self, path, fits, ups):
         shape = _cylinder_axis(fits)

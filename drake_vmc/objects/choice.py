@@ -324,8 +324,8 @@ def check(
 ) -> str:
     """Why the candidate cannot be tried ("ok" when it can): no pad of its
     plan carries the weight (``scoring.weight_unsupported``), it does not
-    stand on its support without the robot (``presentation.why_unstable``,
-    then its presentation's own ``unsteady``), or the arm cannot reach it
+    stand on its support without the robot for its presentation's
+    ``stand_time`` (``presentation.why_unstable``), or the arm cannot reach it
     (the station's IK and its approach's clearance from the support, as
     the trial builds them: ``station.build_station``)."""
     shown = ranked.candidate.presentation
@@ -338,10 +338,9 @@ def check(
         )
         if why:
             return why
-    unstable = why_unstable(path, shown, ranked.candidate.grasp_type)
     entry = presentation_named(ranked.candidate.source)
-    if not unstable and entry is not None:
-        unstable = entry.unsteady(path, shown, config or ValidationConfig())
+    hold = entry.stand_time(config or ValidationConfig()) if entry else 0.0
+    unstable = why_unstable(path, shown, ranked.candidate.grasp_type, hold)
     if unstable:
         return unstable
     scenario = presented_scenario(path, shown, mass=mass, config=config)

@@ -66,7 +66,7 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station.standing import resting_motion, resting_turn
+from drake_vmc.station.standing import resting_motion, resting_motions
 from drake_vmc.station.trial import object_spec, primitive_scenario
 from drake_vmc.station.verdict import FALL_DROP
 from drake_vmc.vmc.plan import GraspPlan, thumb_pad
@@ -275,8 +275,14 @@ def stands(
 ) -> bool:
     """Whether the mesh presented as ``m`` stays put on its support, no
     robot near (it turns less than TOPPLE_TURN_DEG in ``duration`` s)."""
+    return all(t < TOPPLE_TURN_DEG for t in _turns(path, m, grasp_type, (duration,)))
+
+
+def _turns(path, m, grasp_type, times) -> list[float]:
+    """How far (deg) the mesh presented as ``m`` has turned on its support
+    at each of ``times`` (s), from one settle."""
     scenario = _stand_scenario(path, m, grasp_type)
-    return resting_turn(scenario, m.primitive, duration) < TOPPLE_TURN_DEG
+    return [t for t, _ in resting_motions(scenario, m.primitive, times)]
 
 
 def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
@@ -299,16 +305,30 @@ def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:
     return None
 
 
-def why_unstable(path: str, m: MeshPresentation, grasp_type: GraspType) -> str:
+def why_unstable(
+    path: str,
+    m: MeshPresentation,
+    grasp_type: GraspType,
+    hold: float = TOPPLE_CHECK_TIME,
+) -> str:
     """Why the mesh presented as ``m`` does not stay on its fixture before
     the hand comes ("" when it does): a ball or a lying cylinder that drops
     off its cradle (``falls``), an object on a table or a pedestal that
-    topples (``stands``). A rim's bowl stands on its base as it rests."""
+    topples (``stands``), in TOPPLE_CHECK_TIME and, when ``hold`` is longer
+    (a pose that is not a rest: ``Presentation.stand_time``), still at
+    ``hold`` s, from the same settle. A rim's bowl stands on its base as it
+    rests."""
     if m.how in ("upright", "lying"):
         return "falls off its fixture" if falls(path, m) else ""
-    if m.how == "by its rim" or stands(path, m, grasp_type):
+    if m.how == "by its rim":
         return ""
-    return "does not stand on its support"
+    times = (TOPPLE_CHECK_TIME,) + ((hold,) if hold > TOPPLE_CHECK_TIME else ())
+    turns = _turns(path, m, grasp_type, times)
+    if turns[0] >= TOPPLE_TURN_DEG:
+        return "does not stand on its support"
+    if turns[-1] >= TOPPLE_TURN_DEG:
+        return f"does not stand for the {hold:.1f} s before the fingers close"
+    return ""
 
 
 def present_standing(

@@ -29,6 +29,14 @@ def resting_motion(
     its cradle, before the hand arrives). The object and the support are
     those ``build_station`` makes for ``primitive`` planned with the
     scenario's grasp and parameters, on the same plant step."""
+    return resting_motions(scenario, primitive, (duration,))[0]
+
+
+def resting_motions(
+    scenario: ValidationScenario, primitive: Primitive, times
+) -> list[tuple[float, float]]:
+    """``resting_motion`` at each of ``times`` (s, increasing), from one
+    simulation."""
     config = scenario.validation
     g = scenario.make_grasp_type()
     X_PH = default_X_PH(primitive, g, scenario.make_params())
@@ -41,13 +49,16 @@ def resting_motion(
     plant.Finalize()
     plant.SetDefaultFloatingBaseBodyPose(body, placed.X_WO)
     simulator = Simulator(builder.Build())
-    simulator.AdvanceTo(duration)
-    X_WO = plant.EvalBodyPoseInWorld(
-        plant.GetMyContextFromRoot(simulator.get_context()), body
-    )
-    R = placed.X_WO.rotation().inverse() @ X_WO.rotation()
-    drop = placed.X_WO.translation()[2] - X_WO.translation()[2]
-    return float(np.degrees(R.ToAngleAxis().angle())), float(drop)
+    out = []
+    for t in times:
+        simulator.AdvanceTo(t)
+        X_WO = plant.EvalBodyPoseInWorld(
+            plant.GetMyContextFromRoot(simulator.get_context()), body
+        )
+        R = placed.X_WO.rotation().inverse() @ X_WO.rotation()
+        drop = placed.X_WO.translation()[2] - X_WO.translation()[2]
+        out.append((float(np.degrees(R.ToAngleAxis().angle())), float(drop)))
+    return out
 
 
 def resting_turn(
