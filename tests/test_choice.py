@@ -61,6 +61,7 @@ def test_every_builtin_presentation_is_registered():
         "lying wrap",
         "standing wrap",
         "stood up",
+        "settled on end",
         "side pinch",
         "top pinch",
         "rim pinch",
@@ -113,6 +114,63 @@ def test_a_rod_that_never_rests_on_its_end_is_also_stood_up(tmp_path):
     table = mesh_candidates(path, disposition="table", rest=0)
     assert not any(c.source == "stood up" for c in table)
     assert not any(c.source == "stood up" for c in mesh_candidates(can(tmp_path)))
+
+
+def gently_slanted_rod(tmp_path):
+    """A 4 cm rod 11-13 cm long, one end cut square, the other on a 12°
+    slant: it lies on its side in its most probable rests; on its slanted
+    end it rests on that face, its axis 12° off the vertical."""
+    v = trimesh.creation.cylinder(radius=0.02, height=0.14, sections=32).vertices
+    top = v[:, 2] > 0
+    v[top, 2] = 0.05 + np.tan(np.radians(12.0)) * v[top, 0]
+    return _export(trimesh.convex.convex_hull(v), tmp_path, "gently_slanted_rod")
+
+
+def test_a_rod_stood_on_a_slanted_end_is_set_in_its_rest_there(tmp_path):
+    """Stood with its fitted axis vertical on its 12° end, the rod balances
+    on that face's edge and topples; "settled on end" sets it in its rest
+    on that face instead, the cylinder refitted about that rest's vertical
+    (a little wider than the rod, which leans in it), and there it stands
+    until the fingers have closed."""
+    from drake_vmc.objects.meshes import resting_ups
+    from drake_vmc.objects.presentation import why_unstable
+
+    path = gently_slanted_rod(tmp_path)
+    made = mesh_candidates(path)
+    assert not any(c.source == "standing wrap" for c in made)
+    settled = [c for c in made if c.source == "settled on end"]
+    assert len(settled) == 8  # each end's rest, at four turns
+    ups = resting_ups(path)
+    hold = presentation_named("settled on end").stand_time(ValidationConfig())
+    for end in ("", "flipped"):
+        c = next(c for c in settled if c.variant == end)
+        m = c.presentation
+        # P's axis is the rest's up: in the world the rod is in that rest.
+        z_M = m.X_PO.inverse().rotation().col(2)
+        np.testing.assert_allclose(z_M, ups[c.rest], atol=1e-9)
+        assert why_unstable(path, m, GraspType.MEDIUM_WRAP, hold) == ""
+    # The slanted end's rest is the one 12° off the rod's axis (the mesh's
+    # z); on the square end the refitted cylinder is the rod, on the
+    # slanted one wider: the rod leans in it.
+    tilt = {c.variant: np.degrees(np.arccos(abs(ups[c.rest][2]))) for c in settled}
+    slanted = next(c for c in settled if tilt[c.variant] > 6.0)
+    square = next(c for c in settled if tilt[c.variant] < 1.0)
+    assert tilt[slanted.variant] == pytest.approx(12.0, abs=1.0)
+    assert square.presentation.primitive.radius == pytest.approx(0.02, abs=1e-3)
+    r_slanted = slanted.presentation.primitive.radius
+    assert square.presentation.primitive.radius + 3e-4 < r_slanted < 0.025
+    # Stood on that end with its axis vertical, the rod does not stand.
+    stood = next(
+        c
+        for c in made
+        if c.source == "stood up"
+        and c.variant.startswith("flipped") == slanted.variant.startswith("flipped")
+    )
+    assert why_unstable(path, stood.presentation, GraspType.MEDIUM_WRAP, hold) != ""
+    assert not any(
+        c.source == "settled on end"
+        for c in mesh_candidates(path, disposition="table", rest=0)
+    )
 
 
 def test_the_can_is_wrapped(tmp_path):

@@ -55,7 +55,7 @@ from drake_vmc.objects.meshes import (
     sample_surface,
     sampled_rest,
 )
-from drake_vmc.objects.orientation import about_z
+from drake_vmc.objects.orientation import about_z, cylinder_upright_in_rest
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
     MeshPresentation,
@@ -251,6 +251,44 @@ class StoodOnEnd(StandingWrap):
         out = []
         for along, end in ((1.0, ""), (-1.0, "flipped")):
             out += self._turned(present_standing(primitive, X_MP, along, fit), -1, end)
+        return out
+
+
+class SettledOnEnd(StoodOnEnd):
+    """The standing wrap of a cylinder that none of the resting poses tried
+    stands, in the mesh's most probable rest of all whose up stands either
+    end of its fitted axis (``is_standing_axis``), with the cylinder fitted
+    anew about that rest's vertical (``orientation.cylinder_upright_in_rest``).
+
+    Stood with its fitted axis exactly vertical (``StoodOnEnd``), a piece
+    whose end is not square to that axis balances on an edge and topples;
+    set down on its end, it settles into the rest nearby, a few degrees
+    off the axis, and stays. Such a rest is one trimesh finds rarely (a
+    narrow basin), so it must stand as long as a stood-up one
+    (``StoodOnEnd.stand_time``)."""
+
+    name = "settled on end"
+
+    def candidates(self, path, fits, ups):
+        shape = _cylinder_axis(fits)
+        if shape is None or any(is_standing_axis(float(u @ shape[3])) for u in ups):
+            return []
+        fit, primitive, X_MP, axis_M = shape
+        out = []
+        for sign, end in ((1.0, ""), (-1.0, "flipped")):
+            rest = next(
+                (
+                    (k, up)
+                    for k, up in enumerate(resting_ups(path))
+                    if sign * float(up @ axis_M) > 0
+                    and is_standing_axis(float(up @ axis_M))
+                ),
+                None,
+            )
+            upright = rest and cylinder_upright_in_rest(path, primitive, X_MP, rest[1])
+            if upright:
+                shown = MeshPresentation(*upright, SupportSpec(), "standing", fit)
+                out += self._turned(shown, rest[0], end)
         return out
 
 
@@ -455,6 +493,7 @@ _REGISTRY: list[Presentation] = [
     LyingWrap(),
     StandingWrap(),
     StoodOnEnd(),
+    SettledOnEnd(),
     SidePinch(),
     TopPinch(),
     RimPinch(),

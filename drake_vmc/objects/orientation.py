@@ -24,6 +24,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
+from drake_vmc.objects.fitting import FIT_SAMPLE, GRASPABLE, WRAP_MIN_LENGTH
 from drake_vmc.objects.meshes import load_mesh, mesh_com, sample_surface
 from drake_vmc.station.object_placement import primitive_orientation
 from drake_vmc.vmc.placement import default_X_PH
@@ -226,3 +227,43 @@ def long_side_along_fingers(
         angle += np.pi
     R = RotationMatrix(AngleAxis(angle, up))
     return RigidTransform(R, np.zeros(3)) @ X_PO
+
+
+# deg; a surface point whose normal is within this of level is on the side
+# of a standing cylinder (``shape_fits``' cylinder fit takes the same).
+SIDE_DEG = 25.0
+
+
+def cylinder_upright_in_rest(
+    path: str, primitive: Cylinder, X_MP: RigidTransform, up_M: np.ndarray
+) -> tuple[Cylinder, RigidTransform] | None:
+    """(the cylinder, X_PM) that stands for the mesh at ``path`` in the rest
+    whose up (in M) is ``up_M``: its axis vertical through the horizontal
+    centroid of the surface points of its side, its radius their mean
+    distance from that axis, its length the points' height (1st to 99th
+    percentile, as the fit's), P's x the fitted frame's (``X_MP``) x
+    made level. None when that cylinder is not graspable (``GRASPABLE``,
+    ``WRAP_MIN_LENGTH``). A rest a few degrees off the fitted axis
+    leaves the fitted cylinder leaning; refitted about the vertical, the
+    wrap closes round what stands there."""
+    z = np.asarray(up_M, dtype=float) / np.linalg.norm(up_M)
+    x = X_MP.rotation().col(0) - (X_MP.rotation().col(0) @ z) * z
+    if np.linalg.norm(x) < 1e-6:  # the fitted x is vertical: any level x
+        x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    R_MP = np.column_stack([x, np.cross(z, x), z])
+    points, normals = sample_surface(load_mesh(path), FIT_SAMPLE, seed=1)
+    q = points @ R_MP  # the points along P's axes
+    # The side's points, as the fit takes them: their normals within
+    # SIDE_DEG of level (the ends' points would pull the radius in).
+    side = np.abs(normals @ z) < np.sin(np.radians(SIDE_DEG))
+    s = q[side] if side.sum() >= 10 else q
+    centre = s[:, :2].mean(axis=0)
+    radius = float(np.mean(np.linalg.norm(s[:, :2] - centre, axis=1)))
+    low, high = (float(h) for h in np.percentile(q[:, 2], [1, 99]))
+    lo_r, hi_r = GRASPABLE["cylinder"]
+    if not lo_r <= radius <= hi_r or high - low < WRAP_MIN_LENGTH:
+        return None
+    p_MP = R_MP @ np.array([centre[0], centre[1], 0.5 * (low + high)])
+    X_PM = RigidTransform(RotationMatrix(R_MP), p_MP).inverse()
+    return dataclasses.replace(primitive, radius=radius, length=high - low), X_PM
