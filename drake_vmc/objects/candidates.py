@@ -185,6 +185,15 @@ def _cylinder_axis(fits: MeshFits):
     return (*shape, shape[2].rotation().col(2))
 
 
+def _never_standing(fits: MeshFits, ups):
+    """``_cylinder_axis`` when none of the resting ``ups`` tried stands the
+    cylinder (the stood-up entries' case), else None."""
+    shape = _cylinder_axis(fits)
+    if shape is None or any(is_standing_axis(float(up @ shape[3])) for up in ups):
+        return None
+    return shape
+
+
 class StandingWrap(Presentation):
     """The medium wrap from the side of a cylinder standing on its table,
     in each resting pose whose axis stands, turned about the axis by each
@@ -242,12 +251,10 @@ class StoodOnEnd(StandingWrap):
         return config.settle_time + config.approach_time + config.close_time
 
     def candidates(self, path, fits, ups):
-        shape = _cylinder_axis(fits)
+        shape = _never_standing(fits, ups)
         if shape is None:
             return []
-        fit, primitive, X_MP, axis_M = shape
-        if any(is_standing_axis(float(up @ axis_M)) for up in ups):
-            return []
+        fit, primitive, X_MP, _ = shape
         out = []
         for along, end in ((1.0, ""), (-1.0, "flipped")):
             out += self._turned(present_standing(primitive, X_MP, along, fit), -1, end)
@@ -270,8 +277,8 @@ class SettledOnEnd(StoodOnEnd):
     name = "settled on end"
 
     def candidates(self, path, fits, ups):
-        shape = _cylinder_axis(fits)
-        if shape is None or any(is_standing_axis(float(u @ shape[3])) for u in ups):
+        shape = _never_standing(fits, ups)
+        if shape is None:
             return []
         fit, primitive, X_MP, axis_M = shape
         out = []

@@ -38,8 +38,8 @@ from drake_vmc.objects.meshes import (
     load_mesh,
     mesh_com,
     resting_ups,
-    sample_surface,
     sampled_rest,
+    surface_samples,
 )
 from drake_vmc.objects.presentation import (
     DEFAULT_RULES,
@@ -262,9 +262,8 @@ _PLANS: dict = {}
 @functools.lru_cache(maxsize=64)
 def _points(path: str) -> tuple[np.ndarray, np.ndarray, float]:
     """(surface samples in O, their normals, the mesh's volume in m³)."""
-    mesh = load_mesh(path)
-    points, normals = sample_surface(mesh, SCORE_SAMPLES, seed=1)
-    return points, normals, float(abs(mesh.volume))
+    points, normals = surface_samples(path, SCORE_SAMPLES, 1)
+    return points, normals, float(abs(load_mesh(path).volume))
 
 
 def measure(

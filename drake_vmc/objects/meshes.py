@@ -37,6 +37,17 @@ def sample_surface(mesh, n: int = 3000, seed: int = 0) -> tuple[np.ndarray, np.n
     return np.asarray(pts), np.asarray(mesh.face_normals[face])
 
 
+@functools.lru_cache(maxsize=64)
+def surface_samples(path: str, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``sample_surface`` of the mesh at ``path``, sampled once per process
+    for each (``n``, ``seed``): the choice's terms and the presentations that
+    refit a shape read the same points. Not to be modified."""
+    points, normals = sample_surface(load_mesh(str(path)), n, seed=seed)
+    points.setflags(write=False)
+    normals.setflags(write=False)
+    return points, normals
+
+
 @functools.lru_cache(maxsize=256)
 def resting_poses(path: str) -> tuple[tuple[np.ndarray, float], ...]:
     """(the world's up direction in the mesh's frame M, its probability) of

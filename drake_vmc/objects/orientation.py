@@ -25,7 +25,12 @@ from pydrake.math import RigidTransform, RotationMatrix
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
 from drake_vmc.objects.fitting import FIT_SAMPLE, GRASPABLE, WRAP_MIN_LENGTH
-from drake_vmc.objects.meshes import load_mesh, mesh_com, sample_surface
+from drake_vmc.objects.meshes import (
+    load_mesh,
+    mesh_com,
+    sample_surface,
+    surface_samples,
+)
 from drake_vmc.station.object_placement import primitive_orientation
 from drake_vmc.vmc.placement import default_X_PH
 
@@ -252,7 +257,8 @@ def cylinder_upright_in_rest(
         x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
     x /= np.linalg.norm(x)
     R_MP = np.column_stack([x, np.cross(z, x), z])
-    points, normals = sample_surface(load_mesh(path), FIT_SAMPLE, seed=1)
+    # The choice's own samples (``choice.SCORE_SAMPLES``, seed 1).
+    points, normals = surface_samples(path, FIT_SAMPLE, 1)
     q = points @ R_MP  # the points along P's axes
     # The side's points, as the fit takes them: their normals within
     # SIDE_DEG of level (the ends' points would pull the radius in).
