@@ -203,7 +203,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--choice",
         choices=("rules", "scored"),
-        default="rules",
+        default="scored",
         help="how E5's meshes are presented and the camera's fit is chosen "
         "(objects.choice.STRATEGIES)",
     )

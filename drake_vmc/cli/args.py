@@ -159,12 +159,14 @@ def add_mass_arg(p) -> None:
 
 
 def add_choice_arg(p) -> None:
-    """--choice rules|scored: how a mesh's presentation is chosen
-    (``objects.choice.STRATEGIES``)."""
+    """--choice scored|rules: how a mesh's presentation is chosen
+    (``objects.choice.STRATEGIES``, default ``DEFAULT_STRATEGY``; spelt
+    here so that parsing the command line does not load Drake)."""
     p.add_argument(
         "--choice",
-        choices=("rules", "scored"),
-        default="rules",
-        help="with --object-mesh: present the mesh by the fixed rules, or "
-        "choose among the presentation registry's candidates by their score",
+        choices=("scored", "rules"),
+        default="scored",
+        help="with --object-mesh: choose among the presentation registry's "
+        "candidates by their score (default), or present the mesh by the "
+        "fixed rules",
     )

@@ -89,7 +89,7 @@ def perturbation(axis: str, magnitude: float) -> RigidTransform:
 def _presented(
     mesh: str,
     mass: float = 0.0,
-    choice: str = "rules",
+    choice: str = "scored",
     disposition: str = "stand",
     seed: int = 0,
 ):
@@ -137,7 +137,7 @@ class TrialSpec:
     # "" outside a split experiment).
     split: str = ""
     # How a mesh's presentation is chosen (``choice.STRATEGIES``).
-    choice: str = "rules"
+    choice: str = "scored"
     # Where a mesh is: on the published stands ("stand") or found on the
     # table in the resting pose ``seed`` draws ("table";
     # ``candidates.DISPOSITIONS``).
@@ -233,8 +233,9 @@ class TrialSpec:
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
-        # Fields added since the first records are left out at their
-        # defaults (the older records stay comparable field by field).
+        # Fields added since the first records are left out at the values
+        # those records had (the older records stay comparable field by
+        # field): a record without "choice" was presented by the rules.
         for k, default in (
             ("mass", 0.0),
             ("split", ""),
@@ -301,7 +302,7 @@ class ExperimentSpec(YamlLoadable):
     mesh_collision: str = "mesh"
     # How each mesh's presentation is chosen: "rules" or "scored"
     # (``objects.choice.STRATEGIES``).
-    choice: str = "rules"
+    choice: str = "scored"
     # Where each mesh is: "stand" (the published evaluation's fixtures) or
     # "table" (found on a plain table in a resting pose drawn by ``seed``
     # with the poses' probabilities; the choice there is scored).
@@ -560,8 +561,8 @@ SHIPPED = (
     "e4_baseline",
     "e5_everyday",
     "e5_procedural",
-    "e5_everyday_scored",
-    "e5_procedural_scored",
+    "e5_everyday_rules",
+    "e5_procedural_rules",
     "e5_everyday_table",
     "e5_procedural_table",
 )

@@ -447,13 +447,14 @@ def _no_grasp_reason(fits: MeshFits, ranked: list[RankedCandidate]) -> str:
     )
 
 
-# How a mesh's presentation is chosen: "rules", the fixed rules
-# (``presentation.present_by_rules``), or "scored", the cheapest candidate
-# that stands and is reached (``choose``). The default stays "rules": on the
-# everyday meshes' test half the scored choice held fewer (see the
-# changelog); on the procedural shapes it holds more.
+# How a mesh's presentation is chosen: "scored", the cheapest candidate
+# that stands and is reached (``choose``), or "rules", the fixed rules
+# (``presentation.present_by_rules``). The default is "scored": on the
+# procedural shapes' test half, which no rule or weight was chosen on, it
+# holds half as many again as the rules, whose constants were set on the
+# everyday meshes themselves (the measured records: the README's results).
 STRATEGIES = ("rules", "scored")
-DEFAULT_STRATEGY = "rules"
+DEFAULT_STRATEGY = "scored"
 
 
 def present_object(

@@ -21,7 +21,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive
 from drake_vmc.common.support_plane import SupportPlane
-from drake_vmc.objects.choice import DEFAULT_WEIGHTS, cached_plan
+from drake_vmc.objects.choice import DEFAULT_STRATEGY, DEFAULT_WEIGHTS, cached_plan
 from drake_vmc.objects.fitting import PrimitiveFit, planning_primitive
 from drake_vmc.objects.orientation import wrap_shift
 from drake_vmc.objects.presentation import takes_top_pinch, thumb_pad_shift
@@ -138,7 +138,7 @@ def cloud_candidates(
     mass: float | None = None,
     config: ValidationConfig | None = None,
     weights: ScoreWeights = DEFAULT_WEIGHTS,
-    strategy: str = "rules",
+    strategy: str = DEFAULT_STRATEGY,
     planner=None,
     found_on_table: bool = False,
 ) -> list[CloudCandidate]:

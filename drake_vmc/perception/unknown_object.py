@@ -33,7 +33,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
-from drake_vmc.objects.choice import present_object, weights_for
+from drake_vmc.objects.choice import DEFAULT_STRATEGY, present_object, weights_for
 from drake_vmc.objects.fitting import (
     FitError,
     PrimitiveFit,
@@ -367,7 +367,7 @@ def grasp_unknown_object(
     *,
     meshcat=None,
     mesh_as_planned: bool = False,
-    strategy: str = "rules",
+    strategy: str = DEFAULT_STRATEGY,
     found_on_table: bool = False,
     look_at: np.ndarray | None = None,
 ) -> UnknownObjectGrasp:
@@ -519,7 +519,11 @@ def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFi
 
 
 def mesh_scenario(
-    path: str, *, mass: float | None = None, config=None, strategy: str = "rules"
+    path: str,
+    *,
+    mass: float | None = None,
+    config=None,
+    strategy: str = DEFAULT_STRATEGY,
 ) -> ValidationScenario:
     """The world of an unknown mesh as experiment E5 lays it out: the mesh in
     its resting pose on the fixture its presentation asks
@@ -564,7 +568,7 @@ def grasp_unknown_mesh(
     *,
     mass: float | None = None,
     meshcat=None,
-    strategy: str = "rules",
+    strategy: str = DEFAULT_STRATEGY,
     disposition: str = "stand",
     seed: int = 0,
 ) -> UnknownObjectGrasp:
