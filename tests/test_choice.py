@@ -322,6 +322,33 @@ def test_present_object_refuses_an_unknown_strategy(tmp_path):
         present_object(can(tmp_path), strategy="best")
 
 
+def test_every_entry_point_defaults_to_the_scored_choice():
+    """The command line spells the strategies without loading Drake; its
+    default, the sweep's and the camera's are the library's."""
+    import inspect
+
+    from drake_vmc.cli.main import build_parser
+    from drake_vmc.experiments.specs import ExperimentSpec, TrialSpec
+    from drake_vmc.objects.choice import DEFAULT_STRATEGY, STRATEGIES
+    from drake_vmc.perception.unknown_object import grasp_unknown_mesh
+
+    assert DEFAULT_STRATEGY == "scored"
+    parser = build_parser()
+    for command in ("grasp", "auto"):
+        args = parser.parse_args([command, "--object-mesh", "x.obj"])
+        assert args.choice == DEFAULT_STRATEGY, command
+    action = next(
+        a
+        for a in parser._subparsers._group_actions[0].choices["grasp"]._actions
+        if a.dest == "choice"
+    )
+    assert set(action.choices) == set(STRATEGIES)
+    assert ExperimentSpec.__dataclass_fields__["choice"].default == DEFAULT_STRATEGY
+    assert TrialSpec.__dataclass_fields__["choice"].default == DEFAULT_STRATEGY
+    default = inspect.signature(grasp_unknown_mesh).parameters["strategy"].default
+    assert default == DEFAULT_STRATEGY
+
+
 def test_what_no_fixture_holds_is_taken_from_the_table(tmp_path, monkeypatch):
     """When no stand's candidate stands (here every fixture is made to
     fail its check), the object is put down on the table in its most

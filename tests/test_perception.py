@@ -146,7 +146,10 @@ def test_pipeline_holds_an_everyday_mesh_of_each_kind(name, support, rpy, kind):
         ),
         support=SupportSpec(kind=support),
     )
-    got = grasp_unknown_object(scenario)
+    # The fit's own grasp (the rules' camera choice): the scored choice's
+    # camera, on the stands the mesh's choice puts the meshes on, is
+    # measured by tools/bench_perception.py.
+    got = grasp_unknown_object(scenario, strategy="rules")
     print(f"\n{name}: {got.fit.reason}; {got.outcome.reason}, error {got.error}")
     assert got.fit.kind == kind
     assert got.outcome.success, (got.outcome.reason, got.outcome.detail)

@@ -204,8 +204,8 @@ def test_a_mug_is_held_by_its_real_geometry_and_compared_with_its_hull():
     convex hull (its hollow filled, 2.8 times as heavy, rim and handle one
     smooth shell) it slipped 11.2 mm."""
     path = str(SHARED / "pb_mug.obj")
-    mesh = grasp_mesh(path)
-    hull = grasp_mesh(path, collision="hull")
+    mesh = grasp_mesh(path, strategy="rules")
+    hull = grasp_mesh(path, collision="hull", strategy="rules")
     print(f"\nmug: mesh {mesh.outcome.reason}, hull {hull.outcome.reason}")
     assert mesh.outcome.success, mesh.outcome.reason
     # The hull fills the mug's hollow: same density, 2.8 times the mass.

@@ -101,7 +101,7 @@ def test_large_everyday_boxes_are_pinched_from_the_top_and_held(name):
     th = plan.terminal_positions[plan.terminal_points.index("th_distal")]
     com_P = shown.X_PO @ mesh_com(path)
     assert com_P[1] == pytest.approx(th[1], abs=1e-9)
-    out = grasp_mesh(path).outcome
+    out = grasp_mesh(path, strategy="rules").outcome
     print(f"\n{name}: {out.reason}, slip {out.slip * 1e3:.1f} mm")
     assert out.success, out.reason
 

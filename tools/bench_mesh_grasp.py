@@ -1,4 +1,4 @@
-"""Cost of ``drake-vmc grasp --object-mesh --choice scored`` per stage,
+"""Cost of ``drake-vmc grasp --object-mesh`` (the scored choice) per stage,
 over a folder of meshes: fit, candidates, score (each candidate's plan and
 terms), check (the best candidates' standing and reach, in order, until
 one passes), trial.

@@ -519,11 +519,7 @@ def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFi
 
 
 def mesh_scenario(
-    path: str,
-    *,
-    mass: float | None = None,
-    config=None,
-    strategy: str = DEFAULT_STRATEGY,
+    path: str, *, mass: float | None = None, config=None, strategy=DEFAULT_STRATEGY
 ) -> ValidationScenario:
     """The world of an unknown mesh as experiment E5 lays it out: the mesh in
     its resting pose on the fixture its presentation asks
