@@ -90,7 +90,8 @@ def _e5(m: dict) -> str:
     whole = dict(held=held, tried=tried)
     return (
         f"{_share(whole)} of the meshes at their catalog masses; everyday "
-        f"{_share(e)}{_halves(m, 'everyday')}; primitive fitted and presented by us"
+        f"{_share(e)}{_halves(m, 'everyday')}; the grasp chosen by us among "
+        "scored candidates"
     )
 
 
