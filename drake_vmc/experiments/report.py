@@ -367,7 +367,14 @@ def _e5_section(
     md: list[str] = []
     m = meshes_table(records)
     title = "E5 everyday objects" if name == "e5_everyday" else f"E5 meshes: {name}"
-    md += ["", f"## {title} (primitive fitted by drake_vmc.objects.fitting)", ""]
+    # A record without "choice" was presented by the fixed rules.
+    scored = any(r.get("choice") for r in records)
+    how = (
+        "the grasp chosen among scored candidates, drake_vmc.objects.choice"
+        if scored
+        else "presented by the fixed rules, drake_vmc.objects.presentation"
+    )
+    md += ["", f"## {title} ({how})", ""]
     if fig_meshes(records, out / f"{name}.png"):
         md += [f"![{name}]({name}.png)", ""]
     for group in [k for k in m if k != "objects"]:
