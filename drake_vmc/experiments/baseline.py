@@ -261,7 +261,6 @@ def plan_static_grasp(
         max_penetration=0.0,
         penetrations={},
         max_limit_violation=0.0,
-        digit_arrival_times={},
     )
     plan.attractor_depth_error = anchor_distances(plan)
     plan.digit_arrival_times = digit_arrival_times(plan)

@@ -23,7 +23,6 @@ from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.vmc.hand_points import HAND_POINTS
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.plan_diagnostics import (
-    digit_arrival_times,
     hand_geometry_penetrations,
 )
 from drake_vmc.vmc.planner import (
@@ -365,10 +364,6 @@ def plan_grasp(
         max_penetration=float(max(depths.values())),
         penetrations=depths,
         max_limit_violation=violation,
-        digit_arrival_times={},
         support_plane=support_plane,
     )
-    # When the plan is made: the replay on the real hand re-times each
-    # digit by them (vmc.closure_replay).
-    plan.digit_arrival_times = digit_arrival_times(plan)
     return plan
