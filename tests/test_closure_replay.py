@@ -10,6 +10,7 @@ from pydrake.math import RigidTransform
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.station.trial import validate_grasp
 from drake_vmc.vmc.closure_replay import closure_samples, replay_trajectory
+from drake_vmc.vmc.digit_arrivals import arrivals
 from drake_vmc.vmc.hand_dynamics import make_virtual_hand_plant
 from drake_vmc.vmc.hand_points import HAND_POINTS, HandPointKinematics
 from drake_vmc.vmc.virtual_object import core_vector, rest_lengths
@@ -46,7 +47,7 @@ def test_unsynchronised_samples_are_the_plan(middle_plans):
 @pytest.mark.parametrize("g", ["medium_wrap", "power_sphere"])
 def test_digits_reach_the_surface_together(middle_plans, g):
     plan = middle_plans[g]
-    before = plan.digit_arrival_times
+    before = arrivals(plan)
     tau, samples = closure_samples(plan)
     after = _arrivals(plan, tau, samples)
     spread = max(before.values()) - min(before.values())

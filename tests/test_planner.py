@@ -13,8 +13,8 @@ from pydrake.systems.analysis import Simulator
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.vmc.digit_arrivals import attractor_arrival_times
 from drake_vmc.vmc.hand_points import HAND_POINTS
-from drake_vmc.vmc.plan_diagnostics import attractor_arrival_times
 from drake_vmc.vmc.planner import MakeGraspPlanner, PlanningError
 from drake_vmc.vmc.planner_config import PlannerConfig
 from drake_vmc.vmc.planning import plan_grasp

@@ -46,10 +46,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
 from drake_vmc.common.robots import HAND_JOINT_NAMES
+from drake_vmc.vmc.digit_arrivals import digit_arrival_times
 from drake_vmc.vmc.hand_points import HAND_POINTS, POINT_INDEX, HandPoint
 from drake_vmc.vmc.placement import _kinematic_hand, default_X_PH, preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
-from drake_vmc.vmc.plan_diagnostics import digit_arrival_times
 from drake_vmc.vmc.virtual_object import rest_lengths, surface_offset
 
 # Anchors by grasp type (HAND_POINTS names).
@@ -261,6 +261,7 @@ def plan_static_grasp(
         max_penetration=0.0,
         penetrations={},
         max_limit_violation=0.0,
+        digit_arrival_times={},
     )
     plan.attractor_depth_error = anchor_distances(plan)
     plan.digit_arrival_times = digit_arrival_times(plan)

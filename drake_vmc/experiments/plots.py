@@ -36,7 +36,7 @@ def plot_closure(plan: GraspPlan, ax=None, *, title: str | None = None):
     over the plan's closure (negative: squeezed inside; the pads settle at
     minus the squeeze depth). Solid: distal phalanges; dashed: middle;
     dotted: proximal."""
-    from drake_vmc.vmc.plan_diagnostics import attractor_depth_history
+    from drake_vmc.vmc.digit_arrivals import attractor_depth_history
 
     fig, ax = _axes(ax)
     times, hist = attractor_depth_history(plan)

@@ -35,6 +35,7 @@ import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_vmc.common.robots import digit_joint_indices
+from drake_vmc.vmc import digit_arrivals
 
 # Digits that reach the surface before this fraction of the closure (the
 # pinch's index, already beside the box in its preshape) keep their timing.
@@ -80,7 +81,7 @@ def _retimed(plan, synchronous: bool) -> tuple[np.ndarray, np.ndarray]:
         return tau, np.column_stack([traj.value(b0 + t) for t in tau])
     arrivals = {
         d: a
-        for d, a in plan.digit_arrival_times.items()
+        for d, a in digit_arrivals.arrivals(plan).items()
         if MIN_ARRIVAL_FRACTION * T <= a < T
     }
     # Every breakpoint and the common arrival are samples, so that the kink

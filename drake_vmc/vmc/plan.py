@@ -79,33 +79,18 @@ class GraspPlan:
     penetrations: dict[str, float]
     # Replica's largest excursion beyond a joint limit (rad), >= 0.
     max_limit_violation: float
+    # Per digit ("ff", "mf", "rf", "lf", "th"), the closure time (s, from
+    # its start) at which its first pad reaches the primitive surface
+    # (``digit_arrivals.digit_arrival_times``); digits that never do are
+    # left out. None until first asked for (``digit_arrivals.arrivals``):
+    # only a replayed plan needs them, and a plan only scored
+    # (``objects.choice``) is never replayed.
+    digit_arrival_times: dict[str, float] | None
     # Newton steps of the energy minimisation (0 when integrated).
     settle_iterations: int = 0
     # The support plane (in P) the mechanism had, None for the published
     # mechanism (``virtual_plane.VirtualPlane``).
     support_plane: SupportPlane | None = None
-    # ``digit_arrival_times`` once known (None: not yet computed).
-    _digit_arrival_times: dict[str, float] | None = dataclasses.field(
-        default=None, repr=False
-    )
-
-    @property
-    def digit_arrival_times(self) -> dict[str, float]:
-        """Per digit ("ff", "mf", "rf", "lf", "th"), the closure time (s,
-        from its start) at which its first pad reaches the primitive surface
-        (``plan_diagnostics.digit_arrival_times``); digits that never do are
-        left out. Computed on first use: the replay on the real hand re-times
-        each digit by them, and a plan only scored (``objects.choice``) is
-        never replayed."""
-        if self._digit_arrival_times is None:
-            from drake_vmc.vmc.plan_diagnostics import digit_arrival_times
-
-            self._digit_arrival_times = digit_arrival_times(self)
-        return self._digit_arrival_times
-
-    @digit_arrival_times.setter
-    def digit_arrival_times(self, value: dict[str, float]) -> None:
-        self._digit_arrival_times = dict(value)
 
     @property
     def squeeze_depth(self) -> float:
@@ -262,9 +247,9 @@ class GraspPlan:
             penetrations=dict(meta["penetrations"]),
             max_limit_violation=float(meta["max_limit_violation"]),
             settle_iterations=int(meta.get("settle_iterations", 0)),
-            _digit_arrival_times={
-                d: float(t) for d, t in meta["digit_arrival_times"].items()
-            },
+            digit_arrival_times=None
+            if meta.get("digit_arrival_times") is None
+            else {d: float(t) for d, t in meta["digit_arrival_times"].items()},
             support_plane=SupportPlane.from_dict(meta.get("support_plane")),
         )
 

@@ -364,6 +364,7 @@ def plan_grasp(
         max_penetration=float(max(depths.values())),
         penetrations=depths,
         max_limit_violation=violation,
+        digit_arrival_times=None,
         support_plane=support_plane,
     )
     return plan
