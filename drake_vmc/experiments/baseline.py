@@ -46,7 +46,6 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
 from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
 from drake_vmc.common.robots import HAND_JOINT_NAMES
-from drake_vmc.vmc.digit_arrivals import digit_arrival_times
 from drake_vmc.vmc.hand_points import HAND_POINTS, POINT_INDEX, HandPoint
 from drake_vmc.vmc.placement import _kinematic_hand, default_X_PH, preshape_vector
 from drake_vmc.vmc.plan import GraspPlan
@@ -261,8 +260,7 @@ def plan_static_grasp(
         max_penetration=0.0,
         penetrations={},
         max_limit_violation=0.0,
-        digit_arrival_times={},
+        digit_arrival_times=None,
     )
     plan.attractor_depth_error = anchor_distances(plan)
-    plan.digit_arrival_times = digit_arrival_times(plan)
     return plan

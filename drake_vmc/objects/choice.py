@@ -33,7 +33,7 @@ from drake_vmc.objects.candidates import (
     mesh_candidates,
     presentation_named,
 )
-from drake_vmc.objects.fitting import FitError
+from drake_vmc.objects.fitting import FIT_SAMPLE, FitError
 from drake_vmc.objects.meshes import (
     load_mesh,
     mesh_com,
@@ -70,8 +70,10 @@ from drake_vmc.vmc.placement import (
 from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
 from drake_vmc.vmc.planning import plan_grasp
 
-# Surface points the terms are measured on: the fit's own sample size.
-SCORE_SAMPLES = 1500
+# Surface points the terms are measured on: the fit's own sample size, so
+# that the presentations that refit a shape read the same points
+# (``meshes.surface_samples``).
+SCORE_SAMPLES = FIT_SAMPLE
 
 # The weights of the terms (per metre; ``load``, ``overhang``, ranks and
 # scores per unit): minus the log-odds that a candidate holds, fitted on

@@ -257,7 +257,7 @@ def cylinder_upright_in_rest(
         x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
     x /= np.linalg.norm(x)
     R_MP = np.column_stack([x, np.cross(z, x), z])
-    # The choice's own samples (``choice.SCORE_SAMPLES``, seed 1).
+    # The choice's own samples (its SCORE_SAMPLES is FIT_SAMPLE, seed 1).
     points, normals = surface_samples(path, FIT_SAMPLE, 1)
     q = points @ R_MP  # the points along P's axes
     # The side's points, as the fit takes them: their normals within
