@@ -16,6 +16,7 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 import drake_vmc.objects.orientation as orientation
 import drake_vmc.objects.presentation as presentation
+import drake_vmc.station.standing as standing
 from drake_vmc.common.grasps import GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, primitive_shape
 from drake_vmc.objects.fitting import SPHERE_PLAN_MIN_RADIUS, planning_primitive
@@ -42,7 +43,7 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station.standing import resting_turn
+from drake_vmc.station.standing import resting_motions, resting_turn
 from drake_vmc.station.trial import validate_grasp
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -364,6 +365,54 @@ def test_a_plate_on_its_edge_stands_and_one_on_its_corner_topples(tmp_path):
     print(f"\nturned in 0.3 s: on a leg {stood:.2f} deg, on a corner {fell:.1f} deg")
     assert stood < 1.0
     assert fell > 10.0
+
+
+def _prism(tmp_path, lean: float) -> str:
+    """A 4 cm square prism 12 cm tall whose top is ``lean`` (m) off its
+    base along x: at 5 cm its centre of mass lies outside the base."""
+    base = [(-0.02, -0.02), (0.02, -0.02), (0.02, 0.02), (-0.02, 0.02)]
+    v = [(x, y, -0.06) for x, y in base] + [(x + lean, y, 0.06) for x, y in base]
+    path = tmp_path / f"prism_{lean}.obj"
+    trimesh.convex.convex_hull(np.array(v)).export(path)
+    return str(path)
+
+
+def test_an_object_turned_about_the_vertical_on_the_table_moves_alike(tmp_path):
+    """``standing.resting_motions`` on a plain table: a prism standing
+    square on its base stays, and one leaning past its base topples, as
+    made and turned a quarter about the vertical (what is kept: the turned
+    presentation's settle is the first one's); on a pedestal (not a plane
+    beyond the footprint) every settle is run."""
+    cylinder = Cylinder(radius=0.02, length=0.12)
+
+    def scenario(path, turn):
+        X_PO = RigidTransform(RollPitchYaw(0.0, 0.0, turn), np.zeros(3))
+        return ValidationScenario(
+            primitive=PrimitiveSpec.of(cylinder),
+            grasp_type="medium_wrap",
+            object=ObjectSpec(kind="mesh", mesh=path, X_PO=Transform(X_PO)),
+            support=SupportSpec(kind="table"),
+        )
+
+    times = (0.3, 0.6)
+    for lean, stays in ((0.0, True), (0.05, False)):
+        path = _prism(tmp_path, lean)
+        standing._ON_TABLE.clear()
+        first = resting_motions(scenario(path, 0.0), cylinder, times)
+        standing._ON_TABLE.clear()
+        turned = resting_motions(scenario(path, np.pi / 2), cylinder, times)
+        print(f"\nlean {lean}: (turn deg, drop m) {first}, turned {turned}")
+        for a, b in zip(first, turned, strict=True):
+            if stays:
+                assert a[0] < 1.0 and b[0] < 1.0
+            else:
+                assert a[0] > 10.0 and b[0] > 10.0
+        kept = len(standing._ON_TABLE)
+        assert resting_motions(scenario(path, np.pi), cylinder, times) == turned
+        assert len(standing._ON_TABLE) == kept
+    s, b = _on_edge(tmp_path, _triangle(False), "leg", (0.01, 0.08, 0.08))
+    resting_turn(s, b, 0.3)
+    assert len(standing._ON_TABLE) == kept
 
 
 @pytest.mark.skipif(not SHARED.is_dir(), reason="../shared/objects absent")
