@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from pydrake.geometry import Role
 
+import drake_vmc.vmc.placement as placement
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
 from drake_vmc.vmc.placement import (
@@ -106,3 +107,54 @@ def test_hand_clear_of_primitive_at_preshape(name):
     )
     bound = -1e-9 if name.startswith("box") else 5e-4
     assert d > bound, f"{name}: closest hand geometry {d * 1e3:.2f} mm"
+
+
+def _lying_trial(radius: float, X_PH=None):
+    from drake_vmc.station.scenario import SupportSpec
+    from drake_vmc.station.trial import validate_grasp
+    from drake_vmc.vmc.planning import plan_grasp
+
+    cylinder = Cylinder(radius=radius, length=0.12)
+    g = GraspType.MEDIUM_WRAP
+    if X_PH == "seated":
+        X_PH = placement.lying_wrap_X_PH(cylinder, GraspParams.default(g))
+    plan = plan_grasp(cylinder, g, X_PH=X_PH)
+    return validate_grasp(plan, support=SupportSpec(kind="lying"), object_mass=0.15)
+
+
+def test_lying_wrap_is_seated_nearer_the_palm():
+    """``lying_wrap_X_PH``: the published wrap's pose with the cylinder
+    LYING_SEAT nearer the wrist (H's −z) and LYING_CLEARANCE off the finger
+    axes (H's y), its axis still along H's x."""
+    c = Cylinder(radius=0.03, length=0.12)
+    params = GraspParams.default(GraspType.MEDIUM_WRAP)
+    p0 = default_X_PH(c, GraspType.MEDIUM_WRAP, params).inverse()
+    p1 = placement.lying_wrap_X_PH(c, params).inverse()
+    d = p1.translation() - p0.translation()
+    want = [0.0, CYLINDER_CLEARANCE - placement.LYING_CLEARANCE, -placement.LYING_SEAT]
+    np.testing.assert_allclose(d, want, atol=1e-12)
+    np.testing.assert_allclose(p1.rotation().matrix(), p0.rotation().matrix())
+
+
+def test_a_thick_lying_cylinder_is_held_seated_and_slips_as_published(monkeypatch):
+    """A 3.5 cm cylinder of 0.15 kg on its end cradles, wrapped from the
+    top: the published placement lets it slip out of the fingers; seated
+    in the palm it is held, as a 2.5 cm one is, and at 3 cm it is held
+    with the clearance 2.5 mm and the seat 5 mm either way."""
+    published = _lying_trial(0.035)
+    print(
+        f"\npublished, r 3.5 cm: {published.reason}, slip {published.slip * 1e3:.1f} mm"
+    )
+    assert not published.success
+    for r in (0.025, 0.035):
+        seated = _lying_trial(r, "seated")
+        print(f"seated, r {r * 100:.1f} cm: {seated.reason} {seated.slip * 1e3:.1f} mm")
+        assert seated.success, (r, seated.reason)
+    for name, delta in (("LYING_CLEARANCE", 0.0025), ("LYING_SEAT", 0.005)):
+        for sign in (-1, 1):
+            value = getattr(placement, name) + sign * delta
+            monkeypatch.setattr(placement, name, value)
+            o = _lying_trial(0.03, "seated")
+            print(f"r 3 cm, {name} {value:.4f}: {o.reason} {o.slip * 1e3:.1f} mm")
+            assert o.success, (name, value, o.reason)
+            monkeypatch.undo()

@@ -147,6 +147,34 @@ def default_X_PH(
     return RigidTransform(RotationMatrix(R), p_HP).inverse()
 
 
+# m; a lying cylinder's wrap (``lying_wrap_X_PH``) sits this far off the
+# index and thumb axis lines (the published wrap: CYLINDER_CLEARANCE) and
+# this much nearer the wrist along the fingers.
+LYING_CLEARANCE = 0.005
+LYING_SEAT = 0.02
+
+
+def lying_wrap_X_PH(primitive: Cylinder, params: GraspParams) -> RigidTransform:
+    """The medium wrap's X_PH (``default_X_PH``) for a cylinder lying across
+    the fingers, wrapped from the top: seated LYING_SEAT nearer the palm and
+    LYING_CLEARANCE (instead of CYLINDER_CLEARANCE) off the finger axes.
+
+    A standing cylinder's weight runs along its axis, and the published
+    wrap holds it by friction with the cylinder out in the fingers. A
+    lying one's weight runs across the axis, and the fingers must carry
+    it curled under it. Seated nearer the palm, they reach farther round
+    it before they close, and the palm takes part. Chosen on primitive
+    cylinders lying on end cradles, radius 1.5-3.5 cm, 0.05-0.15 kg
+    (``tests/test_placement.py``): seated so, all held; with the published
+    placement, the 3 cm and thicker slipped. The outcome holds at 2.5 mm
+    either side of the clearance and 5 mm either side of the seat."""
+    X_HP = default_X_PH(primitive, GraspType.MEDIUM_WRAP, params).inverse()
+    p_HP = X_HP.translation() + np.array(
+        [0.0, CYLINDER_CLEARANCE - LYING_CLEARANCE, -LYING_SEAT]
+    )
+    return RigidTransform(X_HP.rotation(), p_HP).inverse()
+
+
 # m; the half-width across the hand of the published set's boxes (7.5 cm
 # wide): the lateral pinch's placement puts their near edge 7.5 mm past
 # the hand base's plane.
