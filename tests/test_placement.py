@@ -158,3 +158,29 @@ def test_a_thick_lying_cylinder_is_held_seated_and_slips_as_published(monkeypatc
             print(f"r 3 cm, {name} {value:.4f}: {o.reason} {o.slip * 1e3:.1f} mm")
             assert o.success, (name, value, o.reason)
             monkeypatch.undo()
+
+
+def test_a_scenario_on_end_cradles_plans_the_seated_wrap():
+    """``setup.resolve_plan``: a cylinder on its end cradles (support
+    "lying") is planned seated (``lying_wrap_X_PH``); on its table, as
+    published."""
+    from drake_vmc.station.scenario import (
+        PrimitiveSpec,
+        SupportSpec,
+        ValidationScenario,
+    )
+    from drake_vmc.station.setup import resolve_plan
+
+    c = Cylinder(radius=0.03, length=0.12)
+    params = GraspParams.default(GraspType.MEDIUM_WRAP)
+    for kind, want in (
+        ("lying", placement.lying_wrap_X_PH(c, params)),
+        ("table", default_X_PH(c, GraspType.MEDIUM_WRAP, params)),
+    ):
+        scenario = ValidationScenario(
+            primitive=PrimitiveSpec.of(c),
+            support=SupportSpec(kind=kind),
+            hand_reference="input_port",
+        )
+        got = resolve_plan(scenario).X_PH
+        np.testing.assert_allclose(got.GetAsMatrix4(), want.GetAsMatrix4(), atol=1e-12)

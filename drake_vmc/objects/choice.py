@@ -66,7 +66,6 @@ from drake_vmc.vmc.placement import (
     curled_for_plane,
     default_params,
     default_X_PH,
-    lying_wrap_X_PH,
 )
 from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
 from drake_vmc.vmc.planning import plan_grasp
@@ -210,7 +209,7 @@ class MeshChoice:
 
 
 def cached_plan(
-    primitive, grasp_type, params=None, planner=None, plane=None, lying=False
+    primitive, grasp_type, params=None, planner=None, plane=None
 ) -> GraspPlan:
     """``plan_grasp`` of a primitive at P's origin, shared by the candidates
     that present the same primitive (a ball in each of its rests, a
@@ -223,14 +222,8 @@ def cached_plan(
     palm kept where the grasp wants it (``placement.curled_for_plane``);
     the power sphere's, which come down over the ball, stay open and the
     hand rises (``placement.clear_of_plane``), as it does for what curling
-    leaves. ``lying``: a cylinder wrapped from the top as it lies on its
-    cradles, seated in the palm (``placement.lying_wrap_X_PH``; on a table,
-    with a ``plane``, the fingers curl for the table instead)."""
+    leaves."""
     X_PH = None
-    seated = lying and plane is None and grasp_type is GraspType.MEDIUM_WRAP
-    if seated:
-        params = params or default_params(primitive, grasp_type)
-        X_PH = lying_wrap_X_PH(primitive, params)
     if plane is not None:
         params = params or default_params(primitive, grasp_type)
         X_PH = default_X_PH(primitive, grasp_type, params)
@@ -252,7 +245,6 @@ def cached_plan(
         tuple(np.round(primitive.half_extents(), 12)),
         tuple(np.round(primitive.X_WP.GetAsMatrix4().ravel(), 12)),
         repr(params),
-        seated,
         None
         if plane is None
         else (tuple(np.round(plane.normal_P, 9)), round(plane.offset, 9)),
@@ -293,10 +285,7 @@ def measure(
     mass = mass if mass else config.object_density * volume
     try:
         plan = shown.plan or cached_plan(
-            shown.primitive,
-            candidate.grasp_type,
-            plane=shown.support_plane,
-            lying=shown.how == "lying",
+            shown.primitive, candidate.grasp_type, plane=shown.support_plane
         )
     except (RuntimeError, ValueError) as e:
         return RankedCandidate(candidate, None, None, float("inf"), f"no plan: {e}")

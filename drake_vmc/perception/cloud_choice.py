@@ -240,14 +240,13 @@ def _fit_candidate(
     support_z, support_kind, on_table = support
     X_WP = prim.X_WP
     planned = planning_primitive(dataclasses.replace(prim, X_WP=RigidTransform()))
-    lying = isinstance(planned, Cylinder) and is_lying(prim, X_WP)
-    if lying:
+    if isinstance(planned, Cylinder) and is_lying(prim, X_WP):
         shift = wrap_shift(float((X_WP.inverse() @ com)[2]), planned.length)
         X_WP = X_WP @ RigidTransform([0.0, 0.0, shift])
         planned = dataclasses.replace(planned, length=planned.length - 2.0 * abs(shift))
     plane = SupportPlane.under(X_WP, support_z) if on_table else None
     try:
-        plan = cached_plan(planned, g, p, planner=planner, plane=plane, lying=lying)
+        plan = cached_plan(planned, g, p, planner=planner, plane=plane)
     except (RuntimeError, ValueError):
         return []
     if pinched_from_top(planned, support_kind):

@@ -167,7 +167,13 @@ def lying_wrap_X_PH(primitive: Cylinder, params: GraspParams) -> RigidTransform:
     cylinders lying on end cradles, radius 1.5-3.5 cm, 0.05-0.15 kg
     (``tests/test_placement.py``): seated so, all held; with the published
     placement, the 3 cm and thicker slipped. The outcome holds at 2.5 mm
-    either side of the clearance and 5 mm either side of the seat."""
+    either side of the clearance and 5 mm either side of the seat.
+
+    A scenario of a cylinder on its end cradles (support "lying") plans
+    so. A mesh's choice keeps the published placement: seated, the
+    abducted thumb comes within the support clearance of the cradle at
+    its end on half the shapes, and the E5 sweeps held as many either way
+    (``results/choice/README.md``)."""
     X_HP = default_X_PH(primitive, GraspType.MEDIUM_WRAP, params).inverse()
     p_HP = X_HP.translation() + np.array(
         [0.0, CYLINDER_CLEARANCE - LYING_CLEARANCE, -LYING_SEAT]
