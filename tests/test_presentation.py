@@ -381,8 +381,9 @@ def test_an_object_turned_about_the_vertical_on_the_table_moves_alike(tmp_path):
     """``standing.resting_motions`` on a plain table: a prism standing
     square on its base stays, and one leaning past its base topples, as
     made and turned a quarter about the vertical (what is kept: the turned
-    presentation's settle is the first one's); on a pedestal (not a plane
-    beyond the footprint) every settle is run."""
+    presentation's settle is the first one's; stopped once it has toppled,
+    the motion up to then); on a pedestal (not a plane beyond the
+    footprint) every settle is run."""
     cylinder = Cylinder(radius=0.02, length=0.12)
 
     def scenario(path, turn):
@@ -410,6 +411,11 @@ def test_an_object_turned_about_the_vertical_on_the_table_moves_alike(tmp_path):
         kept = len(standing._ON_TABLE)
         assert resting_motions(scenario(path, np.pi), cylinder, times) == turned
         assert len(standing._ON_TABLE) == kept
+        # Stopped once toppled: the same motion, up to the first time it has.
+        standing._ON_TABLE.clear()
+        stopped = resting_motions(scenario(path, 0.0), cylinder, times, 10.0)
+        assert stopped == (first if stays else first[:1])
+        kept = len(standing._ON_TABLE)
     s, b = _on_edge(tmp_path, _triangle(False), "leg", (0.01, 0.08, 0.08))
     resting_turn(s, b, 0.3)
     assert len(standing._ON_TABLE) == kept

@@ -280,9 +280,11 @@ def stands(
 
 def _turns(path, m, grasp_type, times) -> list[float]:
     """How far (deg) the mesh presented as ``m`` has turned on its support
-    at each of ``times`` (s), from one settle."""
+    at each of ``times`` (s), from one settle that stops once it has
+    toppled (TOPPLE_TURN_DEG: the list then ends at that time)."""
     scenario = _stand_scenario(path, m, grasp_type)
-    return [t for t, _ in resting_motions(scenario, m.primitive, times)]
+    motions = resting_motions(scenario, m.primitive, times, TOPPLE_TURN_DEG)
+    return [t for t, _ in motions]
 
 
 def _stood_up(path: str, fit: PrimitiveFit) -> MeshPresentation | None:

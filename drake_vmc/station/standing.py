@@ -36,20 +36,28 @@ def resting_motion(
 
 
 def resting_motions(
-    scenario: ValidationScenario, primitive: Primitive, times
+    scenario: ValidationScenario,
+    primitive: Primitive,
+    times,
+    stop_turn: float | None = None,
 ) -> list[tuple[float, float]]:
     """``resting_motion`` at each of ``times`` (s, increasing), from one
-    simulation (kept for an object on a plain table: ``_on_table_key``)."""
+    simulation (kept for an object on a plain table: ``_on_table_key``).
+    With ``stop_turn`` (deg) the simulation stops at the first time the
+    object has turned that far, and the list ends there: what has toppled
+    does not stand up again."""
     config = scenario.validation
     g = scenario.make_grasp_type()
     X_PH = default_X_PH(primitive, g, scenario.make_params())
     model = object_model(scenario, primitive)
     placed = place_object(scenario, primitive, g, X_PH, model.shape)
     key = _on_table_key(config, model, placed, times)
+    if key is not None:
+        key += (stop_turn,)
     if key is not None and key in _ON_TABLE:
         _ON_TABLE.move_to_end(key)
         return list(_ON_TABLE[key])
-    out = _simulated(config, model, placed, times)
+    out = _simulated(config, model, placed, times, stop_turn)
     if key is not None:
         _ON_TABLE[key] = tuple(out)
         if len(_ON_TABLE) > _ON_TABLE_SIZE:
@@ -93,7 +101,9 @@ def _on_table_key(config, model, placed, times) -> tuple | None:
     )
 
 
-def _simulated(config, model, placed, times) -> list[tuple[float, float]]:
+def _simulated(
+    config, model, placed, times, stop_turn=None
+) -> list[tuple[float, float]]:
     """``resting_motions`` of the object ``model`` placed as ``placed``."""
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(plant_config(config), builder)
@@ -111,6 +121,8 @@ def _simulated(config, model, placed, times) -> list[tuple[float, float]]:
         R = placed.X_WO.rotation().inverse() @ X_WO.rotation()
         drop = placed.X_WO.translation()[2] - X_WO.translation()[2]
         out.append((float(np.degrees(R.ToAngleAxis().angle())), float(drop)))
+        if stop_turn is not None and out[-1][0] >= stop_turn:
+            break
     return out
 
 
