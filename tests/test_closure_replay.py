@@ -9,7 +9,11 @@ from pydrake.math import RigidTransform
 
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.station.trial import validate_grasp
-from drake_vmc.vmc.closure_replay import closure_samples, replay_trajectory
+from drake_vmc.vmc.closure_replay import (
+    closure_samples,
+    replay_start,
+    replay_trajectory,
+)
 from drake_vmc.vmc.digit_arrivals import arrivals
 from drake_vmc.vmc.hand_dynamics import make_virtual_hand_plant
 from drake_vmc.vmc.hand_points import HAND_POINTS, HandPointKinematics
@@ -140,6 +144,19 @@ def test_a_free_wrist_is_replayed_held_or_settled_first(middle_plans):
         closure_samples(plan, free_wrist="first")
     with pytest.raises(ValueError, match="ValidationConfig.free_wrist"):
         ValidationConfig(free_wrist=True)
+
+
+def test_the_replay_starts_at_its_first_sample_without_the_arrivals(middle_plans):
+    """``replay_start``: the replayed trajectory's first value, re-timed or
+    not and for each free-wrist mode, from the plan alone."""
+    for g, plan in middle_plans.items():
+        for mode in ("replayed", "settled_first", "held", "latched"):
+            start = replay_start(plan, mode)
+            for synchronous in (True, False):
+                replay = replay_trajectory(plan, 0.5, 1.0, synchronous, mode)
+                np.testing.assert_array_equal(
+                    start, replay.value(0.0).ravel(), err_msg=f"{g} {mode}"
+                )
 
 
 def test_the_wrist_settled_first_lets_the_ball_move_less_in_the_hand():

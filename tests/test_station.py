@@ -9,18 +9,23 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_vmc.common.grasps import GraspParams, GraspType
-from drake_vmc.common.primitives import Cylinder
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.station.arm_ik import UnreachableError
+from drake_vmc.station.reach import REACH, check_reach, reach_clearance
 from drake_vmc.station.scenario import (
     PrimitiveSpec,
+    SupportSpec,
     ValidationScenario,
     default_scenario,
     default_scenario_path,
     load_scenario,
 )
-from drake_vmc.station.station import MakeValidationStation
-from drake_vmc.station.trial import run_trial
+from drake_vmc.station.setup import resolve_station
+from drake_vmc.station.station import MakeValidationStation, build_station
+from drake_vmc.station.trial import grasp_scenario, run_trial
 from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
 from drake_vmc.vmc.planner import MakeGraspPlanner
+from drake_vmc.vmc.planning import plan_grasp
 
 
 def _object_height(diagram, context) -> float:
@@ -148,3 +153,39 @@ def test_online_hand_holds_its_preshape_until_the_approach_ends():
     sim.AdvanceTo(station.phases.close + 1.0)
     q = port.Eval(planner.GetMyContextFromRoot(ctx))
     assert np.abs(q - q0).max() > 0.3
+
+
+def _reach(check) -> str:
+    try:
+        check()
+    except UnreachableError as e:
+        return str(e)
+    return "ok"
+
+
+@pytest.mark.parametrize(
+    "shape, support, raised",
+    [
+        # On its table the wrap is raised clear of the support by the
+        # clearance asked for, so a wider one moves the path as well.
+        (Cylinder(radius=0.025, length=0.12), "auto", False),
+        (Cylinder(radius=0.025, length=0.12), "lying", True),
+        (Sphere(radius=0.04), "auto", True),
+        (FlatBox(size=(0.02, 0.075, 0.075)), "auto", True),
+    ],
+)
+def test_the_reach_check_measures_the_stations_clearance(shape, support, raised):
+    """``reach.check_reach`` on a plant of the robot and the fixture alone:
+    the same clearance as the assembled station's own check, and the same
+    verdict with a support clearance just wider than the path's."""
+    plan = plan_grasp(shape)
+    scenario = grasp_scenario(plan, None, support=SupportSpec(kind=support))
+    station = build_station(scenario, None, plan=plan)
+    light = reach_clearance(resolve_station(scenario, plan))
+    assert light == station.approach_clearance
+    assert 0.0 < light < REACH
+    config = dataclasses.replace(scenario.validation, support_clearance=light + 1e-4)
+    wide = dataclasses.replace(scenario, validation=config)
+    got = _reach(lambda: check_reach(wide, plan))
+    assert got == _reach(lambda: build_station(wide, None, plan=plan))
+    assert ("support_clearance" in got) == raised, got

@@ -58,8 +58,8 @@ from drake_vmc.objects.scoring import (
     weight_unsupported,
 )
 from drake_vmc.station.arm_ik import UnreachableError
+from drake_vmc.station.reach import check_reach
 from drake_vmc.station.scenario import ValidationConfig
-from drake_vmc.station.station import build_station
 from drake_vmc.vmc.placement import (
     TABLE_HAND_CLEARANCE,
     clear_of_plane,
@@ -328,7 +328,7 @@ def check(
     stand on its support without the robot for its presentation's
     ``stand_time`` (``presentation.why_unstable``), or the arm cannot reach it
     (the station's IK and its approach's clearance from the support, as
-    the trial builds them: ``station.build_station``)."""
+    the trial's station measures them: ``reach.check_reach``)."""
     shown = ranked.candidate.presentation
     if ranked.terms is not None:
         why = weight_unsupported(
@@ -346,7 +346,7 @@ def check(
         return unstable
     scenario = presented_scenario(path, shown, mass=mass, config=config)
     try:
-        build_station(scenario, None, plan=ranked.plan)
+        check_reach(scenario, ranked.plan)
     except UnreachableError as e:
         return f"unreachable: {e}"
     return "ok"

@@ -48,7 +48,6 @@ from drake_vmc.common.robots import (
     coupled_reference_matrix,
     tendon_reference_matrices,
 )
-from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.arm_motion import GuardedArmTrajectory, TrialPhases
 from drake_vmc.station.contact_sensor import ObjectContactSensor, digit_of
 from drake_vmc.station.plant_parts import (
@@ -57,6 +56,11 @@ from drake_vmc.station.plant_parts import (
     filter_arm_contacts,
     plant_config,
     set_gains,
+)
+from drake_vmc.station.reach import (
+    raise_if_too_close,
+    robot_geometries,
+    support_clearance,
 )
 from drake_vmc.station.real_objects import ObjectModel
 from drake_vmc.station.scenario import ONLINE_REFERENCES, ValidationScenario
@@ -248,8 +252,8 @@ def _add_tactile_estimator(
     planner's ``primitive_pose``: from the hand's contacts with what is
     neither the robot nor the scene the robot knows (the support pieces
     and the floor, ``support_ids``)."""
-    hand_ids = _robot_geometries(plant, hand)
-    robot = _robot_geometries(plant, arm, hand)
+    hand_ids = robot_geometries(plant, hand)
+    robot = robot_geometries(plant, arm, hand)
     estimator = builder.AddNamedSystem(
         "tactile_estimator",
         TactilePrimitiveEstimator(
@@ -398,44 +402,20 @@ def assemble_station(
     )
 
 
-def _robot_geometries(plant, *models) -> set[GeometryId]:
-    return {
-        g
-        for model in models
-        for b in plant.GetBodyIndices(model)
-        for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
-    }
-
-
 def approach_geometry(station: Station) -> tuple[float, float]:
     """(clearance, overlap): the least signed distance between the robot and
-    the support along the approach and the lift (sampled every 1/20 of
-    each), and the deepest overlap of the hand at its grasp pose with the
-    object at its start."""
+    the support along the approach and the lift (``reach.support_clearance``),
+    and the deepest overlap of the hand at its grasp pose with the object at
+    its start."""
     plant, phases, arm_traj = station.plant, station.phases, station.arm_trajectory
     ctx = station.diagram.CreateDefaultContext()
     pctx = plant.GetMyMutableContextFromRoot(ctx)
-    robot = _robot_geometries(plant, station.arm, station.hand)
-    hand_ids = _robot_geometries(plant, station.hand)
+    robot = robot_geometries(plant, station.arm, station.hand)
+    hand_ids = robot_geometries(plant, station.hand)
     obj = set(plant.GetCollisionGeometriesForBody(plant.GetBodyByName("object")))
-    support_ids = station.support_ids
-    clearance = np.inf
-    times = np.concatenate(
-        [
-            np.linspace(phases.approach, phases.close, 21),
-            np.linspace(phases.lift, phases.hold, 6),
-        ]
+    clearance = support_clearance(
+        plant, pctx, station.arm, robot, station.support_ids, arm_traj, phases
     )
-    # Pairs farther apart than this are not reported (only the least
-    # distance matters, and it is checked against a few millimetres).
-    reach = 0.05
-    for t in times:
-        plant.SetPositions(pctx, station.arm, arm_traj.q_at(t))
-        query = plant.get_geometry_query_input_port().Eval(pctx)
-        for pair in query.ComputeSignedDistancePairwiseClosestPoints(reach):
-            a, b = pair.id_A, pair.id_B
-            if (a in robot and b in support_ids) or (b in robot and a in support_ids):
-                clearance = min(clearance, pair.distance)
     overlap = 0.0
     plant.SetPositions(pctx, station.arm, arm_traj.q_at(phases.close))
     query = plant.get_geometry_query_input_port().Eval(pctx)
@@ -443,20 +423,16 @@ def approach_geometry(station: Station) -> tuple[float, float]:
         a, b = pair.id_A, pair.id_B
         if (a in obj and b in hand_ids) or (b in obj and a in hand_ids):
             overlap = max(overlap, pair.depth)
-    return float(min(clearance, reach)), float(overlap)
+    return clearance, float(overlap)
 
 
 def check_approach(station: Station, support_clearance: float) -> Station:
     """``station`` with its approach geometry measured; raises
     ``arm_ik.UnreachableError`` when the path comes closer to the support
-    than ``support_clearance``."""
+    than ``support_clearance`` (``reach.check_reach`` measures it without
+    assembling a station)."""
     clearance, overlap = approach_geometry(station)
-    if clearance < support_clearance:
-        raise UnreachableError(
-            f"the approach path comes {clearance * 1e3:.1f} mm from the support "
-            f"(support_clearance {support_clearance * 1e3:.1f} mm): "
-            "change the approach direction or the support"
-        )
+    raise_if_too_close(clearance, support_clearance)
     return dataclasses.replace(
         station, approach_clearance=clearance, approach_overlap=overlap
     )

@@ -98,6 +98,14 @@ def _retimed(plan, synchronous: bool) -> tuple[np.ndarray, np.ndarray]:
     return grid, out
 
 
+def replay_start(plan, free_wrist: str = "replayed") -> np.ndarray:
+    """The first sample (24) of ``replay_trajectory(plan, ..., free_wrist=
+    free_wrist)``, either timing: re-timing starts every digit's clock at 0,
+    so the plan's first sample leads either way (the digits' arrival times
+    are not needed)."""
+    return closure_samples(plan, False, free_wrist)[1][:, 0]
+
+
 def replay_trajectory(
     plan,
     t0: float,
