@@ -275,16 +275,14 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
         raise ValueError(
             f"--support lying holds a lying cylinder; the primitive is a {args.shape}"
         )
-    params = _grasp_params(args, primitive)
-    X_PH = None
-    if args.support == "lying" and args.grasp_type in (None, "medium_wrap"):
-        # Wrapped from the top as it lies: seated in the palm.
-        from drake_vmc.common.grasps import GraspType
-        from drake_vmc.vmc.placement import default_params, lying_wrap_X_PH
+    from drake_vmc.common.grasps import resolve_grasp_type
+    from drake_vmc.vmc.placement import default_params, support_X_PH
 
-        params = params or default_params(primitive, GraspType.MEDIUM_WRAP)
-        X_PH = lying_wrap_X_PH(primitive, params)
-    plan = plan_grasp(primitive, args.grasp_type, params, X_PH=X_PH)
+    g = resolve_grasp_type(primitive, args.grasp_type)
+    params = _grasp_params(args, primitive) or default_params(primitive, g)
+    # Where the scenario's own planning would put the hand on this support.
+    X_PH = support_X_PH(primitive, g, params, args.support)
+    plan = plan_grasp(primitive, g, params, X_PH=X_PH)
     scenario = grasp_scenario(
         plan,
         obj,

@@ -37,7 +37,7 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.vmc.placement import default_X_PH, lying_wrap_X_PH
+from drake_vmc.vmc.placement import support_X_PH
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -72,11 +72,7 @@ def resolve_plan(
     primitive = scenario.make_primitive()
     g = scenario.make_grasp_type()
     params = scenario.make_params()
-    X_PH = (
-        lying_wrap_X_PH(primitive, params)
-        if scenario.support.kind == "lying" and g is GraspType.MEDIUM_WRAP
-        else default_X_PH(primitive, g, params)
-    )
+    X_PH = support_X_PH(primitive, g, params, scenario.support.kind)
     if source == "plan":
         plan = plan_grasp(primitive, g, params, X_PH=X_PH, config=scenario.planner)
     return PlannedGrasp(plan, primitive, g, params, X_PH)

@@ -51,9 +51,7 @@ def resting_motions(
     X_PH = default_X_PH(primitive, g, scenario.make_params())
     model = object_model(scenario, primitive)
     placed = place_object(scenario, primitive, g, X_PH, model.shape)
-    key = _on_table_key(config, model, placed, times)
-    if key is not None:
-        key += (stop_turn,)
+    key = _on_table_key(config, model, placed, times, stop_turn)
     if key is not None and key in _ON_TABLE:
         _ON_TABLE.move_to_end(key)
         return list(_ON_TABLE[key])
@@ -71,10 +69,10 @@ _ON_TABLE: collections.OrderedDict = collections.OrderedDict()
 _ON_TABLE_SIZE = 256
 
 
-def _on_table_key(config, model, placed, times) -> tuple | None:
+def _on_table_key(config, model, placed, times, stop_turn) -> tuple | None:
     """What decides the motion of an object set down on a plain table (None
     on any other fixture): the object, the plant, which way is up in the
-    object's frame, its height above the top and the times.
+    object's frame, its height above the top, the times and where it stops.
 
     A table top is a plane wide beyond the object's footprint, so an object
     turned about the vertical or moved across the top moves as it did, turned
@@ -98,6 +96,7 @@ def _on_table_key(config, model, placed, times) -> tuple | None:
         up_O.tobytes(),
         height,
         tuple(times),
+        stop_turn,
     )
 
 

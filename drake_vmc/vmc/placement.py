@@ -163,7 +163,7 @@ def lying_wrap_X_PH(primitive: Cylinder, params: GraspParams) -> RigidTransform:
     wrap holds it by friction with the cylinder out in the fingers. A
     lying one's weight runs across the axis, and the fingers must carry
     it curled under it. Seated nearer the palm, they reach farther round
-    it before they close, and the palm takes part. Chosen on primitive
+    it before they close (and the palm meets the thinner ones). Chosen on primitive
     cylinders lying on end cradles, radius 1.5-3.5 cm, 0.05-0.15 kg
     (``tests/test_placement.py``): seated so, all held; with the published
     placement, the 3 cm and thicker slipped. The outcome holds at 2.5 mm
@@ -179,6 +179,17 @@ def lying_wrap_X_PH(primitive: Cylinder, params: GraspParams) -> RigidTransform:
         [0.0, CYLINDER_CLEARANCE - LYING_CLEARANCE, -LYING_SEAT]
     )
     return RigidTransform(X_HP.rotation(), p_HP).inverse()
+
+
+def support_X_PH(
+    primitive: Primitive, grasp_type: GraspType, params: GraspParams, support: str
+) -> RigidTransform:
+    """The hand base pose in P for ``grasp_type`` with the object on the
+    support of kind ``support``: ``lying_wrap_X_PH`` for the wrap of a
+    cylinder on its end cradles ("lying"), else ``default_X_PH``."""
+    if support == "lying" and grasp_type is GraspType.MEDIUM_WRAP:
+        return lying_wrap_X_PH(primitive, params)
+    return default_X_PH(primitive, grasp_type, params)
 
 
 # m; the half-width across the hand of the published set's boxes (7.5 cm
