@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from drake_vmc.cli.args import output_file, output_folder
+from drake_vmc.experiments.specs import POSE_ERRORS
 from drake_vmc.vmc.closure_replay import FREE_WRIST_MODES
 
 
@@ -22,7 +23,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ValueError("give --workers or --scheduler, not both")
     spec = ExperimentSpec.load(resolve_spec(args.spec, quick=args.quick))
     # The hand's options override the spec's (its records say so).
-    for name in ("hand_reference", "finger_coupling", "touch_hold", "free_wrist"):
+    for name in (
+        "hand_reference",
+        "finger_coupling",
+        "touch_hold",
+        "free_wrist",
+        "pose_error",
+    ):
         value = getattr(args, name)
         if value is not None:
             spec = dataclasses.replace(spec, **{name: value})
@@ -136,6 +143,13 @@ def add_subcommands(sub) -> None:
         choices=FREE_WRIST_MODES,
         help="how a replayed plan's free wrist moves (ValidationConfig), "
         "overriding the spec's",
+    )
+    p.add_argument(
+        "--pose-error",
+        choices=POSE_ERRORS,
+        help="what a pose error moves: the object, or the plan's estimate of "
+        "it with the object on its support (ExperimentSpec), overriding the "
+        "spec's",
     )
     p.set_defaults(func=_cmd_sweep)
     p = sub.add_parser("report", help="figures and tables of sweep results")

@@ -51,6 +51,9 @@ METHODS = ("vmc", "baseline")
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 # Table I's stiffness and damping parameters (E3).
 TABLE_I_PARAMS = ("k_s", "k0", "alpha", "beta", "c_max", "c0", "c1")
+# What a pose error moves: the real object, or the plan's estimate of it
+# (``ExperimentSpec.pose_error``).
+POSE_ERRORS = ("object", "estimate")
 
 
 def make_object(kind: str, size: float):
@@ -149,6 +152,10 @@ class TrialSpec:
     touch_hold: bool = False
     # How a replayed plan's free wrist moves (``ValidationConfig``'s).
     free_wrist: str = "replayed"
+    # What a pose error moves (POSE_ERRORS): "object", the real object
+    # from the plan's primitive; "estimate", the plan's primitive from the
+    # object on its support (``object_placement.estimate_off_by``).
+    pose_error: str = "object"
 
     def _shown(self):
         return _presented(
@@ -245,6 +252,7 @@ class TrialSpec:
             ("finger_coupling", "rigid"),
             ("touch_hold", False),
             ("free_wrist", "replayed"),
+            ("pose_error", "object"),
         ):
             if d[k] == default:
                 del d[k]
@@ -317,6 +325,13 @@ class ExperimentSpec(YamlLoadable):
     # How a replayed plan's free wrist moves (``ValidationConfig``'s,
     # ``closure_replay.FREE_WRIST_MODES``).
     free_wrist: str = "replayed"
+    # What E2's pose errors move (POSE_ERRORS): "object" (the real object
+    # moved and turned from the primitive the plan is made on, its
+    # fixture under it: a turned cylinder stands on a post turned with
+    # it) or "estimate" (the object on its support as placed, the plan's
+    # primitive off by the inverse: a sensing error, the same relative
+    # pose with gravity along the object as it stands).
+    pose_error: str = "object"
     # Shuffles the order the trials run in (the records do not depend on
     # it: a trial is deterministic); a shuffled order keeps the ETA honest.
     seed: int = 0
@@ -381,6 +396,7 @@ class ExperimentSpec(YamlLoadable):
             ("hand_reference", ("plan", "online", "online_tactile")),
             ("finger_coupling", ("rigid", "tendon")),
             ("free_wrist", FREE_WRIST_MODES),
+            ("pose_error", POSE_ERRORS),
             ("choice", ("rules", "scored")),
             ("split", ("all", "tune", "test")),
         ):
@@ -508,6 +524,7 @@ def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
             finger_coupling=spec.finger_coupling,
             touch_hold=spec.touch_hold,
             free_wrist=spec.free_wrist,
+            pose_error=spec.pose_error,
         )
         if kind == "size":
             for s in spec.object_sizes.get(shape, OBJECT_SET[shape]):
@@ -557,6 +574,9 @@ SHIPPED = (
     "e2_pose_tactile",
     "e2_pose_tendon",
     "e2_pose_tendon_tactile",
+    # E2 with the error in the pose estimate, the object on its support.
+    "e2_pose_estimate",
+    "e2_pose_estimate_tactile",
     "e3_params",
     "e4_baseline",
     "e5_everyday",

@@ -99,25 +99,39 @@ def run_one(trial: TrialSpec, plan) -> dict:
             ),
             choice=shown.choice,
         )
+    config = ValidationConfig(
+        finger_coupling=trial.finger_coupling,
+        touch_hold=trial.touch_hold,
+        free_wrist=trial.free_wrist,
+    )
     try:
+        X_PO, X_WP, support = trial.X_PO(), trial.X_WP(), trial.support()
+        if trial.pose_error == "estimate" and not trial.mesh:
+            X_WP, support = _estimate(plan, X_PO, support, config)
         out = validate_grasp(
             plan,
             trial.object(),
-            X_PO=trial.X_PO(),
-            X_WP=trial.X_WP(),
-            support=trial.support(),
+            X_PO=X_PO,
+            X_WP=X_WP,
+            support=support,
             hand_reference=trial.hand_reference,
-            config=ValidationConfig(
-                finger_coupling=trial.finger_coupling,
-                touch_hold=trial.touch_hold,
-                free_wrist=trial.free_wrist,
-            ),
+            config=config,
         )
     except Exception as e:  # noqa: BLE001 - a sweep records and goes on
         rec.update(error=f"{type(e).__name__}: {e}", wall_s=time.perf_counter() - t0)
         return rec
     rec.update(out.to_dict(), wall_s=time.perf_counter() - t0)
     return rec
+
+
+def _estimate(plan, X_PO, support, config):
+    """(X_WP, support) of the plan's primitive as an estimate off by X_PO,
+    the object on its support (``object_placement.estimate_off_by``)."""
+    from drake_vmc.station.object_placement import estimate_off_by
+    from drake_vmc.station.trial import grasp_scenario
+
+    scenario = grasp_scenario(plan, support=support, config=config)
+    return estimate_off_by(scenario, plan.primitive, plan.grasp_type, plan.X_PH, X_PO)
 
 
 def read_records(path: str | Path) -> list[dict]:

@@ -32,7 +32,7 @@ from drake_vmc.station.real_objects import (
     hull_vertices_W,
     lowest_point,
 )
-from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
+from drake_vmc.station.scenario import SupportSpec, ValidationConfig, ValidationScenario
 from drake_vmc.vmc.placement import hand_extent_below, preshape_vector
 
 # The support each grasp's object rests on (scenario support kind "auto").
@@ -43,6 +43,17 @@ SUPPORT_FOR_GRASP = {
     GraspType.TIP_PINCH: "table",
 }
 
+# The support under the object when the pose estimate, not the object, is
+# off (``estimate_off_by``): a hand turned about the object reaches below
+# its base (the wrap's little finger, a tilted pinch's curled fingers),
+# which a table under the object fills; a pedestal narrower than the
+# object leaves room there. The sphere keeps its cradle post.
+ESTIMATE_SUPPORT_FOR_GRASP = {
+    GraspType.MEDIUM_WRAP: "pedestal",
+    GraspType.POWER_SPHERE: "post",
+    GraspType.LATERAL_PINCH: "pedestal",
+    GraspType.TIP_PINCH: "pedestal",
+}
 
 # The direction in which the hand moves to its grasp pose, in the hand base
 # frame H (a choice; the published setup approached the wrap and the pinch
@@ -267,6 +278,35 @@ def canonical_primitive_pose(
     xy = scenario.support.primitive_position
     z_P = scenario.support.height + lowest_point(primitive_shape(primitive), R_WP)
     return RigidTransform(R_WP, [xy[0], xy[1], z_P])
+
+
+def estimate_off_by(
+    scenario: ValidationScenario,
+    primitive: Primitive,
+    grasp_type: GraspType,
+    X_PH: RigidTransform,
+    X_PO: RigidTransform,
+) -> tuple[RigidTransform, SupportSpec]:
+    """(X_WP, support) of a pose estimate that is off by ``X_PO``: the real
+    object where the grasp's canonical placement puts its primitive, and
+    the primitive the plan is made on (what sensing estimated) at
+    X_WP_nominal · X_PO⁻¹. The object is at X_PO from the plan's
+    primitive, as when the object is moved by it, but it stands on its
+    support as placed, and gravity keeps its direction in the object's
+    frame: a cylinder turned 30° on a post falls off it before the hand
+    comes, while a robot that misjudges an upright cylinder's axis by 30°
+    reaches for it turned. The support is ``scenario.support`` with its
+    kind settled from the nominal placement ("auto": ESTIMATE_SUPPORT_FOR_
+    GRASP, "lying" for a lying primitive), so that an estimate that lies
+    does not lay the object down."""
+    X_WP = canonical_primitive_pose(scenario, primitive, grasp_type, X_PH)
+    kind = scenario.support.kind
+    if kind == "auto":
+        kind = ESTIMATE_SUPPORT_FOR_GRASP[grasp_type]
+        if is_lying(primitive, X_WP):
+            kind = "lying"
+    support = dataclasses.replace(scenario.support, kind=kind)
+    return X_WP @ X_PO.inverse(), support
 
 
 def place_object(
