@@ -17,7 +17,6 @@ square flat boxes of half-thickness 0.1-2.25 cm.
 # No `from __future__ import annotations`: yaml_load_typed reads the types.
 import dataclasses
 import functools
-import hashlib
 import random
 from importlib import resources
 from pathlib import Path
@@ -34,6 +33,7 @@ from drake_vmc.common.grasps import (
     GraspType,
 )
 from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere, planning_primitives
+from drake_vmc.experiments.object_sets import read_mass_catalog, split_of
 from drake_vmc.station.scenario import SupportSpec
 from drake_vmc.vmc.closure_replay import FREE_WRIST_MODES
 
@@ -470,40 +470,6 @@ def _expand_meshes(spec: ExperimentSpec, method: str) -> list[TrialSpec]:
         for f in files
         for c in collisions
     ]
-
-
-def split_of(object_id: str) -> str:
-    """The half of its set an object is in, by a fixed rule on its id alone:
-    "tune" when the first byte of the SHA-256 of the id is even, else
-    "test". Constants are chosen on the tune half; the test half only
-    measures them."""
-    return "tune" if hashlib.sha256(object_id.encode()).digest()[0] % 2 == 0 else "test"
-
-
-def read_mass_catalog(path: str | Path) -> dict[str, float]:
-    """{id: mass (kg)} from a CSV file with ``id`` and ``mass_guess_kg``
-    columns (rows without a positive mass are left out)."""
-    import csv
-
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"ExperimentSpec.mass_catalog {str(path)!r} does not exist")
-    with path.open(newline="", encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    if rows and not {"id", "mass_guess_kg"} <= set(rows[0]):
-        raise ValueError(
-            f"ExperimentSpec.mass_catalog {str(path)!r} needs columns id and "
-            "mass_guess_kg"
-        )
-    out = {}
-    for r in rows:
-        try:
-            m = float(r["mass_guess_kg"])
-        except (TypeError, ValueError):
-            continue
-        if m > 0:
-            out[r["id"]] = m
-    return out
 
 
 def _expand(spec: ExperimentSpec, kind: str, method: str) -> list[TrialSpec]:
