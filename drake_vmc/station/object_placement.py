@@ -47,12 +47,12 @@ SUPPORT_FOR_GRASP = {
 # off (``estimate_off_by``): a hand turned about the object reaches below
 # its base (the wrap's little finger, a tilted pinch's curled fingers),
 # which a table under the object fills; a pedestal narrower than the
-# object leaves room there. The sphere keeps its cradle post.
+# object leaves room there. The sphere keeps its cradle post, and the tip
+# pinch its table: its pads come down to the support by design.
 ESTIMATE_SUPPORT_FOR_GRASP = {
+    **SUPPORT_FOR_GRASP,
     GraspType.MEDIUM_WRAP: "pedestal",
-    GraspType.POWER_SPHERE: "post",
     GraspType.LATERAL_PINCH: "pedestal",
-    GraspType.TIP_PINCH: "pedestal",
 }
 
 # The direction in which the hand moves to its grasp pose, in the hand base
