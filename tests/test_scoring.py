@@ -178,3 +178,32 @@ def test_a_standing_wrap_holds_by_friction_alone(wrap):
     up on it (overhang 1)."""
     terms = _terms(wrap, _can(n=1000))
     assert terms.overhang == pytest.approx(1.0, abs=0.05)
+
+
+def test_the_aperture_is_the_planned_grips_opening():
+    """A tip pinch opened for a 7 cm box is wider than one for a 3 cm box,
+    by about the difference of the widths; a wrap round a thicker cylinder
+    opens wider too."""
+    from drake_vmc.common.primitives import FlatBox
+    from drake_vmc.objects.scoring import grip_aperture
+
+    def pinch(width):
+        box = FlatBox(size=np.array([0.03, width, 0.08]))
+        return grip_aperture(plan_grasp(box, GraspType.TIP_PINCH))
+
+    narrow, wide = pinch(0.03), pinch(0.07)
+    assert wide - narrow == pytest.approx(0.04, abs=0.01)
+    assert 0.0 < narrow < 0.03  # terminals sit inside the faces
+    thin = grip_aperture(plan_grasp(Cylinder(radius=0.02, length=0.15)))
+    thick = grip_aperture(plan_grasp(Cylinder(radius=0.035, length=0.15)))
+    assert thick > thin + 0.01
+
+
+def test_the_aperture_is_in_the_terms_and_weighed(wrap):
+    """``candidate_terms`` reports the plan's aperture, and the cost weighs it."""
+    from drake_vmc.objects.scoring import grip_aperture
+
+    t = _terms(wrap, _can(n=500))
+    assert t.aperture == pytest.approx(grip_aperture(wrap))
+    w = ScoreWeights(aperture=10.0)
+    assert cost(t, GraspType.MEDIUM_WRAP, w) == pytest.approx(10.0 * t.aperture)

@@ -31,6 +31,7 @@ TERMS = (
     "rest_rank",
     "fit_score",
     "other_shape",
+    "aperture",
 )
 # Terms that are not lengths: left unscaled in the fit.
 COUNTS = ("rest_rank", "fit_score", "overhang", "other_shape")
@@ -215,7 +216,14 @@ def _recompute(objects: dict, mesh_dirs: list[str]) -> None:
         # share one), so that rows outlive a change of the generator.
         fits = fit_all(str(path))
         fitted = fits.whole.kind if fits.whole is not None else None
-        made = mesh_candidates(str(path), fits)
+        # A table's rows are its disposition's candidates, in the rest
+        # their seed drew.
+        made = mesh_candidates(
+            str(path),
+            fits,
+            disposition=rows[0].get("disposition", "stand"),
+            seed=int(rows[0].get("seed", 0)),
+        )
         cands = _keyed(c.label for c in made)
         rows_keys = _keyed(r.get("label", "") for r in rows)
         for r, key in zip(rows, rows_keys, strict=True):

@@ -92,6 +92,8 @@ DEFAULT_WEIGHTS = ScoreWeights(
     rest_rank=0.0298,
     fit_score=2.64,
     other_shape=0.0,
+    # Refitted with it, the tune halves held no more (results/choice/).
+    aperture=0.0,
     # The tip pinch is never a stand's candidate.
     grasp={"power_sphere": -6.30, "medium_wrap": -6.28, "lateral_pinch": -6.36},
 )
@@ -114,6 +116,8 @@ TABLE_WEIGHTS = ScoreWeights(
     rest_rank=0.0,
     fit_score=0.0,
     other_shape=0.0,
+    # Refitted with it, the tune halves held no more (results/table/).
+    aperture=0.0,
     grasp={
         "power_sphere": -0.00765,
         "medium_wrap": 0.0494,

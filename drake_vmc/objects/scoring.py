@@ -36,6 +36,15 @@ weighs them (``ScoreWeights``). The terms:
   RMS residual over the points' spread, ``fitting.ShapeFit.score``): a
   shape that stands poorly for the object puts the fixture's contacts and
   the plan's far from where the object is.
+- ``aperture``: how far the planned grip is open, the distance from the
+  thumb's distal terminal to the mean of the fingers' (m; terminals sit a
+  fixed depth inside the primitive, where the plan's springs pull the
+  pads, so it is the opening less a constant). The wider the hand must
+  open, the more extended its digits: each joint's torque limit gives
+  less force at a pad farther from it, and the pads meet the object's
+  sides at a shallower angle, so that more of their push is along the
+  surface; a wide pinch squeezes less and turns the object out more
+  easily than a narrow one.
 - ``other_shape``: 1 when the candidate's shape is not the one the fit
   chose for the whole object (``fitting.fit_primitive``: the graspable
   shape that fits it best, a near tie going to the simpler), else 0.
@@ -152,6 +161,7 @@ class CandidateTerms:
     rest_rank: int = 0
     fit_score: float = 0.0
     other_shape: int = 0
+    aperture: float = 0.0
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -165,17 +175,29 @@ def _outward_normal(shape, p: np.ndarray, h: float = 1e-5) -> np.ndarray:
     return g / max(np.linalg.norm(g), 1e-12)
 
 
-def grip_centre(plan: GraspPlan) -> np.ndarray:
-    """Midway (in P) between the thumb's planned pad and the mean of the
-    fingers' pads (their distal terminals): the middle of the grip's
-    opposition."""
+def _thumb_and_fingers(plan: GraspPlan) -> tuple[np.ndarray, np.ndarray]:
+    """The thumb's planned pad and the fingers' (their distal terminals), in P."""
     names = plan.terminal_points
     p = np.asarray(plan.terminal_positions)
     fingers = [
         i for i, n in enumerate(names) if n.endswith("_distal") and n != "th_distal"
     ]
-    thumb = p[names.index("th_distal")]
-    return 0.5 * (thumb + p[fingers].mean(axis=0))
+    return p[names.index("th_distal")], p[fingers]
+
+
+def grip_aperture(plan: GraspPlan) -> float:
+    """How far the planned grip is open (m): from the thumb's distal
+    terminal to the mean of the fingers' (``grip_centre``'s ends)."""
+    thumb, fingers = _thumb_and_fingers(plan)
+    return float(np.linalg.norm(fingers.mean(axis=0) - thumb))
+
+
+def grip_centre(plan: GraspPlan) -> np.ndarray:
+    """Midway (in P) between the thumb's planned pad and the mean of the
+    fingers' pads (their distal terminals): the middle of the grip's
+    opposition."""
+    thumb, fingers = _thumb_and_fingers(plan)
+    return 0.5 * (thumb + fingers.mean(axis=0))
 
 
 def candidate_terms(
@@ -253,6 +275,7 @@ def candidate_terms(
         residual=residual,
         touching=int(touching),
         overhang=1.0 - pushes_up,
+        aperture=grip_aperture(plan),
     )
 
 
@@ -307,6 +330,7 @@ class ScoreWeights:
     rest_rank: float = 0.0
     fit_score: float = 0.0
     other_shape: float = 0.0
+    aperture: float = 0.0
     grasp: dict = dataclasses.field(default_factory=dict)
     # A constant per presentation (its registry name): a user's preference
     # for a fixture of their own, say.
@@ -329,6 +353,7 @@ def cost(
         + w.rest_rank * terms.rest_rank
         + w.fit_score * terms.fit_score
         + w.other_shape * terms.other_shape
+        + w.aperture * terms.aperture
         + float(w.grasp.get(grasp_type.value, 0.0))
         + float(w.presentation.get(source, 0.0))
     )
