@@ -1,5 +1,6 @@
 """HandDynamics: the linearly implicit step against a fine explicit
-reference, the joint-limit active set at long steps, divergence reporting."""
+reference, the joint-limit active set at long steps, divergence reporting,
+the distal coupling spring."""
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from drake_vmc.common.robots import HAND_JOINT_NAMES
 from drake_vmc.vmc.forces import GeneralizedForce
 from drake_vmc.vmc.hand_dynamics import (
     HandDynamics,
+    distal_coupling_matrix,
     joint_springs,
     make_virtual_hand_plant,
 )
@@ -126,3 +128,55 @@ def test_divergence_is_described_with_time_and_joint():
     x[N + FFJ3] = np.nan
     ctx.SetDiscreteState(x)
     assert "rh_FFJ3" in dut.DescribeDivergence(ctx)
+
+
+def test_distal_coupling_spring_force_law():
+    """The coupling pulls each finger's J1 and J2 together with a torque
+    k (q_J2 - q_J1) on J1 and its opposite on J2, none when they are equal,
+    and stores ½ k (q_J1 - q_J2)²; nothing on the thumb or the wrist."""
+    k = 0.02
+    K = distal_coupling_matrix(PARAMS.replace(distal_coupling_stiffness=k))
+    np.testing.assert_array_equal(K, K.T)
+    assert np.linalg.eigvalsh(K).min() > -1e-12
+    q = np.zeros(N)
+    j1, j2 = HAND_JOINT_NAMES.index("rh_MFJ1"), HAND_JOINT_NAMES.index("rh_MFJ2")
+    q[j1], q[j2] = 0.1, 0.5
+    tau = -K @ q
+    assert tau[j1] == pytest.approx(k * 0.4)
+    assert tau[j2] == pytest.approx(-k * 0.4)
+    assert np.count_nonzero(tau) == 2
+    assert 0.5 * q @ K @ q == pytest.approx(0.5 * k * 0.4**2)
+    q[j1] = 0.5
+    np.testing.assert_allclose(K @ q, 0.0, atol=1e-15)
+    assert not distal_coupling_matrix(PARAMS).any()
+
+
+def test_distal_coupling_dissipates_without_input():
+    """Started with every finger's J1 and J2 apart and no input, the
+    replica with the coupling (and its joint damping) loses energy at every
+    step and ends with J1 = J2: the element is passive."""
+    params = PARAMS.replace(distal_coupling_stiffness=0.01)
+    plant = make_virtual_hand_plant(Cylinder(radius=0.02, length=0.1), RigidTransform())
+    q0 = preshape_vector(params)
+    for f in ("FF", "MF", "RF", "LF"):
+        q0[HAND_JOINT_NAMES.index(f"rh_{f}J2")] = 0.8
+        q0[HAND_JOINT_NAMES.index(f"rh_{f}J1")] = 0.2
+    dut = HandDynamics(plant, G, params, q0, time_step=0.02)
+    ctx = dut.CreateDefaultContext()
+    for port in (
+        dut.get_virtual_object_force_input_port(),
+        dut.get_virtual_interface_force_input_port(),
+    ):
+        port.FixValue(ctx, AbstractValue.Make(GeneralizedForce.Zero(N)))
+    simulator = Simulator(dut, ctx)
+    energy = []
+    for _ in range(300):
+        simulator.AdvanceTo(ctx.get_time() + 0.02)
+        energy.append(dut.CalcKineticEnergy(ctx) + dut.CalcPotentialEnergy(ctx))
+    assert np.all(np.diff(energy) <= 1e-12)
+    q = ctx.get_discrete_state(0).get_value()[:N]
+    for f in ("FF", "MF", "RF", "LF"):
+        a = HAND_JOINT_NAMES.index(f"rh_{f}J1")
+        b = HAND_JOINT_NAMES.index(f"rh_{f}J2")
+        assert abs(q[a] - q[b]) < 0.01
+        assert 0.5 * (q[a] + q[b]) == pytest.approx(0.5, abs=0.02)

@@ -8,6 +8,7 @@ from pydrake.math import RotationMatrix
 
 from drake_vmc.common.grasps import PUBLISHED_GRASPS, GraspParams, GraspType
 from drake_vmc.common.primitives import FlatBox
+from drake_vmc.common.robots import coupled_reference
 from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.experiments.specs import ExperimentSpec
 from drake_vmc.objects import candidates
@@ -25,6 +26,7 @@ from drake_vmc.vmc.placement import (
     TIP_PINCH_DEPTH,
     TIP_PINCH_MARGIN,
     _hand_point_kinematics,
+    default_params,
     opened_for_width,
     tip_pinch_gap,
     widest_tip_pinch,
@@ -82,6 +84,33 @@ def test_tip_pinch_plan_presses_the_sides_above_the_table(size):
     assert abs(th[2] - 0.5 * (ff[2] + mf[2])) < 0.01
     # The pads are on the sides, below the top.
     assert max(ff[0], mf[0], th[0]) < h
+
+
+@pytest.mark.parametrize("size", [(0.05, 0.05, 0.05), (0.024, 0.09, 0.1)])
+def test_the_real_coupled_hand_reaches_the_tip_pinch_plan(size):
+    """The real hand drives each finger's J1 and J2 together
+    (``coupled_reference``); the tip pinch's plan ends where it can go:
+    its pads within half a millimetre of the plan's. Planned with
+    independent distal joints, as the published grasps are, the coupled
+    hand puts them 4 mm or more away (the pads lift and stop short)."""
+    box = FlatBox(size=size)
+    plane = SupportPlane((1.0, 0.0, 0.0), -0.5 * size[0])
+    kin = _hand_point_kinematics()
+    names = ("ff_distal", "mf_distal", "ff_tip", "mf_tip")
+    off = {}
+    for k in (0.0, None):
+        params = default_params(box, GraspType.TIP_PINCH)
+        if k is not None:
+            params = params.replace(distal_coupling_stiffness=k)
+        plan = plan_grasp(box, GraspType.TIP_PINCH, params, support_plane=plane)
+        q = plan.q_final
+        p = kin.CalcFromState(q, np.zeros_like(q)).p
+        p_real = kin.CalcFromState(coupled_reference(q), np.zeros_like(q)).p
+        off[k] = max(
+            np.linalg.norm(p[POINT_INDEX[n]] - p_real[POINT_INDEX[n]]) for n in names
+        )
+    assert off[None] < 5e-4
+    assert off[0.0] > 4e-3
 
 
 def _corners(size, R: RotationMatrix, p) -> np.ndarray:

@@ -150,6 +150,15 @@ class GraspParams(YamlLoadable):
     # drives; without them they drift with the hand's inertial coupling
     # (N·m/rad), >= 0.
     idle_finger_stiffness: float = 1e-3
+    # A spring between each finger's distal joints J1 and J2, pulling them
+    # to equal angles (N·m/rad), >= 0; 0 (the published grasps): the
+    # replica's J1 and J2 are independent, as the reference's. The real
+    # hand drives them together (J0 = J1 + J2, ``robots.coupled_reference``
+    # gives each half), so a plan that ends with J1 and J2 apart puts the
+    # real fingertip elsewhere: the tip pinch's plans end with J1 at 0 and
+    # J2 near 0.5, which on the real hand lifts its pads about 1 cm and
+    # stops them 5-7 mm short of the sides. See ``_tip_pinch``.
+    distal_coupling_stiffness: float = 0.0
     # Joint limits as ReLU dead-zone springs (N·m/rad), > 0.
     joint_limit_stiffness: float = 0.01
     # Viscous damping on every virtual joint (N·m·s/rad), >= 0.
@@ -300,6 +309,7 @@ class GraspParams(YamlLoadable):
         return cls.default(GraspType.LATERAL_PINCH).replace(
             corner_stiffness=0.5,
             idle_finger_stiffness=0.01,
+            distal_coupling_stiffness=0.01,
             preshape=preshape,
             squeeze_depth=0.02,
         )

@@ -12,7 +12,7 @@ from pydrake.systems.framework import BasicVector, Context, LeafSystem
 
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Primitive, primitive_shape
-from drake_vmc.common.robots import HAND_JOINT_NAMES, AddShadowHand
+from drake_vmc.common.robots import COUPLED_JOINTS, HAND_JOINT_NAMES, AddShadowHand
 from drake_vmc.vmc.forces import GeneralizedForce
 from drake_vmc.vmc.hand_points import HandPointKinematics, PointKinematics
 
@@ -49,6 +49,25 @@ def make_virtual_hand_plant(
     plant.set_gravity_enabled(plant.GetModelInstanceByName("shadow_hand"), False)
     plant.Finalize()
     return plant
+
+
+def distal_coupling_matrix(params: GraspParams) -> np.ndarray:
+    """(24, 24) stiffness K_c (N·m/rad) of the springs that pull each
+    finger's J1 to its J2 (``GraspParams.distal_coupling_stiffness``):
+    the torque is −K_c q and the energy ½ qᵀ K_c q, zero when J1 = J2
+    (the real hand's coupled posture, ``robots.COUPLED_JOINTS``);
+    symmetric, positive semi-definite."""
+    n = len(HAND_JOINT_NAMES)
+    K = np.zeros((n, n))
+    k = params.distal_coupling_stiffness
+    if k > 0:
+        for j1, j2 in COUPLED_JOINTS:
+            a, b = HAND_JOINT_NAMES.index(j1), HAND_JOINT_NAMES.index(j2)
+            K[a, a] += k
+            K[b, b] += k
+            K[a, b] -= k
+            K[b, a] -= k
+    return K
 
 
 def joint_springs(
@@ -193,6 +212,7 @@ class HandDynamics(LeafSystem):
         self.q_lower = plant.GetPositionLowerLimits()
         self.q_upper = plant.GetPositionUpperLimits()
         self._k_joint, self._q_rest = joint_springs(grasp_type, params)
+        self._K_c = distal_coupling_matrix(params)
         self._diag_h = time_step * params.joint_damping + time_step**2 * self._k_joint
         n = self._nq
         x0 = np.concatenate([np.asarray(q0, dtype=float), np.zeros(n)])
@@ -264,9 +284,11 @@ class HandDynamics(LeafSystem):
             fs = self._vs_port.Eval(context)
             K, D, f = K + fs.K, D + fs.D, f + fs.f
         A0 += h * D
+        K = K + self._K_c
         A0 += (h * h) * K
         A0.flat[:: len(q) + 1] += self._diag_h
         u = f - self._k_joint * (q - self._q_rest) - prm.joint_damping * v
+        u -= self._K_c @ q
         rhs0 = h * (u - h * (K @ v + self._k_joint * v))
         # Joint limits: their dead-zone springs enter the solve for the
         # joints that end the step beyond a limit.
@@ -329,13 +351,16 @@ class HandDynamics(LeafSystem):
         return 0.5 * float(
             self._prm.joint_limit_stiffness * over @ over
             + self._k_joint @ (q - self._q_rest) ** 2
+            + q @ self._K_c @ q
         )
 
     def CalcJointSpringForce(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """At rest at q: the torques of the grasp's joint springs and their
-        (diagonal) stiffness; the limit springs are apart
+        """At rest at q: the torques of the grasp's joint springs (and the
+        distal coupling's, ``distal_coupling_matrix``) and their stiffness
+        matrix (24 x 24); the limit springs are apart
         (``joint_limit_stiffness``), piecewise linear."""
-        return -self._k_joint * (q - self._q_rest), self._k_joint
+        f = -self._k_joint * (q - self._q_rest) - self._K_c @ q
+        return f, np.diag(self._k_joint) + self._K_c
 
     @property
     def joint_limit_stiffness(self) -> float:

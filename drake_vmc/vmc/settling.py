@@ -86,7 +86,7 @@ def _newton_model(hand, vo, vi, q, kin, p_T, K_T, h: float, supports=()):
     J = kin.J[idx].reshape(-1, nq)
     KJ = np.einsum("tab,tbj->taj", K_T, kin.J[idx]).reshape(-1, nq)
     H = fo.K + J.T @ KJ
-    H.flat[:: nq + 1] += k_joint
+    H += k_joint
     metric = (fo.D + fi.D) / h + hand.CalcMassMatrix(q) / (h * h)
     metric.flat[:: nq + 1] += hand.joint_damping / h
     return u, g, H, metric
