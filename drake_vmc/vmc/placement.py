@@ -53,11 +53,18 @@ SPHERE_PALM_OFFSET = 0.023
 # ``support_clearance`` (2 mm) from the support, and the points miss the
 # capsules' ends by a few millimetres.
 TABLE_HAND_CLEARANCE = 0.005
-# m; the tip pinch's fingertips start this far below the box's top (or at
-# its mid-height, when lower): deep enough that the pads press on its side
+# m; the tip pinch's pads meet the box's sides this far below its top (or
+# at its mid-height, when lower): deep enough that the pads press on its side
 # faces rather than slide off the top edge, high enough that the object's
 # centre of mass (at mid-height for a box) hangs at or below the grip.
 TIP_PINCH_DEPTH = 0.025
+# m; the hand goes this much lower than that: the closing fingers swing in
+# about their knuckles, so their pads meet the sides higher than the
+# preshaped tips were, and on the pad's side, above its end. On the tune
+# half's tip-pinch plans the closed pads met the sides 1.2-1.3 cm above the
+# tips' depth (the thumb's 1.0-1.5), so this puts them at it; a table below
+# stops the hand higher (``clear_of_plane``).
+TIP_PINCH_RISE = 0.012
 
 
 def preshape_vector(params: GraspParams) -> np.ndarray:
@@ -224,13 +231,14 @@ def _tip_pinch_X_PH(primitive: FlatBox, params: GraspParams) -> RigidTransform:
     its centre midway between the preshaped thumb and finger tips across
     it and under the fingers' tips along it (where the thumb's tie puts
     the thumb, ``VirtualInterface``: the grip then centres on the box),
-    the tips TIP_PINCH_DEPTH below its top (at mid-height for a low box)."""
+    the pads TIP_PINCH_DEPTH below its top (at mid-height for a low box):
+    the preshaped tips TIP_PINCH_RISE lower still."""
     p = _hand_points_at(preshape_vector(params), ["rh_fftip", "rh_mftip", "rh_thtip"])
     fingers = 0.5 * (p["rh_fftip"] + p["rh_mftip"])
     tips = 0.5 * (fingers + p["rh_thtip"])
     h_up = 0.5 * primitive.size[0]
     depth = min(h_up, TIP_PINCH_DEPTH)
-    p_HP = np.array([fingers[0], tips[1] + depth - h_up, tips[2]])
+    p_HP = np.array([fingers[0], tips[1] + depth + TIP_PINCH_RISE - h_up, tips[2]])
     R_HP = RotationMatrix(np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float))
     return RigidTransform(R_HP, p_HP).inverse()
 
