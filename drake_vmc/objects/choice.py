@@ -106,12 +106,12 @@ DEFAULT_WEIGHTS = ScoreWeights(
 # fitted where no object lay on a table and no tip pinch was tried; the
 # two sets compared on the table's tune halves: ``results/table/``.
 TABLE_WEIGHTS = ScoreWeights(
-    bulge=1.68,
+    bulge=0.0,
     hollow=0.0,
-    approach_hit=6.71,
-    com_arm=18.6,
+    approach_hit=8.58,
+    com_arm=12.4,
     load=0.0,
-    residual=5.13,
+    residual=4.24,
     overhang=0.0,
     rest_rank=0.0,
     fit_score=0.0,
@@ -119,10 +119,10 @@ TABLE_WEIGHTS = ScoreWeights(
     # Refitted with it, the tune halves held no more (results/table/).
     aperture=0.0,
     grasp={
-        "power_sphere": -0.00765,
-        "medium_wrap": 0.0494,
+        "power_sphere": 0.00373,
+        "medium_wrap": 0.0565,
         "lateral_pinch": 0.0,
-        "tip_pinch": -0.289,
+        "tip_pinch": -0.382,
     },
 )
 
