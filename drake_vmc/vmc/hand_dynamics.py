@@ -172,7 +172,8 @@ class HandDynamics(LeafSystem):
     support's, ``virtual_support_force``, only when connected: a
     ``virtual_plane.VirtualPlane``) and
     the replica's own joint elements (ReLU dead-zone springs at the joint
-    limits, grasp joint springs, joint damping), and D, K are their damping
+    limits, grasp joint springs, the distal coupling
+    ``distal_coupling_matrix``, joint damping), and D, K are their damping
     and stiffness matrices. The dead-zone springs enter K for the joints
     that end the step beyond a limit (an active set iterated to consistency),
     which makes their implicit step exact at any step length. Treating the
