@@ -49,6 +49,7 @@ from drake_vmc.objects.presentation import (
     presented_scenario,
     why_unstable,
 )
+from drake_vmc.objects.rehearsal import counts_against, rehearse
 from drake_vmc.objects.scoring import (
     CandidateTerms,
     ScoreWeights,
@@ -74,6 +75,12 @@ from drake_vmc.vmc.planning import plan_grasp
 # that the presentations that refit a shape read the same points
 # (``meshes.surface_samples``).
 SCORE_SAMPLES = FIT_SAMPLE
+# How many candidates of the chosen grasp are rehearsed on their own
+# primitives, at most, before the cheapest is taken all the same
+# (``_first_passing``): a bound on cost, each rehearsal being a whole trial
+# on a primitive (about a second on two cores), three keeping the whole
+# grasp of a mesh within a few seconds.
+REHEARSALS = 3
 
 # The weights of the terms (per metre; ``load``, ``overhang``, ranks and
 # scores per unit): minus the log-odds that a candidate holds, fitted on
@@ -143,6 +150,8 @@ class RankedCandidate:
     terms: CandidateTerms | None
     cost: float
     check: str = ""
+    # The verdict of its rehearsal on its own primitive ("" not rehearsed).
+    rehearsal: str = ""
 
     def to_dict(self, *, poses: bool = False) -> dict:
         """Its label, grasp, presentation, support, cost, check and terms;
@@ -157,6 +166,7 @@ class RankedCandidate:
             support=shown.support.kind,
             cost=self.cost if np.isfinite(self.cost) else None,
             check=self.check,
+            rehearsal=self.rehearsal,
             terms=self.terms.to_dict() if self.terms is not None else None,
         )
         if poses:
@@ -369,7 +379,16 @@ def choose(
     """The mesh's candidates of ``disposition`` (``candidates.
     DISPOSITIONS``; on the table, in the resting pose ``seed`` draws)
     ranked by ``weights``' cost (None: ``weights_for`` the disposition),
-    the first that passes ``check`` chosen.
+    the first that passes ``check`` chosen; on the table, passed over for
+    the next of its grasp while its plan fails to hold its own primitive
+    in a rehearsal (``_first_passing``, REHEARSALS): one grasp's
+    candidates differ in where it takes the object (its sites, rests,
+    frames), and a plan that does not hold even the shape it was made for
+    has no reason to hold the object. Another grasp is not preferred on
+    its rehearsal: a fitted ball, held far more easily than the lumpy
+    piece it stands for, would win over every pinch. On
+    stands the fixtures are made for the published grasps' primitives and
+    their choice is measured without it (E1-E5 keep their verdicts).
 
     On stands, when none passes, the object is put down on the plain table
     and the table's candidates in each of its CANDIDATE_RESTS most probable
@@ -389,7 +408,8 @@ def choose(
     t2 = time.perf_counter()
     ranked = _ranked(path, made, weights, mass, config, fitted)
     t3 = time.perf_counter()
-    chosen = _first_passing(path, ranked, mass, config)
+    rehearsals = REHEARSALS if disposition == "table" else 0
+    chosen = _first_passing(path, ranked, mass, config, rehearsals)
     rest = None
     if disposition == "table":
         k, up, prob = sampled_rest(path, seed)
@@ -428,16 +448,37 @@ def _ranked(path, made, weights, mass, config, fitted) -> list[RankedCandidate]:
     return ranked
 
 
-def _first_passing(path, ranked, mass, config) -> RankedCandidate | None:
+def _first_passing(
+    path, ranked, mass, config, rehearsals: int = 0
+) -> RankedCandidate | None:
     """The cheapest of ``ranked`` that passes ``check`` (each checked in
-    order until one does), None when none does."""
+    order until one does), passed over for the next of its grasp that
+    passes ``check`` while its rehearsal fails to hold its own primitive
+    (``rehearsal.rehearse``, at most ``rehearsals`` of them, ``rehearsal.
+    counts_against``); the cheapest that passes ``check`` when none of
+    those holds; None when none passes."""
+    first = None
+    tried = 0
     for r in ranked:
         if not np.isfinite(r.cost):
             break
+        if (
+            first is not None
+            and r.candidate.grasp_type is not first.candidate.grasp_type
+        ):
+            continue
         r.check = check(path, r, mass=mass, config=config)
-        if r.check == "ok":
+        if r.check != "ok":
+            continue
+        first = first or r
+        if tried >= rehearsals or r.plan is None:
+            break
+        tried += 1
+        got = rehearse(r.candidate.presentation, r.plan, mass=mass, config=config)
+        r.rehearsal = got.reason.value
+        if not counts_against(got):
             return r
-    return None
+    return first
 
 
 def _no_grasp_reason(fits: MeshFits, ranked: list[RankedCandidate]) -> str:

@@ -66,6 +66,8 @@ class CloudCandidate:
     # "" unchecked, "ok" when the arm reaches it, else why not
     # (``unknown_object.grasp_unknown_object`` checks them in turn).
     check: str = ""
+    # The verdict of its rehearsal on its own primitive ("" not rehearsed).
+    rehearsal: str = ""
 
     def unsupported(self, support_kind: str) -> str:
         """Why it is not tried on ``support_kind`` ("" when it is): no pad
@@ -81,6 +83,7 @@ class CloudCandidate:
             cost=self.cost,
             terms=self.terms.to_dict(),
             check=self.check,
+            rehearsal=self.rehearsal,
         )
 
 

@@ -32,8 +32,19 @@ from pydrake.common.schema import Transform
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_vmc.common.grasps import GraspParams, GraspType, resolve_grasp_type
-from drake_vmc.common.primitives import Cylinder, FlatBox, Primitive, Sphere
-from drake_vmc.objects.choice import DEFAULT_STRATEGY, present_object, weights_for
+from drake_vmc.common.primitives import (
+    Cylinder,
+    FlatBox,
+    Primitive,
+    Sphere,
+    primitive_shape,
+)
+from drake_vmc.objects.choice import (
+    DEFAULT_STRATEGY,
+    REHEARSALS,
+    present_object,
+    weights_for,
+)
 from drake_vmc.objects.fitting import (
     FitError,
     PrimitiveFit,
@@ -44,6 +55,7 @@ from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
     presented_scenario,
 )
+from drake_vmc.objects.rehearsal import counts_against
 from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
 from drake_vmc.perception.cloud_choice import cloud_candidates, pinched_from_top
@@ -381,9 +393,10 @@ def grasp_unknown_object(
     on it, and the trial's hand approaches the fitted pose while the object
     stays where it is (``ValidationScenario.primitive_pose``, the object at
     X_PO = X_WP⁻¹·X_WO) on the fixture it stands on. The candidates are
-    tried in turn until the arm reaches one (``_first_reached``); none
-    reached is an ``unreachable`` outcome. ``choice_wall_time`` is the
-    ranking's.
+    tried in turn until the arm reaches one (``_first_reached``; on the
+    table, one whose rehearsal holds its own primitive, as
+    ``choice.choose``'s); none reached is an ``unreachable`` outcome.
+    ``choice_wall_time`` is the ranking's.
     Raises PerceptionError when the cameras see
     nothing of it or nothing graspable fits what they saw.
     ``mesh_as_planned``: see ``true_placement``. ``strategy`` "scored":
@@ -422,7 +435,14 @@ def grasp_unknown_object(
             f"could be planned ({fit.reason})"
         )
     t3 = time.perf_counter()
-    best, outcome = _first_reached(scenario, truth, ranked, meshcat)
+    best, outcome = _first_reached(
+        scenario,
+        truth,
+        ranked,
+        meshcat,
+        cloud.support_plane_z,
+        REHEARSALS if found_on_table else 0,
+    )
     g, prim, plan = best.grasp_type, best.prim, best.plan
     return UnknownObjectGrasp(
         cloud=cloud,
@@ -459,18 +479,47 @@ def _trial_of(
     )
 
 
-def _first_reached(scenario, truth, ranked, meshcat=None):
-    """(the cheapest candidate the arm reaches, its trial's outcome): each
-    tried in turn on the world's fixture (``truth.fixture``, not one the
-    station would build round the fit: a lying object's cradles at the
-    fitted cylinder's ends). A trial the arm cannot reach (the station's
-    IK and its approach's clearance from the support, as the mesh's
-    choice checks its candidates, ``choice.check``) ends before any
-    physics runs, and the next is tried (one with no pad under it is not:
-    ``CloudCandidate.unsupported``); each one's ``check`` says which. None
-    reached: the cheapest tried, ``unreachable``; none tried, NoGraspError."""
+def _rehearsal_of(trial: ValidationScenario, c, support_z: float) -> ValidationScenario:
+    """The rehearsal of cloud candidate ``c``'s ``trial``: the same trial
+    with the planned primitive itself as the object, at its fitted pose,
+    raised to rest on the table at ``support_z`` (the height the cloud
+    puts it at) where it reaches below it (``rehearsal``)."""
+    X_PO = RigidTransform()
+    if trial.support.kind == "table" and np.isfinite(support_z):
+        R_WP = c.X_WP.rotation()
+        low = c.X_WP.translation()[2] - lowest_point(primitive_shape(c.planned), R_WP)
+        rise = max(0.0, support_z - low)
+        X_PO = RigidTransform(R_WP.inverse() @ np.array([0.0, 0.0, rise]))
+    return dataclasses.replace(
+        trial,
+        object=ObjectSpec(
+            kind="primitive", mass=trial.object.mass, X_PO=Transform(X_PO)
+        ),
+    )
+
+
+def _first_reached(
+    scenario, truth, ranked, meshcat=None, support_z=np.nan, rehearsals=0
+):
+    """(the chosen candidate, its trial's outcome): the cheapest the arm
+    reaches, passed over for the next of its grasp while its rehearsal on
+    its own primitive fails to hold it (at most ``rehearsals`` of them,
+    ``_rehearsal_of``, ``choice.choose``'s rule), else the cheapest
+    reached; each tried on the world's fixture
+    (``truth.fixture``, not one the station would build round the fit: a
+    lying object's cradles at the fitted cylinder's ends). A candidate the
+    arm cannot reach (the station's IK and its approach's clearance from
+    the support, as the mesh's choice checks its candidates,
+    ``choice.check``) is passed over (one with no pad under it is not
+    tried: ``CloudCandidate.unsupported``); each one's ``check`` says
+    which, its ``rehearsal`` how its rehearsal ended. None reached: the
+    cheapest tried, ``unreachable``; none tried, NoGraspError."""
     first = None
+    reached = None
+    tried = 0
     for c in ranked:
+        if reached is not None and c.grasp_type is not reached[0].grasp_type:
+            continue
         c.check = c.unsupported(truth.support_kind)
         if c.check:
             continue
@@ -479,17 +528,26 @@ def _first_reached(scenario, truth, ranked, meshcat=None):
             setup = resolve_station(trial, c.plan)
         except UnreachableError as e:
             outcome = no_trial(Reason.UNREACHABLE, str(e), scenario.validation)
-        else:
-            setup = dataclasses.replace(
-                setup,
-                placement=dataclasses.replace(setup.placement, fixture=truth.fixture),
-            )
-            outcome = run_trial(setup, plan=c.plan, meshcat=meshcat)
-        if outcome.reason is not Reason.UNREACHABLE:
-            c.check = "ok"
-            return c, outcome
-        c.check = f"unreachable: {outcome.detail}"
-        first = first or (c, outcome)
+            c.check = f"unreachable: {outcome.detail}"
+            first = first or (c, outcome)
+            continue
+        c.check = "ok"
+        setup = dataclasses.replace(
+            setup,
+            placement=dataclasses.replace(setup.placement, fixture=truth.fixture),
+        )
+        reached = reached or (c, setup)
+        if tried >= rehearsals:
+            break
+        tried += 1
+        got = run_trial(_rehearsal_of(trial, c, support_z), plan=c.plan)
+        c.rehearsal = got.reason.value
+        if not counts_against(got):
+            reached = (c, setup)
+            break
+    if reached is not None:
+        c, setup = reached
+        return c, run_trial(setup, plan=c.plan, meshcat=meshcat)
     if first is None:
         raise NoGraspError(
             "no candidate of the cloud can be tried: "

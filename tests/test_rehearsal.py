@@ -1,0 +1,102 @@
+"""A candidate's rehearsal on its own primitive, and the choice that
+passes over a candidate whose rehearsal fails."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import trimesh
+from conftest import SHARED_MESHES
+from pydrake.math import RigidTransform
+
+from drake_vmc.common.primitives import FlatBox, Sphere
+from drake_vmc.objects.choice import REHEARSALS, choose
+from drake_vmc.objects.presentation import MeshPresentation
+from drake_vmc.objects.rehearsal import counts_against, rehearsal_scenario, rehearse
+from drake_vmc.station.scenario import SupportSpec, ValidationConfig
+from drake_vmc.station.trial import no_trial
+from drake_vmc.station.verdict import Reason
+
+TABLE = SupportSpec(kind="table", height=0.2)
+
+
+def _shown(primitive, z: float, how: str = "from the top") -> MeshPresentation:
+    X_WP = RigidTransform([0.75, 0.0, z])
+    return MeshPresentation(primitive, RigidTransform(), TABLE, how, None, X_WP=X_WP)
+
+
+def test_the_rehearsal_object_is_the_primitive_resting_on_the_table():
+    """A fitted ball 1 cm into the table (rounder than the object it
+    stands for) is raised by that 1 cm; a box whose bottom is on the table
+    is left where it is; the object is the primitive, of the mass given."""
+    ball = Sphere(radius=0.03)
+    sc = rehearsal_scenario(_shown(ball, 0.2 + 0.02), mass=0.05)
+    assert sc.object.kind == "primitive"
+    assert sc.object.mass == pytest.approx(0.05)
+    assert np.asarray(sc.object.X_PO.translation) == pytest.approx([0, 0, 0.01])
+    box = FlatBox(size=(0.04, 0.05, 0.1))
+    sc = rehearsal_scenario(_shown(box, 0.2 + 0.05), mass=None)
+    assert np.asarray(sc.object.X_PO.translation) == pytest.approx([0, 0, 0])
+    assert sc.object.mass is None
+
+
+def test_a_box_chosen_from_the_table_holds_its_own_box_in_rehearsal(tmp_path):
+    """A 4 x 5 x 10 cm block of 80 g found on the table: the chosen
+    candidate's plan, rehearsed on its own primitive, lifts and holds it,
+    and the choice records that rehearsal."""
+    path = tmp_path / "block.obj"
+    trimesh.creation.box([0.1, 0.05, 0.04]).export(path)
+    got = choose(str(path), mass=0.08, disposition="table")
+    shown = got.chosen.candidate.presentation
+    outcome = rehearse(shown, got.chosen.plan, mass=0.08)
+    assert outcome.success, outcome.to_dict()
+    assert REHEARSALS > 0
+    assert got.chosen.rehearsal == "held"
+    assert got.to_dict()["chosen"]["rehearsal"] == "held"
+
+
+@pytest.mark.parametrize(
+    "reason, against",
+    [
+        (Reason.HELD, False),
+        (Reason.DROPPED, True),
+        (Reason.SLIPPED, True),
+        (Reason.PUSHED_AWAY, True),
+        (Reason.FELL, False),
+        (Reason.UNREACHABLE, False),
+    ],
+)
+def test_what_a_rehearsal_says_of_its_plan(reason, against):
+    """A rehearsal that drops, lets slip or pushes away its own primitive
+    tells against its plan; one whose primitive left its support before
+    the hand came, or that the arm cannot reach, says nothing of the
+    grip."""
+    outcome = no_trial(reason, "", ValidationConfig())
+    outcome = dataclasses.replace(outcome, success=reason is Reason.HELD)
+    assert counts_against(outcome) is against
+
+
+def test_the_stands_choice_is_not_rehearsed(tmp_path):
+    """On the stands (the published fixtures, made for the primitives) no
+    candidate is rehearsed: the choice there is as measured before."""
+    path = tmp_path / "can.obj"
+    trimesh.creation.cylinder(radius=0.03, height=0.12, sections=32).export(path)
+    got = choose(str(path), mass=0.2, disposition="stand")
+    assert got.chosen is not None
+    assert all(r.rehearsal == "" for r in got.ranked)
+
+
+PROCEDURAL = SHARED_MESHES.parents[1] / "procedural_objects" / "meshes"
+
+
+@pytest.mark.skipif(not PROCEDURAL.is_dir(), reason="procedural shapes absent")
+def test_a_pinch_that_drops_its_own_box_is_passed_over():
+    """A lumpy procedural piece (tune half, 56 g) found on the table: the
+    cheapest candidate, a tip pinch, drops its own box in rehearsal; the
+    next tip pinch, at another site, holds its box and is chosen."""
+    got = choose(str(PROCEDURAL / "pr_298.obj"), mass=0.0556, disposition="table")
+    rehearsed = [r for r in got.ranked if r.rehearsal]
+    assert rehearsed[0].rehearsal == "dropped"
+    assert got.chosen is not rehearsed[0]
+    assert got.chosen.rehearsal == "held"
+    assert got.chosen.candidate.grasp_type is rehearsed[0].candidate.grasp_type
