@@ -449,6 +449,7 @@ def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
     in turn until the arm reaches one: the first made unreachable is passed
     over, its check saying why; each trial stands on the world's fixture,
     not one built round the fit. None reached, the cheapest's outcome."""
+    import drake_vmc.perception.cloud_trials as ct
     import drake_vmc.perception.unknown_object as uo
     from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
     from drake_vmc.station.trial import no_trial
@@ -466,10 +467,10 @@ def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
             )
         return no_trial(Reason.DROPPED, "", ValidationConfig())
 
-    monkeypatch.setattr(uo, "run_trial", trial)
+    monkeypatch.setattr(ct, "run_trial", trial)
     scenario = ValidationScenario()
     truth = uo.true_placement(scenario)
-    best, outcome = uo._first_reached(scenario, truth, ranked)
+    best, outcome = ct.first_reached(scenario, truth, ranked)
     assert best is ranked[1] and best.check == "ok"
     assert outcome.reason is Reason.DROPPED
     assert first.check == "unreachable: the pre-grasp is out of reach"
@@ -480,8 +481,8 @@ def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
     def never(setup, *, plan=None, meshcat=None):
         return no_trial(Reason.UNREACHABLE, "nothing reached", ValidationConfig())
 
-    monkeypatch.setattr(uo, "run_trial", never)
-    best, outcome = uo._first_reached(scenario, truth, ranked)
+    monkeypatch.setattr(ct, "run_trial", never)
+    best, outcome = ct.first_reached(scenario, truth, ranked)
     assert best is ranked[0] and outcome.reason is Reason.UNREACHABLE
     assert all(c.check == "unreachable: nothing reached" for c in ranked)
 
@@ -589,6 +590,7 @@ def test_the_camera_leaves_out_a_ball_with_no_pad_under_it(monkeypatch):
     """The camera's candidates pass the same check: a power sphere whose
     pads all press sideways is not tried and the pinch is; none left, a
     NoGraspError saying why."""
+    import drake_vmc.perception.cloud_trials as ct
     import drake_vmc.perception.unknown_object as uo
     from drake_vmc.perception.cameras import NoGraspError
     from drake_vmc.station.scenario import (
@@ -609,12 +611,12 @@ def test_the_camera_leaves_out_a_ball_with_no_pad_under_it(monkeypatch):
         tried.append(plan)
         return no_trial(Reason.DROPPED, "", ValidationConfig())
 
-    monkeypatch.setattr(uo, "run_trial", trial)
+    monkeypatch.setattr(ct, "run_trial", trial)
     scenario = ValidationScenario(support=SupportSpec(kind="pedestal"))
     truth = uo.true_placement(scenario)
-    best, _ = uo._first_reached(scenario, truth, ranked)
+    best, _ = ct.first_reached(scenario, truth, ranked)
     assert best.grasp_type is GraspType.LATERAL_PINCH and tried == [best.plan]
     balls = [c for c in ranked if c.grasp_type is GraspType.POWER_SPHERE]
     assert balls and all(c.check.startswith("no fingertip under it") for c in balls)
     with pytest.raises(NoGraspError, match="no candidate of the cloud can be tried"):
-        uo._first_reached(scenario, truth, balls)
+        ct.first_reached(scenario, truth, balls)

@@ -39,13 +39,9 @@ def rehearsal_scenario(
     starts on it: raised by as much as the primitive reaches below the
     table's top (a fitted ball rounder than the object it stands for), so
     that the trial does not begin by ejecting it."""
-    X_WP = shown.X_WP if shown.X_WP is not None else RigidTransform()
     X_PO = RigidTransform()
     if shown.support.kind == "table" and shown.X_WP is not None:
-        shape = primitive_shape(shown.primitive)
-        bottom = X_WP.translation()[2] - lowest_point(shape, X_WP.rotation())
-        rise = max(0.0, shown.support.height - bottom)
-        X_PO = RigidTransform(X_WP.rotation().inverse() @ np.array([0.0, 0.0, rise]))
+        X_PO = resting_X_PO(shown.primitive, shown.X_WP, shown.support.height)
     return primitive_scenario(
         shown.primitive,
         None,
@@ -55,6 +51,16 @@ def rehearsal_scenario(
         object_mass=mass,
         config=config,
     )
+
+
+def resting_X_PO(primitive, X_WP: RigidTransform, table_z: float) -> RigidTransform:
+    """The pose in P of ``primitive`` (at X_WP) raised straight up by as
+    much as it reaches below a table whose top is at ``table_z`` (m, in
+    W), so that it rests on it; identity when it is above."""
+    R_WP = X_WP.rotation()
+    bottom = X_WP.translation()[2] - lowest_point(primitive_shape(primitive), R_WP)
+    rise = max(0.0, table_z - bottom)
+    return RigidTransform(R_WP.inverse() @ np.array([0.0, 0.0, rise]))
 
 
 def rehearse(

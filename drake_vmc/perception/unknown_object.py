@@ -37,7 +37,6 @@ from drake_vmc.common.primitives import (
     FlatBox,
     Primitive,
     Sphere,
-    primitive_shape,
 )
 from drake_vmc.objects.choice import (
     DEFAULT_STRATEGY,
@@ -55,11 +54,10 @@ from drake_vmc.objects.orientation import nearest_symmetric_frame
 from drake_vmc.objects.presentation import (
     presented_scenario,
 )
-from drake_vmc.objects.rehearsal import counts_against
 from drake_vmc.perception.cameras import CameraConfig, NoGraspError
 from drake_vmc.perception.cloud import SensedCloud, sense_object
 from drake_vmc.perception.cloud_choice import cloud_candidates, pinched_from_top
-from drake_vmc.station.arm_ik import UnreachableError
+from drake_vmc.perception.cloud_trials import first_reached
 from drake_vmc.station.object_placement import (
     SUPPORT_SINK,
     hand_orientation,
@@ -80,9 +78,7 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.station.setup import resolve_station
-from drake_vmc.station.trial import no_trial, run_trial
-from drake_vmc.station.verdict import GraspOutcome, Reason
+from drake_vmc.station.verdict import GraspOutcome
 from drake_vmc.vmc.placement import default_X_PH
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planner_config import PlannerConfig
@@ -393,7 +389,7 @@ def grasp_unknown_object(
     on it, and the trial's hand approaches the fitted pose while the object
     stays where it is (``ValidationScenario.primitive_pose``, the object at
     X_PO = X_WP⁻¹·X_WO) on the fixture it stands on. The candidates are
-    tried in turn until the arm reaches one (``_first_reached``; on the
+    tried in turn until the arm reaches one (``cloud_trials.first_reached``; on the
     table, one whose rehearsal holds its own primitive, as
     ``choice.choose``'s); none reached is an ``unreachable`` outcome.
     ``choice_wall_time`` is the ranking's.
@@ -435,7 +431,7 @@ def grasp_unknown_object(
             f"could be planned ({fit.reason})"
         )
     t3 = time.perf_counter()
-    best, outcome = _first_reached(
+    best, outcome = first_reached(
         scenario,
         truth,
         ranked,
@@ -458,102 +454,6 @@ def grasp_unknown_object(
         candidates=ranked,
         choice_wall_time=t3 - t2,
     )
-
-
-def _trial_of(
-    scenario: ValidationScenario, truth: TruePlacement, c
-) -> ValidationScenario:
-    """The trial of cloud candidate ``c``: its plan's primitive approached
-    at its fitted pose, the real object where it is (X_PO = X_WP⁻¹·X_WO)
-    on its support."""
-    X_PO = c.X_WP.inverse() @ truth.X_WO
-    return dataclasses.replace(
-        scenario,
-        primitive=PrimitiveSpec.of(c.planned),
-        grasp_type=c.grasp_type.value,
-        params=c.params,
-        primitive_pose=Transform(c.X_WP),
-        object=dataclasses.replace(truth.object, X_PO=Transform(X_PO)),
-        support=dataclasses.replace(scenario.support, kind=truth.support_kind),
-        hand_reference="plan",
-    )
-
-
-def _rehearsal_of(trial: ValidationScenario, c, support_z: float) -> ValidationScenario:
-    """The rehearsal of cloud candidate ``c``'s ``trial``: the same trial
-    with the planned primitive itself as the object, at its fitted pose,
-    raised to rest on the table at ``support_z`` (the height the cloud
-    puts it at) where it reaches below it (``rehearsal``)."""
-    X_PO = RigidTransform()
-    if trial.support.kind == "table" and np.isfinite(support_z):
-        R_WP = c.X_WP.rotation()
-        low = c.X_WP.translation()[2] - lowest_point(primitive_shape(c.planned), R_WP)
-        rise = max(0.0, support_z - low)
-        X_PO = RigidTransform(R_WP.inverse() @ np.array([0.0, 0.0, rise]))
-    return dataclasses.replace(
-        trial,
-        object=ObjectSpec(
-            kind="primitive", mass=trial.object.mass, X_PO=Transform(X_PO)
-        ),
-    )
-
-
-def _first_reached(
-    scenario, truth, ranked, meshcat=None, support_z=np.nan, rehearsals=0
-):
-    """(the chosen candidate, its trial's outcome): the cheapest the arm
-    reaches, passed over for the next of its grasp while its rehearsal on
-    its own primitive fails to hold it (at most ``rehearsals`` of them,
-    ``_rehearsal_of``, ``choice.choose``'s rule), else the cheapest
-    reached; each tried on the world's fixture
-    (``truth.fixture``, not one the station would build round the fit: a
-    lying object's cradles at the fitted cylinder's ends). A candidate the
-    arm cannot reach (the station's IK and its approach's clearance from
-    the support, as the mesh's choice checks its candidates,
-    ``choice.check``) is passed over (one with no pad under it is not
-    tried: ``CloudCandidate.unsupported``); each one's ``check`` says
-    which, its ``rehearsal`` how its rehearsal ended. None reached: the
-    cheapest tried, ``unreachable``; none tried, NoGraspError."""
-    first = None
-    reached = None
-    tried = 0
-    for c in ranked:
-        if reached is not None and c.grasp_type is not reached[0].grasp_type:
-            continue
-        c.check = c.unsupported(truth.support_kind)
-        if c.check:
-            continue
-        trial = _trial_of(scenario, truth, c)
-        try:
-            setup = resolve_station(trial, c.plan)
-        except UnreachableError as e:
-            outcome = no_trial(Reason.UNREACHABLE, str(e), scenario.validation)
-            c.check = f"unreachable: {outcome.detail}"
-            first = first or (c, outcome)
-            continue
-        c.check = "ok"
-        setup = dataclasses.replace(
-            setup,
-            placement=dataclasses.replace(setup.placement, fixture=truth.fixture),
-        )
-        reached = reached or (c, setup)
-        if tried >= rehearsals:
-            break
-        tried += 1
-        got = run_trial(_rehearsal_of(trial, c, support_z), plan=c.plan)
-        c.rehearsal = got.reason.value
-        if not counts_against(got):
-            reached = (c, setup)
-            break
-    if reached is not None:
-        c, setup = reached
-        return c, run_trial(setup, plan=c.plan, meshcat=meshcat)
-    if first is None:
-        raise NoGraspError(
-            "no candidate of the cloud can be tried: "
-            + "; ".join(f"{c.kind} {c.grasp_type.value}: {c.check}" for c in ranked)
-        )
-    return first
 
 
 def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFit:
