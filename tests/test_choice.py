@@ -620,3 +620,54 @@ def test_the_camera_leaves_out_a_ball_with_no_pad_under_it(monkeypatch):
     assert balls and all(c.check.startswith("no fingertip under it") for c in balls)
     with pytest.raises(NoGraspError, match="no candidate of the cloud can be tried"):
         ct.first_reached(scenario, truth, balls)
+
+
+def test_the_camera_passes_over_a_candidate_that_drops_its_own_primitive(
+    monkeypatch,
+):
+    """On the table the camera's candidates are rehearsed as the mesh's
+    are: the cheapest, whose rehearsal drops its primitive, gives way to
+    the next of its grasp, whose rehearsal holds (one of another grasp
+    between them is not tried); only that one is tried on the object.
+    When every rehearsal drops, the cheapest is tried."""
+    import copy
+
+    import drake_vmc.perception.cloud_trials as ct
+    import drake_vmc.perception.unknown_object as uo
+    from drake_vmc.station.scenario import ValidationConfig, ValidationScenario
+    from drake_vmc.station.trial import no_trial
+    from drake_vmc.station.verdict import Reason
+
+    _, ranked = _ranked_on(*_ball_cloud(), strategy="scored")
+    first = ranked[0]
+    other = next(c for c in ranked if c.grasp_type is not first.grasp_type)
+    twin = dataclasses.replace(first, kind=first.kind + " twin")
+    twin.plan = copy.copy(first.plan)
+    candidates = [first, other, twin]
+    runs, state = [], {"drops_all": False}
+
+    def trial(setup, *, plan=None, meshcat=None):
+        sc = setup if isinstance(setup, ValidationScenario) else setup.scenario
+        rehearsal = sc.object.kind == "primitive"
+        runs.append((plan, rehearsal))
+        held = not rehearsal or (plan is not first.plan and not state["drops_all"])
+        reason = Reason.HELD if held else Reason.DROPPED
+        return dataclasses.replace(
+            no_trial(reason, "", ValidationConfig()), success=held
+        )
+
+    monkeypatch.setattr(ct, "run_trial", trial)
+    scenario = ValidationScenario()
+    truth = uo.true_placement(scenario)
+    best, outcome = ct.first_reached(scenario, truth, candidates, rehearsals=3)
+    assert best is twin and outcome.success
+    assert first.rehearsal == "dropped" and twin.rehearsal == "held"
+    assert other.rehearsal == "" and other.check == ""
+    assert runs == [(first.plan, True), (twin.plan, True), (twin.plan, False)]
+
+    state["drops_all"], runs[:] = True, []
+    for c in candidates:
+        c.rehearsal = c.check = ""
+    best, _ = ct.first_reached(scenario, truth, candidates, rehearsals=3)
+    assert best is first and first.rehearsal == twin.rehearsal == "dropped"
+    assert runs[-1] == (first.plan, False)
