@@ -20,9 +20,12 @@ from drake_vmc.station.verdict import Reason
 TABLE = SupportSpec(kind="table", height=0.2)
 
 
-def _shown(primitive, z: float, how: str = "from the top") -> MeshPresentation:
+def _shown(primitive, z: float) -> MeshPresentation:
+    """``primitive`` presented on the table with its centre ``z`` high."""
     X_WP = RigidTransform([0.75, 0.0, z])
-    return MeshPresentation(primitive, RigidTransform(), TABLE, how, None, X_WP=X_WP)
+    return MeshPresentation(
+        primitive, RigidTransform(), TABLE, "from the top", None, X_WP=X_WP
+    )
 
 
 def test_the_rehearsal_object_is_the_primitive_resting_on_the_table():
