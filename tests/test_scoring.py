@@ -207,3 +207,38 @@ def test_the_aperture_is_in_the_terms_and_weighed(wrap):
     assert t.aperture == pytest.approx(grip_aperture(wrap))
     w = ScoreWeights(aperture=10.0)
     assert cost(t, GraspType.MEDIUM_WRAP, w) == pytest.approx(10.0 * t.aperture)
+
+
+def _box_surface(half: float = 0.02, n: int = 12):
+    """Samples (a grid on each face) of a cube of half-size ``half`` and
+    their outward normals."""
+    g = np.linspace(-half, half, n)
+    u, v = (a.ravel() for a in np.meshgrid(g, g))
+    pts, nrm = [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            p = np.zeros((len(u), 3))
+            p[:, axis] = sign * half
+            p[:, [a for a in range(3) if a != axis]] = np.column_stack([u, v])
+            pts.append(p)
+            nrm.append(np.tile(sign * np.eye(3)[axis], (len(u), 1)))
+    return np.vstack(pts), np.vstack(nrm)
+
+
+def test_a_far_probe_is_outside_whatever_its_nearest_points_normal():
+    """A probe far above an edge of a cube is outside it, its distance the
+    gap to the cube, even when the nearest sample (on that edge) carries a
+    normal askew, as a mesh's sliver of a face gives; a probe inside the
+    cube is still inside."""
+    pts, nrm = _box_surface()
+    edge = np.array([0.02, 0.0, 0.02])
+    pts = np.vstack([pts, edge])
+    nrm = np.vstack([nrm, [0.6, 0.0, -0.8]])
+    surface = SurfaceDistance(pts, nrm)
+    probe = edge + np.array([0.01, 0.0, 0.15])
+    # The askew normal alone puts the probe on the inside.
+    assert (probe - edge) @ nrm[-1] < 0
+    assert surface(probe) == pytest.approx(np.linalg.norm(probe - edge), rel=1e-6)
+    assert surface(np.array([0.0, 0.0, 0.005])) < 0
+    far_inside = SurfaceDistance(3.0 * pts, nrm)(np.zeros((1, 3)))
+    assert far_inside[0] < -0.05

@@ -85,6 +85,10 @@ PRIMITIVE_SAMPLES = 2000
 # Within this distance of its nearest point (m), a probe's distance to the
 # surface is taken to that point's tangent plane (several point spacings).
 NEAR_PLANE = 0.01
+# Farther, its side of the surface is that of the mean of the tangent-plane
+# distances of this many nearest points: about a centimetre's patch of a
+# mesh's samples (a few millimetres apart), every face round an edge.
+SIGN_NEIGHBOURS = 16
 # A digit's gap to the object counts up to this (m) in ``hollow``: beyond,
 # it holds nothing either way.
 GAP_CAP = 0.02
@@ -120,7 +124,12 @@ class SurfaceDistance:
     points and outward normals: the distance to the nearest point's tangent
     plane within NEAR_PLANE of it (exact on a smooth surface, whatever the
     spacing of the points), farther the distance to the point, signed by
-    the plane."""
+    the mean tangent-plane distance of the SIGN_NEIGHBOURS nearest points.
+    Far from the surface the nearest point is most often on an edge or a
+    corner, and its normal one face's (or a sliver's, askew): its plane
+    alone can put a probe that faces the other face inside, where the
+    faces all round the edge, the one that looks at the probe among them,
+    put it outside."""
 
     def __init__(self, points: np.ndarray, normals: np.ndarray):
         from scipy.spatial import cKDTree
@@ -129,9 +138,21 @@ class SurfaceDistance:
         self._tree = cKDTree(points)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        if np.ndim(x) == 1:
+            return self(np.asarray(x)[None, :])[0]
+        x = np.asarray(x, dtype=float)
         dist, i = self._tree.query(x)
         plane = np.einsum("ij,ij->i", x - self.points[i], self.normals[i])
-        return np.where(dist < NEAR_PLANE, plane, np.sign(plane) * dist)
+        out = np.where(dist < NEAR_PLANE, plane, np.abs(dist))
+        far = np.flatnonzero(dist >= NEAR_PLANE)
+        if len(far):
+            k = min(SIGN_NEIGHBOURS, len(self.points))
+            _, nb = self._tree.query(x[far], k=k)
+            nb = np.asarray(nb).reshape(len(far), k)
+            d = x[far, None, :] - self.points[nb]
+            side = np.einsum("ikj,ikj->ik", d, self.normals[nb]).mean(axis=1)
+            out[far] *= np.where(side < 0.0, -1.0, 1.0)
+        return out
 
 
 def _digit_depths(probes, sdf) -> dict[str, float]:
