@@ -671,3 +671,18 @@ def test_the_camera_passes_over_a_candidate_that_drops_its_own_primitive(
     best, _ = ct.first_reached(scenario, truth, candidates, rehearsals=3)
     assert best is first and first.rehearsal == twin.rehearsal == "dropped"
     assert runs[-1] == (first.plan, False)
+
+
+def test_the_cameras_tip_pinch_tries_each_shapes_footprint():
+    """One view leaves the far side unseen, and each fitted shape is a
+    guess at it: on the table the cloud's tip pinch is offered on the
+    footprint of every shape fitted to it, not only the one that fits the
+    seen side best, each box its own width."""
+    points, normals = _ball_cloud()
+    fit, ranked = _ranked_on(points, normals, strategy="scored", found_on_table=True)
+    tips = {c.kind: c for c in ranked if c.grasp_type is GraspType.TIP_PINCH}
+    fitted = {k for k, f in fit.fits.items() if f.primitive is not None}
+    assert {"sphere", "box"} <= fitted
+    assert {"box sphere fit", "box box fit"} <= set(tips)
+    ball = tips["box sphere fit"].planned.size[1]
+    assert ball == pytest.approx(2 * fit.fits["sphere"].primitive.radius, abs=0.01)

@@ -280,9 +280,13 @@ def _terms(
 
 def _tip_pinches(fit, points, normals, com, support_z, mass, config, weights, planner):
     """The tip pinch's candidates of a cloud on the table: the box round
-    the footprint of the shape fitted to it (``tip_pinch.fit_footprints``;
-    of each shape when none is graspable: the cloud's own footprint stops
-    where the camera's view does), each box standing on the table (its
+    the footprint of each shape fitted to it (``tip_pinch.fit_footprints``;
+    the cloud's own footprint stops where the camera's view does, and
+    each shape is a guess at the far side it does not see: which fits the
+    seen side best says little of how wide the object is behind it, a
+    lemon's ball twice its width, a cube's ball a third lower than its
+    top; the points the pads would meet are measured on each and the
+    score weighs them), each box standing on the table (its
     bottom at ``support_z``: the lowest points the cameras see are above
     it) and turned half round the vertical if need be so that the fingers
     point away from the robot (+x) rather than at it, as the hand's
@@ -292,10 +296,7 @@ def _tip_pinches(fit, points, normals, com, support_z, mass, config, weights, pl
     centre of mass as far as the cameras can tell, ``cloud_com``); planned
     with ``planner`` as the fits' candidates are."""
     out = []
-    # The shape the fit chose for the cloud stands for its far side best;
-    # where none is graspable, every shape's box is a candidate.
-    shapes = {fit.kind: fit.fits[fit.kind]} if fit.kind else fit.fits
-    for variant, X_WP, dims, samples in fit_footprints(shapes, [0.0, 0.0, 1.0]):
+    for variant, X_WP, dims, samples in fit_footprints(fit.fits, [0.0, 0.0, 1.0]):
         R = X_WP.rotation().matrix()
         if R[0, 1] < 0:
             R = R @ np.diag([1.0, -1.0, -1.0])
