@@ -19,7 +19,8 @@ points), the fit errors, and the render + fit wall time per object
 (target < 150 ms; the renderer's one-time EGL start-up excluded).
 
 ``--support table``: E5's meshes found on a plain table instead (each in
-the resting pose seed 0 draws): ground truth is the whole mesh's choice
+the resting pose ``--seed``, default 0, draws; each row keeps its half,
+``split``): ground truth is the whole mesh's choice
 among the table's candidates (``grasp_mesh(disposition="table")``), the
 camera ``grasp_unknown_mesh(disposition="table")`` with its camera fixed
 on the workspace (``drake-vmc auto --object-mesh``'s default).
@@ -72,11 +73,14 @@ def _run(case) -> dict:
     from drake_vmc.vmc.planner import PlanningError
     from drake_vmc.vmc.planning import plan_grasp
 
-    where, kind, size, strategy, support = case
+    where, kind, size, strategy, support, seed = case
     row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
     row["mass_kg" if where == "e5" else "size"] = size
     if support == "table":
-        return _run_table(row, kind, size)
+        from drake_vmc.experiments.object_sets import split_of
+
+        row.update(split=split_of(row["object"]), seed=seed)
+        return _run_table(row, kind, size, seed)
     try:
         if where == "set":
             obj = make_object(kind, size)
@@ -133,22 +137,24 @@ def _camera_row(got) -> dict:
     )
 
 
-def _run_table(row: dict, path: str, mass: float) -> dict:
-    """The mesh found on the table: the whole mesh's choice and the
-    camera's, each tried."""
+def _run_table(row: dict, path: str, mass: float, seed: int) -> dict:
+    """The mesh found on the table in the resting pose ``seed`` draws: the
+    whole mesh's choice and the camera's, each tried."""
     from drake_vmc.objects.mesh_grasp import grasp_mesh
     from drake_vmc.perception.cameras import PerceptionError
     from drake_vmc.perception.unknown_object import grasp_unknown_mesh
 
     t = time.perf_counter()
     whole = grasp_mesh(
-        path, mass=mass or None, strategy="scored", disposition="table", seed=0
+        path, mass=mass or None, strategy="scored", disposition="table", seed=seed
     )
     row.update(truth=whole.outcome.reason.value, truth_success=whole.outcome.success)
     row["truth_wall_s"] = time.perf_counter() - t
     t = time.perf_counter()
     try:
-        got = grasp_unknown_mesh(path, mass=mass or None, disposition="table", seed=0)
+        got = grasp_unknown_mesh(
+            path, mass=mass or None, disposition="table", seed=seed
+        )
         row.update(_camera_row(got), rest=got.rest)
     except PerceptionError as e:
         row.update(camera="no_grasp", camera_success=False, detail=str(e)[:200])
@@ -214,9 +220,18 @@ def main(argv=None) -> int:
         help="E5's meshes on the published fixtures, or found on a plain table "
         "(then the meshes alone)",
     )
+    ap.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="on the table, the seed that draws each mesh's resting pose "
+        "(the E5 specs' seed)",
+    )
     args = ap.parse_args(argv)
+    if args.seed < 0:
+        ap.error(f"--seed must be 0 or more, got {args.seed}")
     cases = [
-        (*c, args.choice, args.support)
+        (*c, args.choice, args.support, args.seed)
         for c in _cases(args.mesh_dir)
         if args.support == "stand" or c[0] == "e5"
     ]
