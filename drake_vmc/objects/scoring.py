@@ -141,18 +141,15 @@ class SurfaceDistance:
         if np.ndim(x) == 1:
             return self(np.asarray(x)[None, :])[0]
         x = np.asarray(x, dtype=float)
-        dist, i = self._tree.query(x)
+        k = min(SIGN_NEIGHBOURS, len(self.points))
+        dist, nb = self._tree.query(x, k=k)
+        dist, nb = dist.reshape(len(x), k)[:, 0], nb.reshape(len(x), k)
+        i = nb[:, 0]
         plane = np.einsum("ij,ij->i", x - self.points[i], self.normals[i])
-        out = np.where(dist < NEAR_PLANE, plane, np.abs(dist))
-        far = np.flatnonzero(dist >= NEAR_PLANE)
-        if len(far):
-            k = min(SIGN_NEIGHBOURS, len(self.points))
-            _, nb = self._tree.query(x[far], k=k)
-            nb = np.asarray(nb).reshape(len(far), k)
-            d = x[far, None, :] - self.points[nb]
-            side = np.einsum("ikj,ikj->ik", d, self.normals[nb]).mean(axis=1)
-            out[far] *= np.where(side < 0.0, -1.0, 1.0)
-        return out
+        d = x[:, None, :] - self.points[nb]
+        side = np.einsum("ikj,ikj->ik", d, self.normals[nb]).mean(axis=1)
+        far = np.where(side < 0.0, -dist, dist)
+        return np.where(dist < NEAR_PLANE, plane, far)
 
 
 def _digit_depths(probes, sdf) -> dict[str, float]:
