@@ -295,10 +295,9 @@ class VirtualInterface(LeafSystem):
         """Tip pinch: the thumb's terminal tied (``corner_stiffness``) to
         the point of its face opposite the fingers' terminals' centroid,
         so that the pads press along one line through the object; offset
-        along the face, the grip would be a couple that turns the object
-        in the hand. The hand is placed with its preshaped thumb tip
-        opposite the fingers' (``placement._tip_pinch_X_PH``); the tie
-        keeps it there as the closure moves the thumb about its root."""
+        along the face, as the hand's anatomy starts them (the thumb's
+        root is 3-5 cm from the fingers' along the length), the grip
+        would be a couple that turns the object in the hand."""
         s = self.surfaces
         names = [p.name for p in pts]
         i_th = names.index("th_distal")
