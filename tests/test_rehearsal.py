@@ -6,7 +6,6 @@ import dataclasses
 import numpy as np
 import pytest
 import trimesh
-from conftest import SHARED_MESHES
 from pydrake.math import RigidTransform
 
 from drake_vmc.common.primitives import FlatBox, Sphere
@@ -89,17 +88,34 @@ def test_the_stands_choice_is_not_rehearsed(tmp_path):
     assert all(r.rehearsal == "" for r in got.ranked)
 
 
-PROCEDURAL = SHARED_MESHES.parents[1] / "procedural_objects" / "meshes"
+def test_a_pinch_that_drops_its_own_box_is_passed_over(tmp_path, monkeypatch):
+    """The rule: where the cheapest candidate's rehearsal drops its own
+    box, the next candidate of its grasp is rehearsed and, holding its
+    box, chosen; no candidate of another grasp is tried between them. A
+    3 x 5 x 13 cm block on the table has several tip pinches (its
+    footprint, its box fit); the first rehearsal's verdict is made a drop
+    (the tip pinch now holds a perfect box: ``placement``), the others
+    run."""
+    import drake_vmc.objects.choice as choice_module
 
+    path = tmp_path / "block.obj"
+    trimesh.creation.box([0.13, 0.05, 0.03]).export(path)
+    calls = []
 
-@pytest.mark.skipif(not PROCEDURAL.is_dir(), reason="procedural shapes absent")
-def test_a_pinch_that_drops_its_own_box_is_passed_over():
-    """A lumpy procedural piece (tune half, 56 g) found on the table: the
-    cheapest candidate, a tip pinch, drops its own box in rehearsal; the
-    next tip pinch, at another site, holds its box and is chosen."""
-    got = choose(str(PROCEDURAL / "pr_298.obj"), mass=0.0556, disposition="table")
+    def first_drops(shown, plan, **kw):
+        calls.append(shown)
+        if len(calls) == 1:
+            return no_trial(Reason.DROPPED, "made to drop", ValidationConfig())
+        return rehearse(shown, plan, **kw)
+
+    monkeypatch.setattr(choice_module, "rehearse", first_drops)
+    got = choose(str(path), mass=0.12, disposition="table")
     rehearsed = [r for r in got.ranked if r.rehearsal]
+    assert len(rehearsed) == 2
     assert rehearsed[0].rehearsal == "dropped"
-    assert got.chosen is not rehearsed[0]
-    assert got.chosen.rehearsal == "held"
-    assert got.chosen.candidate.grasp_type is rehearsed[0].candidate.grasp_type
+    assert got.chosen is rehearsed[1] and got.chosen.rehearsal == "held"
+    kinds = {r.candidate.grasp_type for r in rehearsed}
+    assert kinds == {rehearsed[0].candidate.grasp_type}
+    first, chosen = (got.ranked.index(r) for r in rehearsed)
+    between = got.ranked[first + 1 : chosen]
+    assert all(not r.rehearsal for r in between)

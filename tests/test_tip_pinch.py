@@ -26,8 +26,11 @@ from drake_vmc.vmc.placement import (
     TIP_PINCH_DEPTH,
     TIP_PINCH_MARGIN,
     _hand_point_kinematics,
+    _hand_points_at,
     default_params,
+    default_X_PH,
     opened_for_width,
+    preshape_vector,
     tip_pinch_gap,
     widest_tip_pinch,
 )
@@ -266,6 +269,76 @@ def test_tip_pinch_opens_for_the_width():
         gap = tip_pinch_gap(opened_for_width(base, w))
         assert gap == pytest.approx(w + 2 * TIP_PINCH_MARGIN, abs=5e-4)
     assert widest_tip_pinch() > 0.1
+
+
+@pytest.mark.parametrize("width", [0.03, 0.07, 0.09])
+def test_the_thumb_starts_opposite_the_fingers_across_the_box(width):
+    """The hand is turned about the vertical so that its preshaped thumb
+    tip and the index and middle tips' mean lie on one line across the
+    box (P's y) at every aperture, level along its length (P's z): the
+    thumb closes across the box instead of sweeping along its side. The
+    turn is the hand's kinematics (28-30 degrees), and P's x stays up."""
+    box = FlatBox(size=(0.03, width, 0.1))
+    params = default_params(box, GraspType.TIP_PINCH)
+    X_PH = default_X_PH(box, GraspType.TIP_PINCH, params)
+    tips = _hand_points_at(
+        preshape_vector(params), ["rh_fftip", "rh_mftip", "rh_thtip"]
+    )
+    fingers = X_PH.multiply(0.5 * (tips["rh_fftip"] + tips["rh_mftip"]))
+    thumb = X_PH.multiply(tips["rh_thtip"])
+    assert thumb[2] == pytest.approx(fingers[2], abs=1e-6)
+    assert thumb[1] < -0.5 * width < 0.5 * width < fingers[1]
+    assert abs(thumb[1] + fingers[1]) < 1e-6
+    R_PH = X_PH.rotation().matrix()
+    assert R_PH[:, 1] == pytest.approx([1.0, 0.0, 0.0], abs=1e-9)
+    turn = np.degrees(np.arccos(R_PH[1, 2]))
+    assert 25.0 < turn < 32.0
+
+
+@pytest.mark.parametrize("size", [(0.03, 0.05, 0.15), (0.024, 0.09, 0.1)])
+def test_the_thumb_is_tied_opposite_where_the_fingers_touched(size):
+    """The fingers' pads meet their face at an angle (the hand is turned,
+    ``placement._tip_pinch_X_PH``) and, squeezed in, slide on along it;
+    the thumb's terminal ends opposite where they first touched it (their
+    pad centres a pad radius from the face, from the recorded closure),
+    not where their terminals end, which is over a centimetre further."""
+    box = FlatBox(size=size)
+    w = 0.5 * size[1]
+    plane = SupportPlane((1.0, 0.0, 0.0), -0.5 * size[0])
+    plan = plan_grasp(box, GraspType.TIP_PINCH, support_plane=plane)
+    kin = _hand_point_kinematics()
+    traj = plan.q_trajectory
+    times = np.arange(traj.start_time(), plan.closure_duration, 0.002)
+    touched = {}
+    for t in times:
+        q = traj.value(t).ravel()
+        p = plan.X_PH.multiply(kin.CalcFromState(q, np.zeros_like(q)).p.T).T
+        for n in ("ff_distal", "mf_distal"):
+            rho = HAND_POINTS[POINT_INDEX[n]].rho
+            if n not in touched and p[POINT_INDEX[n]][1] <= w + rho:
+                touched[n] = p[POINT_INDEX[n]][2]
+    assert set(touched) == {"ff_distal", "mf_distal"}
+    at = 0.5 * (touched["ff_distal"] + touched["mf_distal"])
+    ends_P = plan.terminal_positions.reshape(-1, 3)
+    T = dict(zip(plan.terminal_points, ends_P, strict=True))
+    assert T["th_distal"][2] == pytest.approx(at, abs=0.003)
+    ends = 0.5 * (T["ff_distal"][2] + T["mf_distal"][2])
+    assert abs(ends - at) > 0.005
+
+
+def test_a_square_slab_is_held_as_its_thumb_closes_across_it(tmp_path):
+    """A 2.4 x 9 x 9.5 cm slab (80 g) flat on the table, pinched across 9
+    cm near the widest the pads open to: closing along its side, the
+    thumb dragged it 4 cm and dropped it; across it, the slab is held."""
+    path = tmp_path / "slab.obj"
+    trimesh.creation.box([0.095, 0.09, 0.024]).export(path)
+    got = grasp_mesh(
+        str(path), mass=0.08, strategy="scored", disposition="table", seed=0
+    )
+    assert got.plan.grasp_type is GraspType.TIP_PINCH
+    assert got.plan.primitive.size[1] == pytest.approx(0.09, abs=0.003)
+    assert got.outcome.success, got.outcome.to_dict()
+    assert got.outcome.slip < 0.005
 
 
 def test_a_low_box_is_pinched_off_the_table(tmp_path):

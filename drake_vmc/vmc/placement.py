@@ -226,20 +226,34 @@ def edge_pinch_X_PH(primitive: FlatBox) -> RigidTransform:
 
 def _tip_pinch_X_PH(primitive: FlatBox, params: GraspParams) -> RigidTransform:
     """The tip pinch's hand over the box (P: x up, y the pinched width, z
-    the length; ``virtual_interface.TIP_PINCH_AXIS``): P's axes along H's
-    palm-normal-up (y), fingers (z) and thumb side (x), as the wrap's are,
-    its centre midway between the preshaped thumb and finger tips across
-    it and under the fingers' tips along it (where the thumb's tie puts
-    the thumb, ``VirtualInterface``: the grip then centres on the box),
-    the pads TIP_PINCH_DEPTH below its top (at mid-height for a low box):
-    the preshaped tips TIP_PINCH_RISE lower still."""
+    the length; ``virtual_interface.TIP_PINCH_AXIS``): P's x along H's
+    palm-normal-up (y), P's y along the line from the preshaped thumb tip
+    to the index and middle tips' mean seen from above (H's x-z plane),
+    its centre midway between them, the pads TIP_PINCH_DEPTH below its top
+    (at mid-height for a low box): the preshaped tips TIP_PINCH_RISE lower
+    still.
+
+    The line, not the fingers' direction (H's z): the thumb's root is
+    beside the palm, and its preshaped tip lies 5-9 cm to the thumb side
+    of the fingers' (the more, the wider the aperture). With P's y along
+    the fingers the thumb closed across the box's length, sweeping its
+    side: it dragged a 9 cm slab 4 cm along its length, or, where friction
+    held it, stopped off the fingers' line, a couple that turned the box
+    out of the pads. Turned about the vertical onto the line (by 28-30
+    degrees, a fact of the hand's kinematics, not a fitted angle), the
+    thumb starts opposite the fingers and closes across the box; the
+    fingers, whose pads close along H's z, slide along their face by the
+    tangent of that angle over the last centimetre or two."""
     p = _hand_points_at(preshape_vector(params), ["rh_fftip", "rh_mftip", "rh_thtip"])
     fingers = 0.5 * (p["rh_fftip"] + p["rh_mftip"])
     tips = 0.5 * (fingers + p["rh_thtip"])
     h_up = 0.5 * primitive.size[0]
     depth = min(h_up, TIP_PINCH_DEPTH)
-    p_HP = np.array([fingers[0], tips[1] + depth + TIP_PINCH_RISE - h_up, tips[2]])
-    R_HP = RotationMatrix(np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], float))
+    d = fingers - p["rh_thtip"]
+    y_HP = np.array([d[0], 0.0, d[2]]) / np.hypot(d[0], d[2])
+    x_HP = np.array([0.0, 1.0, 0.0])
+    R_HP = RotationMatrix(np.column_stack([x_HP, y_HP, np.cross(x_HP, y_HP)]))
+    p_HP = np.array([tips[0], tips[1] + depth + TIP_PINCH_RISE - h_up, tips[2]])
     return RigidTransform(R_HP, p_HP).inverse()
 
 

@@ -73,6 +73,7 @@ def MakeGraspPlanner(
     draw_springs: bool = False,
     start_time: float = 0.0,
     hold_positions: np.ndarray | None = None,
+    opposition_target: np.ndarray | None = None,
     support_plane: SupportPlane | None = None,
     primitive_pose_input: bool = False,
 ) -> Diagram:
@@ -98,7 +99,9 @@ def MakeGraspPlanner(
     The virtual hand holds its preshape until ``start_time`` (s), when it
     takes its first step (a station streaming it starts it when the
     approach ends). ``hold_positions`` (n, 3, in P) are where the settling
-    holds the terminals (``GraspParams.settle_hold_spring``).
+    holds the terminals (``GraspParams.settle_hold_spring``);
+    ``opposition_target`` (3, in P) fixes the tip pinch's thumb tie there
+    (``VirtualInterface``; None: it follows the fingers' touch).
     """
     g, params, X_PH = _validate_inputs(primitive, grasp_type, params, X_PH)
     config = config or PlannerConfig()
@@ -124,6 +127,7 @@ def MakeGraspPlanner(
             time_step=h,
             start_time=start_time,
             hold_positions=hold_positions,
+            opposition_target=opposition_target,
         ),
     )
     _connect_elements(builder, hand, vo, vi, primitive_pose_input)

@@ -88,6 +88,7 @@ def _settle_by_energy(
         hand.CalcPointKinematics(hand.q0).p[vi.point_idx],
         time_step=h,
         hold_positions=p_T.reshape(-1, 3),
+        opposition_target=vi.OppositionTarget(vi.GetMyContextFromRoot(root_context)),
     )
     supports = (
         (diagram.GetSubsystemByName("virtual_plane"),)
@@ -124,7 +125,16 @@ def _settle_by_energy(
 
 
 def _settle_by_integration(
-    primitive, g, params, X_PH, x, x_T, t_closure, config, support_plane=None
+    primitive,
+    g,
+    params,
+    X_PH,
+    x,
+    x_T,
+    t_closure,
+    config,
+    support_plane=None,
+    opposition_target=None,
 ):
     """Settles by integrating the same mechanism at ``settle_time_step``
     from the closure's end state (the reference the energy solve is tested
@@ -137,6 +147,7 @@ def _settle_by_integration(
         config=config,
         settle=True,
         hold_positions=x_T[: x_T.size // 2].reshape(-1, 3),
+        opposition_target=opposition_target,
         support_plane=support_plane,
     )
     s_sim = Simulator(settle)
@@ -186,6 +197,9 @@ class _Closure:
     context: Context
     x: np.ndarray
     x_T: np.ndarray
+    # The tip pinch's thumb tie target at the end (``VirtualInterface.
+    # OppositionTarget``; None for the other grasps).
+    opposition_target: np.ndarray | None
     t_end: float
     wall: float
     times: np.ndarray
@@ -248,19 +262,18 @@ def _run_closure(
     closure_wall = time.perf_counter() - wall0 - setup_wall
     dctx = diagram.GetMyContextFromRoot(context)
     x = diagram.GetOutputPort("hand_state").Eval(dctx).copy()
-    x_T = (
-        diagram.GetSubsystemByName("virtual_interface")
-        .GetMyContextFromRoot(context)
-        .get_discrete_state(0)
-        .get_value()
-        .copy()
-    )
+    vi = diagram.GetSubsystemByName("virtual_interface")
+    vi_ctx = vi.GetMyContextFromRoot(context)
+    x_T = vi_ctx.get_discrete_state(0).get_value().copy()
+    opposition = vi.OppositionTarget(vi_ctx)
     log = logger.FindLog(context)
     hand = diagram.GetSubsystemByName("hand_dynamics")
     n = len(HAND_JOINT_NAMES)
     times = log.sample_times().copy()
     samples = np.clip(log.data()[:n], hand.q_lower[:, None], hand.q_upper[:, None])
-    return _Closure(diagram, context, x, x_T, t_closure, closure_wall, times, samples)
+    return _Closure(
+        diagram, context, x, x_T, opposition, t_closure, closure_wall, times, samples
+    )
 
 
 def _recorded_trajectory(
@@ -328,6 +341,7 @@ def plan_grasp(
             t_closure,
             config,
             support_plane,
+            closure.opposition_target,
         )
         t = settled.time
     hand = diagram.GetSubsystemByName("hand_dynamics")

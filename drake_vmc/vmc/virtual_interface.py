@@ -30,7 +30,7 @@ from drake_vmc.vmc.hand_points import (
     POINT_INDEX,
     PointKinematics,
 )
-from drake_vmc.vmc.virtual_object import rest_lengths
+from drake_vmc.vmc.terminal_surfaces import TerminalSurfaces
 
 NF, NP = 5, 3
 
@@ -75,86 +75,6 @@ def pinch_axis(primitive: FlatBox, grasp_type: GraspType) -> int:
     return primitive.thin_axis
 
 
-class TerminalSurfaces:
-    """Where each terminal slides, with projections onto it (vectorised)."""
-
-    def __init__(
-        self,
-        primitive: Primitive,
-        point_idx,
-        params: GraspParams,
-        p0,
-        axis: int | None = None,
-    ):
-        self.primitive = primitive
-        pts = tuple(HAND_POINTS[k] for k in point_idx)
-        # Terminals lie at the rest depth of their point: the pad surface of
-        # the point is then squeeze_depth inside the primitive.
-        self.R = rest_lengths(primitive, pts, params.squeeze_depth)
-        self.n = len(pts)
-        if isinstance(primitive, FlatBox):
-            # ``axis``: the faces pinched (default the thickness's); on a
-            # face across another axis the rest depth counts from it.
-            k = primitive.thin_axis if axis is None else int(axis)
-            if k != primitive.thin_axis:
-                t = primitive.half_thickness
-                self.R = self.R - t + primitive.half_extents()[k]
-            self.axis = k
-            # Each terminal slides on the face on its point's side; in a
-            # lateral pinch the thumb presses the face opposite the index.
-            side = np.sign(p0[:, k])
-            side[side == 0] = 1.0
-            names = [p.name for p in pts]
-            if any(n.startswith("ff") for n in names):
-                s_index = side[[i for i, n in enumerate(names) if n.startswith("ff")]]
-                s_index = 1.0 if s_index.sum() >= 0 else -1.0
-                side = np.array(
-                    [-s_index if n.startswith("th") else s_index for n in names]
-                )
-            self.side = side
-            self.in_plane = [a for a in range(3) if a != k]
-            h = primitive.half_extents()
-            self.edge = np.maximum(h[self.in_plane] - params.edge_margin, 0.0)
-
-    def project_with_normals(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``project(p)`` and the surface normals there, sharing the norms."""
-        prim = self.primitive
-        q = p.copy()
-        if isinstance(prim, Cylinder):
-            n = p.copy()
-            n[:, 2] = 0.0
-            n /= np.maximum(row_norms(n), 1e-12)[:, None]
-            q[:, :2] = self.R[:, None] * n[:, :2]
-        elif isinstance(prim, Sphere):
-            n = p / np.maximum(row_norms(p), 1e-12)[:, None]
-            q = self.R[:, None] * n
-        else:
-            n = np.zeros_like(p)
-            n[:, self.axis] = self.side
-            q[:, self.axis] = self.side * self.R
-        return q, n
-
-    def project(self, p: np.ndarray) -> np.ndarray:
-        return self.project_with_normals(p)[0]
-
-    def normals(self, p: np.ndarray) -> np.ndarray:
-        prim = self.primitive
-        if isinstance(prim, Cylinder):
-            n = p.copy()
-            n[:, 2] = 0.0
-        elif isinstance(prim, Sphere):
-            n = p.copy()
-        else:
-            n = np.zeros_like(p)
-            n[:, self.axis] = self.side
-            return n
-        return n / np.maximum(row_norms(n), 1e-12)[:, None]
-
-    def tangent(self, p: np.ndarray, v: np.ndarray) -> np.ndarray:
-        n = self.normals(p)
-        return v - np.einsum("ij,ij->i", v, n)[:, None] * n
-
-
 class VirtualInterface(LeafSystem):
     r"""Contractive springs and dampers between hand points and terminals.
 
@@ -183,9 +103,11 @@ class VirtualInterface(LeafSystem):
     of the index face (``corner_stiffness``, ``corner_damping``) to maximise
     the span; in the tip pinch (index, middle and thumb pads on the faces
     across P's y) the thumb's terminal is tied, with the same stiffness,
-    opposite the fingers' (``_setup_opposition``). Terminal state:
-    positions then velocities (3 each, in P), updated every ``time_step``
-    by a linearly implicit Euler step.
+    opposite where the fingers' pads touched their face
+    (``_setup_opposition``; ``opposition_target`` fixes that point, as the
+    settling does). Terminal state: positions then velocities (3 each, in
+    P), updated every ``time_step`` by a linearly implicit Euler step; the
+    tip pinch's second state group records the fingers' touches.
     """
 
     def __init__(
@@ -199,6 +121,7 @@ class VirtualInterface(LeafSystem):
         nv: int = 24,
         start_time: float = 0.0,
         hold_positions: np.ndarray | None = None,
+        opposition_target: np.ndarray | None = None,
     ):
         super().__init__()
         self._prim = primitive
@@ -234,9 +157,12 @@ class VirtualInterface(LeafSystem):
         self._corner_targets = np.zeros((n, 3))
         self._corner_k = np.zeros(n)
         self._corner_c = np.zeros(n)
+        # The tip pinch's thumb row and finger rows while the thumb's tie
+        # follows the fingers (``_setup_opposition``); None otherwise.
+        self._opposed = None
         if isinstance(primitive, FlatBox) and params.corner_stiffness > 0:
             if grasp_type is GraspType.TIP_PINCH:
-                self._setup_opposition(pts)
+                self._setup_opposition(pts, opposition_target)
             else:
                 self._setup_corners(pts)
         # Settling holds (GraspParams.settle_hold_spring) to where the
@@ -248,6 +174,11 @@ class VirtualInterface(LeafSystem):
             self._hold_k[:] = params.settle_hold_spring
         x0 = np.concatenate([self.p_T0.ravel(), np.zeros(3 * n)])
         self._state = self.DeclareDiscreteState(BasicVector(x0))
+        if self._opposed is not None:
+            # Where each finger's terminal was when its pad first touched
+            # its face (3 per finger row, in P), and whether it has (1).
+            nf = len(self._opposed[1])
+            self._touch = self.DeclareDiscreteState(np.zeros(4 * nf))
         # The first step at start_time: until then the terminals rest.
         self.DeclarePeriodicDiscreteUpdateEvent(time_step, start_time, self._update)
         self._kin_port = self.DeclareAbstractInputPort(
@@ -291,22 +222,79 @@ class VirtualInterface(LeafSystem):
     def get_terminal_state_output_port(self):
         return self._state_port
 
-    def _setup_opposition(self, pts):
+    def _setup_opposition(self, pts, fixed_target):
         """Tip pinch: the thumb's terminal tied (``corner_stiffness``) to
-        the point of its face opposite the fingers' terminals' centroid,
-        so that the pads press along one line through the object; offset
-        along the face, as the hand's anatomy starts them (the thumb's
-        root is 3-5 cm from the fingers' along the length), the grip
-        would be a couple that turns the object in the hand."""
+        the point of its face opposite where the fingers' pads touched
+        theirs, so that the pads press along one line through the object;
+        offset along the face, the grip would be a couple that turns the
+        object in the hand.
+
+        Where they touched, not where their terminals end: the hand is
+        turned so that its thumb closes across the box
+        (``placement._tip_pinch_X_PH``), and the fingers' pads, which close
+        along the fingers, meet their face at an angle; the replica's pads
+        go on into the primitive by the squeeze depth and slide a
+        centimetre along the face as they do, where the real pads, held by
+        friction, stop where they touched and press. So the target follows
+        each finger's terminal until its pad touches the face
+        (``_touch_update``) and stays opposite that point after; it is
+        fixed at ``fixed_target`` (in P) where given (the settling's)."""
         s = self.surfaces
         names = [p.name for p in pts]
         i_th = names.index("th_distal")
         fingers = [i for i, n in enumerate(names) if not n.startswith("th")]
-        target = self.p_T0[fingers].mean(axis=0)
+        if fixed_target is None:
+            target = self.p_T0[fingers].mean(axis=0)
+            self._opposed = (i_th, fingers)
+        else:
+            target = np.array(fixed_target, dtype=float)
         target[s.axis] = s.side[i_th] * s.R[i_th]
         self._corner_targets[i_th] = target
         self._corner_k[i_th] = self._prm.corner_stiffness
         self._corner_c[i_th] = self._prm.corner_damping
+
+    def _tie_targets(self, touch: np.ndarray, p_T: np.ndarray) -> np.ndarray:
+        """The corner ties' targets (n, 3) with the terminals at ``p_T`` and
+        the touch state ``touch`` (``_setup_opposition``)."""
+        if self._opposed is None:
+            return self._corner_targets
+        i_th, fingers = self._opposed
+        nf = len(fingers)
+        touched = touch[3 * nf :] > 0.5
+        at = np.where(touched[:, None], touch[: 3 * nf].reshape(nf, 3), p_T[fingers])
+        targets = self._corner_targets.copy()
+        ax = self.surfaces.in_plane
+        targets[i_th, ax] = at[:, ax].mean(axis=0)
+        return targets
+
+    def _touch_update(self, touch, p_Q):
+        """The touch state after a step: a finger whose pad centre is now
+        within its radius of its face (the point ``squeeze_depth`` short of
+        its terminal's depth) records where it touches: its point projected
+        on the face (its terminal, which lags it, would be short of it)."""
+        i_th, fingers = self._opposed
+        nf = len(fingers)
+        s = self.surfaces
+        out = touch.copy()
+        at = s.project(p_Q)
+        depth = s.side[fingers] * p_Q[fingers, s.axis]
+        new = (touch[3 * nf :] < 0.5) & (
+            depth <= s.R[fingers] + self._prm.squeeze_depth
+        )
+        for j in np.flatnonzero(new):
+            out[3 * j : 3 * j + 3] = at[fingers[j]]
+            out[3 * nf + j] = 1.0
+        return out
+
+    def OppositionTarget(self, context: Context) -> np.ndarray | None:
+        """The tip pinch's thumb tie target (3, in P) in ``context`` (for
+        a settling interface's ``opposition_target``); None for the other
+        grasps."""
+        if not self._corner_k.any() or self._opposed is None:
+            return None
+        p_T, _ = self._split(context.get_discrete_state(0).get_value())
+        touch = context.get_discrete_state(self._touch).get_value()
+        return self._tie_targets(touch, p_T)[self._opposed[0]].copy()
 
     def _setup_corners(self, pts):
         s = self.surfaces
@@ -354,14 +342,15 @@ class VirtualInterface(LeafSystem):
         F_Q = self.k[:, None] * z + c[:, None] * (v_T - kin.v[idx])
         return c, F_Q
 
-    def _terminal_forces(self, p_T, v_T, c, F_Q):
-        """Forces on the terminals and their scalar (c, k) for the implicit step."""
+    def _terminal_forces(self, p_T, v_T, c, F_Q, targets):
+        """Forces on the terminals and their scalar (c, k) for the implicit
+        step, the corner ties aiming at ``targets`` (n, 3)."""
         prm, prim = self._prm, self._prim
         F_T = -F_Q
         c_tot = c + self._corner_c
         k_tot = self.k + self._corner_k
         if self._corner_k.any():
-            F_T -= self._corner_k[:, None] * (p_T - self._corner_targets)
+            F_T -= self._corner_k[:, None] * (p_T - targets)
             F_T -= self._corner_c[:, None] * v_T
         if self._hold_k.any():
             F_T -= self._hold_k[:, None] * (p_T - self._hold_p)
@@ -385,8 +374,12 @@ class VirtualInterface(LeafSystem):
         return F_T, c_tot, k_tot
 
     def _update(self, context: Context, state):
-        _, p_T, v_T, c, F_Q = self._terms.Eval(context)
-        F_T, c_tot, k_tot = self._terminal_forces(p_T, v_T, c, F_Q)
+        kin, p_T, v_T, c, F_Q = self._terms.Eval(context)
+        targets = self._corner_targets
+        if self._opposed is not None:
+            touch = context.get_discrete_state(self._touch).get_value()
+            targets = self._tie_targets(touch, p_T)
+        F_T, c_tot, k_tot = self._terminal_forces(p_T, v_T, c, F_Q, targets)
         h, m = self._h, self._prm.terminal_mass
         # Linearly implicit Euler: (m + h c + h² k) Δv = h (F − h k v).
         m_eff = m + h * c_tot + h * h * k_tot
@@ -398,6 +391,10 @@ class VirtualInterface(LeafSystem):
         state.get_mutable_vector(0).SetFromVector(
             np.concatenate([p_new.ravel(), v_new.ravel()])
         )
+        if self._opposed is not None:
+            state.get_mutable_vector(self._touch).SetFromVector(
+                self._touch_update(touch, kin.p[self.point_idx])
+            )
 
     def _calc_force(self, context: Context, output):
         kin, _, _, c, F = self._terms.Eval(context)
@@ -427,17 +424,24 @@ class VirtualInterface(LeafSystem):
         """Springs of the interface, axial, edge and corner springs (J)."""
         kin = self._kin_port.Eval(context)
         p_T, _ = self._split(context.get_discrete_state(0).get_value())
-        return self.PotentialEnergyAt(kin.p[self.point_idx], p_T)
+        targets = None
+        if self._opposed is not None:
+            touch = context.get_discrete_state(self._touch).get_value()
+            targets = self._tie_targets(touch, p_T)
+        return self.PotentialEnergyAt(kin.p[self.point_idx], p_T, targets)
 
-    def PotentialEnergyAt(self, p_Q: np.ndarray, p_T: np.ndarray) -> float:
+    def PotentialEnergyAt(
+        self, p_Q: np.ndarray, p_T: np.ndarray, targets: np.ndarray | None = None
+    ) -> float:
         """``CalcPotentialEnergy`` with the attractors at ``p_Q`` and the
-        terminals at ``p_T`` (n, 3 each, in P)."""
+        terminals at ``p_T`` (n, 3 each, in P), the corner ties aiming at
+        ``targets`` (n, 3; None: where they start)."""
         prm = self._prm
+        if targets is None:
+            targets = self._corner_targets
         z = p_T - p_Q
         V = 0.5 * float(np.sum(self.k * np.sum(z * z, axis=1)))
-        V += 0.5 * float(
-            np.sum(self._corner_k * np.sum((p_T - self._corner_targets) ** 2, axis=1))
-        )
+        V += 0.5 * float(np.sum(self._corner_k * np.sum((p_T - targets) ** 2, axis=1)))
         V += 0.5 * float(
             np.sum(self._hold_k * np.sum((p_T - self._hold_p) ** 2, axis=1))
         )
@@ -464,8 +468,10 @@ class VirtualInterface(LeafSystem):
         k·p_Q + k_a·p_T0 (k_a the anchor spring); on the cylinder the
         attractor's azimuth, and along the axis the balance of the spring
         and the axial spring; on a box face, per in-plane axis, the balance
-        of the spring, the anchor and the corner tie, and past the edge
-        margin of the edge spring too; the settling holds (if any) pull
+        of the spring, the anchor and the corner tie (at its fixed target:
+        a settling interface is built with the tip pinch's fixed,
+        ``opposition_target``), and past the edge margin of the edge
+        spring too; the settling holds (if any) pull
         like the anchors, to where the closure left the terminals. The
         stiffness (n, 3, 3) is the
         Hessian of that minimum in p_Q, ``k·(I − ∂p_T/∂p_Q)`` (envelope
