@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from drake_vmc.common.grasps import GraspType
-from drake_vmc.common.primitives import Cylinder, Sphere
+from drake_vmc.common.primitives import Cylinder, FlatBox, Sphere
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.objects.hand_clearance import digit_of, hand_shapes
 from drake_vmc.objects.scoring import (
     CandidateTerms,
@@ -17,6 +18,7 @@ from drake_vmc.objects.scoring import (
     cost,
     grip_centre,
     primitive_samples,
+    unopposed,
 )
 from drake_vmc.station.scenario import ValidationConfig, grip_capacity
 from drake_vmc.vmc.planning import plan_grasp
@@ -242,3 +244,39 @@ def test_a_far_probe_is_outside_whatever_its_nearest_points_normal():
     assert surface(np.array([0.0, 0.0, 0.005])) < 0
     far_inside = SurfaceDistance(3.0 * pts, nrm)(np.zeros((1, 3)))
     assert far_inside[0] < -0.05
+
+
+def _box_points(size, n=4000):
+    """Points and outward normals on a box of ``size`` at P's origin."""
+    box = FlatBox(size=size)
+    p = primitive_samples(box, n)
+    h = 0.5 * np.asarray(size)
+    k = np.argmax(np.abs(p) / h, axis=1)
+    nrm = np.zeros_like(p)
+    nrm[np.arange(len(p)), k] = np.sign(p[np.arange(len(p)), k])
+    return p, nrm
+
+
+def test_a_pinch_on_an_object_missing_under_its_thumb_is_unopposed():
+    """The tip pinch planned on a 3 x 5 x 10 cm box: on the box's own
+    points its thumb and fingers both enter it (opposed); on a box half
+    as wide on the fingers' side (the object narrower under the pads than
+    the box it was pinched as), the thumb closes on air 1.5 cm short of
+    it and the check says so. The wrap is not asked."""
+    size = (0.03, 0.05, 0.1)
+    plan = plan_grasp(
+        FlatBox(size=size),
+        GraspType.TIP_PINCH,
+        support_plane=SupportPlane((1.0, 0.0, 0.0), -0.5 * size[0]),
+    )
+    whole = _terms(plan, _box_points(size))
+    assert whole.opposed == 1 and whole.touching >= 2
+    assert unopposed(whole, GraspType.TIP_PINCH) == ""
+    # The fingers press the +y face (``placement``): the object is the
+    # half of the box on their side.
+    p, nrm = _box_points((0.03, 0.025, 0.1))
+    half = _terms(plan, (p + [0.0, 0.0125, 0.0], nrm))
+    assert half.opposed == 0 and half.touching >= 1
+    why = unopposed(half, GraspType.TIP_PINCH)
+    assert why.startswith("no opposition")
+    assert unopposed(half, GraspType.MEDIUM_WRAP) == ""

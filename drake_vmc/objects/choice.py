@@ -56,6 +56,7 @@ from drake_vmc.objects.scoring import (
     SurfaceDistance,
     candidate_terms,
     cost,
+    unopposed,
     weight_unsupported,
 )
 from drake_vmc.station.arm_ik import UnreachableError
@@ -338,7 +339,9 @@ def check(
     config: ValidationConfig | None = None,
 ) -> str:
     """Why the candidate cannot be tried ("ok" when it can): no pad of its
-    plan carries the weight (``scoring.weight_unsupported``), it does not
+    plan carries the weight (``scoring.weight_unsupported``), a pinch's
+    planned pads do not meet the object on both sides
+    (``scoring.unopposed``), it does not
     stand on its support without the robot for its presentation's
     ``stand_time`` (``presentation.why_unstable``), or the arm cannot reach it
     (the station's IK and its approach's clearance from the support, as
@@ -351,6 +354,7 @@ def check(
             shown.how == "lying",
             shown.support.kind,
         )
+        why = why or unopposed(ranked.terms, ranked.candidate.grasp_type)
         if why:
             return why
     entry = presentation_named(ranked.candidate.source)

@@ -166,7 +166,8 @@ def _digit_depths(probes, sdf) -> dict[str, float]:
 class CandidateTerms:
     """The terms of one candidate (see the module docstring), in metres
     except ``load`` (a ratio); ``touching`` the digits the object's points
-    enter at the planned grasp."""
+    enter at the planned grasp, ``opposed`` 1 when the thumb and another
+    digit are among them (0: no two pads squeeze it between them)."""
 
     bulge: float
     hollow: float
@@ -180,6 +181,7 @@ class CandidateTerms:
     fit_score: float = 0.0
     other_shape: int = 0
     aperture: float = 0.0
+    opposed: int = 1
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -253,6 +255,7 @@ def candidate_terms(
         else 0.0
     )
     touching = sum(got[k] > 0 for k in digits)
+    opposed = got.get("th", 0.0) > 0 and any(got[k] > 0 for k in digits if k != "th")
 
     q0 = plan.q_trajectory.value(0.0).ravel()
     R_PH = plan.X_PH.rotation()
@@ -292,6 +295,7 @@ def candidate_terms(
         load=9.81 * mass / grip_capacity(config),
         residual=residual,
         touching=int(touching),
+        opposed=int(opposed),
         overhang=1.0 - pushes_up,
         aperture=grip_aperture(plan),
     )
@@ -327,6 +331,28 @@ def weight_unsupported(
             f"no fingertip under it: the {grasp_type.value} closes across its "
             f"weight and no planned pad pushes up (overhang "
             f"{terms.overhang:.2f} >= 1)"
+        )
+    return ""
+
+
+PINCHES = (GraspType.LATERAL_PINCH, GraspType.TIP_PINCH)
+
+
+def unopposed(terms: CandidateTerms, grasp_type: GraspType) -> str:
+    """Why a pinch's plan cannot grip the object ("" when it can): a pinch
+    holds by squeezing the object between the thumb's pad and the
+    fingers', and where its planned pads do not enter the object's points
+    on both sides (the thumb and at least one other digit, ``opposed``)
+    they close on air on one side: nothing opposes the other pads' push
+    (the object stands narrower under the pads than the box it was
+    pinched as, an L-shaped piece whose wide part lies beside them). The
+    bound is the term's definition (a pad enters or it does not), not a
+    fitted constant; the wraps and the sphere hold with the palm and
+    every finger round the object and are not asked."""
+    if grasp_type in PINCHES and not terms.opposed:
+        return (
+            f"no opposition: the {grasp_type.value}'s thumb and fingers do not "
+            f"both meet the object ({terms.touching} digits touch it)"
         )
     return ""
 
