@@ -119,3 +119,35 @@ def test_a_pinch_that_drops_its_own_box_is_passed_over(tmp_path, monkeypatch):
     first, chosen = (got.ranked.index(r) for r in rehearsed)
     between = got.ranked[first + 1 : chosen]
     assert all(not r.rehearsal for r in between)
+
+
+def test_a_candidate_with_none_of_its_grasp_after_it_is_not_rehearsed(
+    tmp_path, monkeypatch
+):
+    """Whatever its rehearsal said, the cheapest candidate is chosen when
+    no other of its grasp follows it, so it is not rehearsed; with another
+    of its grasp after it, it is."""
+    import drake_vmc.objects.choice as choice_module
+
+    path = tmp_path / "block.obj"
+    trimesh.creation.box([0.13, 0.05, 0.03]).export(path)
+    got = choose(str(path), mass=0.12, disposition="table")
+    g = got.chosen.candidate.grasp_type
+    same = [r for r in got.ranked if r.candidate.grasp_type is g]
+    others = [r for r in got.ranked if r.candidate.grasp_type is not g]
+    assert len(same) >= 2
+    calls = []
+
+    def counted(shown, plan, **kw):
+        calls.append(shown)
+        return rehearse(shown, plan, **kw)
+
+    monkeypatch.setattr(choice_module, "rehearse", counted)
+    alone = choice_module._first_passing(
+        str(path), [same[0], *others], 0.12, None, REHEARSALS
+    )
+    assert alone is same[0] and calls == []
+    both = choice_module._first_passing(
+        str(path), [same[0], same[1], *others], 0.12, None, REHEARSALS
+    )
+    assert both is not None and len(calls) >= 1

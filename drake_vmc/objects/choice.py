@@ -460,10 +460,12 @@ def _first_passing(
     passes ``check`` while its rehearsal fails to hold its own primitive
     (``rehearsal.rehearse``, at most ``rehearsals`` of them, ``rehearsal.
     counts_against``); the cheapest that passes ``check`` when none of
-    those holds; None when none passes."""
+    those holds; None when none passes. The cheapest is not rehearsed
+    when no candidate of its grasp follows it: whatever its verdict, it
+    would be chosen (its ``rehearsal`` stays "")."""
     first = None
     tried = 0
-    for r in ranked:
+    for i, r in enumerate(ranked):
         if not np.isfinite(r.cost):
             break
         if (
@@ -476,6 +478,11 @@ def _first_passing(
             continue
         first = first or r
         if tried >= rehearsals or r.plan is None:
+            break
+        if r is first and not any(
+            np.isfinite(o.cost) and o.candidate.grasp_type is r.candidate.grasp_type
+            for o in ranked[i + 1 :]
+        ):
             break
         tried += 1
         got = rehearse(r.candidate.presentation, r.plan, mass=mass, config=config)
