@@ -3,6 +3,8 @@ the primitive's own surface, the object larger or smaller than it, a bump
 in the open hand's way, the centre of mass off the grasp, a heavier
 object."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -280,3 +282,38 @@ def test_a_pinch_on_an_object_missing_under_its_thumb_is_unopposed():
     why = unopposed(half, GraspType.TIP_PINCH)
     assert why.startswith("no opposition")
     assert unopposed(half, GraspType.MEDIUM_WRAP) == ""
+
+
+def test_the_cameras_choice_passes_over_an_unopposed_pinch_too():
+    """One rule for both pipelines: a cloud candidate's pinch whose pads
+    meet the points on one side only is not tried, an opposed one is."""
+    from drake_vmc.common.grasps import GraspParams
+    from drake_vmc.perception.cloud_choice import CloudCandidate
+
+    box = FlatBox(size=(0.03, 0.05, 0.1))
+    base = CandidateTerms(
+        bulge=0.0,
+        hollow=0.0,
+        approach_hit=0.0,
+        com_arm=0.0,
+        load=0.1,
+        residual=0.0,
+        touching=2,
+        overhang=0.5,
+    )
+
+    def candidate(opposed):
+        return CloudCandidate(
+            kind="box",
+            grasp_type=GraspType.TIP_PINCH,
+            params=GraspParams.default(GraspType.TIP_PINCH),
+            prim=box,
+            X_WP=box.X_WP,
+            planned=box,
+            plan=None,
+            terms=dataclasses.replace(base, opposed=opposed),
+            cost=0.0,
+        )
+
+    assert candidate(1).unsupported("table") == ""
+    assert candidate(0).unsupported("table").startswith("no opposition")

@@ -31,6 +31,7 @@ from drake_vmc.objects.scoring import (
     SurfaceDistance,
     candidate_terms,
     cost,
+    unopposed,
     weight_unsupported,
 )
 from drake_vmc.objects.tip_pinch import (
@@ -71,10 +72,16 @@ class CloudCandidate:
 
     def unsupported(self, support_kind: str) -> str:
         """Why it is not tried on ``support_kind`` ("" when it is): no pad
-        of its plan carries the weight (``scoring.weight_unsupported``),
-        as the mesh's check leaves such a candidate out."""
+        of its plan carries the weight (``scoring.weight_unsupported``) or
+        a pinch's pads do not meet the cloud's points on both sides
+        (``scoring.unopposed``), as the mesh's check leaves such a
+        candidate out. (A side the cameras do not see has no points to
+        meet; on the 39 everyday meshes from the table the check changed
+        no camera verdict.)"""
         lying = isinstance(self.planned, Cylinder) and is_lying(self.prim, self.X_WP)
-        return weight_unsupported(self.terms, self.grasp_type, lying, support_kind)
+        return weight_unsupported(
+            self.terms, self.grasp_type, lying, support_kind
+        ) or unopposed(self.terms, self.grasp_type)
 
     def to_dict(self) -> dict:
         return dict(
