@@ -3,8 +3,6 @@ the primitive's own surface, the object larger or smaller than it, a bump
 in the open hand's way, the centre of mass off the grasp, a heavier
 object."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -22,6 +20,7 @@ from drake_vmc.objects.scoring import (
     primitive_samples,
     unopposed,
 )
+from drake_vmc.perception.cloud_choice import CloudCandidate
 from drake_vmc.station.scenario import ValidationConfig, grip_capacity
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -282,38 +281,18 @@ def test_a_pinch_on_an_object_missing_under_its_thumb_is_unopposed():
     why = unopposed(half, GraspType.TIP_PINCH)
     assert why.startswith("no opposition")
     assert unopposed(half, GraspType.MEDIUM_WRAP) == ""
-
-
-def test_the_cameras_choice_passes_over_an_unopposed_pinch_too():
-    """One rule for both pipelines: a cloud candidate's pinch whose pads
-    meet the points on one side only is not tried, an opposed one is."""
-    from drake_vmc.common.grasps import GraspParams
-    from drake_vmc.perception.cloud_choice import CloudCandidate
-
-    box = FlatBox(size=(0.03, 0.05, 0.1))
-    base = CandidateTerms(
-        bulge=0.0,
-        hollow=0.0,
-        approach_hit=0.0,
-        com_arm=0.0,
-        load=0.1,
-        residual=0.0,
-        touching=2,
-        overhang=0.5,
-    )
-
-    def candidate(opposed):
-        return CloudCandidate(
+    # One rule for both pipelines: the camera's candidate is not tried.
+    box = FlatBox(size=size)
+    for terms, why in ((whole, ""), (half, "no opposition")):
+        seen = CloudCandidate(
             kind="box",
             grasp_type=GraspType.TIP_PINCH,
-            params=GraspParams.default(GraspType.TIP_PINCH),
+            params=plan.params,
             prim=box,
             X_WP=box.X_WP,
             planned=box,
-            plan=None,
-            terms=dataclasses.replace(base, opposed=opposed),
+            plan=plan,
+            terms=terms,
             cost=0.0,
         )
-
-    assert candidate(1).unsupported("table") == ""
-    assert candidate(0).unsupported("table").startswith("no opposition")
+        assert seen.unsupported("table").startswith(why)
