@@ -66,11 +66,16 @@ class _Settled:
 
 
 def _settle_by_energy(
-    diagram: Diagram, root_context: Context, x: np.ndarray, config: PlannerConfig
+    diagram: Diagram,
+    root_context: Context,
+    x: np.ndarray,
+    config: PlannerConfig,
+    opposition_target: np.ndarray | None = None,
 ) -> _Settled:
     """Settles the closure's end state ``x`` as an energy minimum
     (``settling.settle_to_equilibrium``), in the closure diagram's context
-    (left holding the settled state, at rest)."""
+    (left holding the settled state, at rest); the tip pinch's thumb tie
+    fixed at the closure's ``opposition_target``."""
     hand = diagram.GetSubsystemByName("hand_dynamics")
     vo = diagram.GetSubsystemByName("virtual_object")
     vi = diagram.GetSubsystemByName("virtual_interface")
@@ -88,7 +93,7 @@ def _settle_by_energy(
         hand.CalcPointKinematics(hand.q0).p[vi.point_idx],
         time_step=h,
         hold_positions=p_T.reshape(-1, 3),
-        opposition_target=vi.OppositionTarget(vi.GetMyContextFromRoot(root_context)),
+        opposition_target=opposition_target,
     )
     supports = (
         (diagram.GetSubsystemByName("virtual_plane"),)
@@ -328,7 +333,9 @@ def plan_grasp(
     )
     diagram, t_closure = closure.diagram, closure.t_end
     if config.settle_method == "energy":
-        settled = _settle_by_energy(diagram, closure.context, closure.x, config)
+        settled = _settle_by_energy(
+            diagram, closure.context, closure.x, config, closure.opposition_target
+        )
         t = t_closure
     else:
         settled = _settle_by_integration(

@@ -175,8 +175,9 @@ class VirtualInterface(LeafSystem):
         x0 = np.concatenate([self.p_T0.ravel(), np.zeros(3 * n)])
         self._state = self.DeclareDiscreteState(BasicVector(x0))
         if self._opposed is not None:
-            # Where each finger's terminal was when its pad first touched
-            # its face (3 per finger row, in P), and whether it has (1).
+            # Where each finger's pad first touched its face (its point
+            # projected on it, 3 per finger row, in P), and whether it has
+            # (1).
             nf = len(self._opposed[1])
             self._touch = self.DeclareDiscreteState(np.zeros(4 * nf))
         # The first step at start_time: until then the terminals rest.
@@ -274,6 +275,8 @@ class VirtualInterface(LeafSystem):
         on the face (its terminal, which lags it, would be short of it)."""
         i_th, fingers = self._opposed
         nf = len(fingers)
+        if (touch[3 * nf :] > 0.5).all():
+            return touch
         s = self.surfaces
         out = touch.copy()
         at = s.project(p_Q)
@@ -290,7 +293,7 @@ class VirtualInterface(LeafSystem):
         """The tip pinch's thumb tie target (3, in P) in ``context`` (for
         a settling interface's ``opposition_target``); None for the other
         grasps."""
-        if not self._corner_k.any() or self._opposed is None:
+        if self._opposed is None:
             return None
         p_T, _ = self._split(context.get_discrete_state(0).get_value())
         touch = context.get_discrete_state(self._touch).get_value()
