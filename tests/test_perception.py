@@ -239,3 +239,26 @@ def test_depth_cameras_in_the_validation_station():
     on_ball = np.abs(r - prim.radius) < 1e-3
     print(f"\n{len(xyz)} points, {on_ball.sum()} on the ball")
     assert on_ball.sum() > 500
+
+
+def test_a_camera_fit_of_a_mesh_nothing_graspable_fits_has_no_truth(tmp_path):
+    """The fit error compares with the primitive fitted to the whole mesh;
+    where nothing graspable fits it (a 16 cm slab, wider than the hand
+    opens), there is nothing to compare with: the kind is wrong and the
+    errors NaN, not a FitError out of the camera's grasp."""
+    import dataclasses
+
+    import trimesh
+
+    from drake_vmc.objects.meshes import fit_mesh
+    from drake_vmc.objects.shape_fits import FitError
+
+    path = tmp_path / "slab.obj"
+    trimesh.creation.box([0.16, 0.16, 0.06]).export(path)
+    with pytest.raises(FitError):
+        fit_mesh(str(path))
+    scenario = ValidationScenario(object=ObjectSpec(kind="mesh", mesh=str(path)))
+    truth = dataclasses.replace(true_placement(scenario), primitive=None)
+    err = fit_error(FlatBox(size=(0.06, 0.16, 0.16)), truth)
+    assert err["kind_right"] is False and err["truth_kind"] == ""
+    assert all(np.isnan(err[k]) for k in ("size_m", "centre_m", "axis_rad"))

@@ -114,10 +114,13 @@ def _cmd_auto(args: argparse.Namespace) -> int:
         f"{sizes} "
         f"({got.fit_wall_time:.2f} s): {got.fit.reason}"
     )
-    print(
-        f"against the truth ({e['truth_kind']}): size "
-        f"{e['size_m'] * 1e3:.1f} mm, centre {e['centre_m'] * 1e3:.1f} mm off"
-    )
+    if e["truth_kind"]:
+        print(
+            f"against the truth ({e['truth_kind']}): size "
+            f"{e['size_m'] * 1e3:.1f} mm, centre {e['centre_m'] * 1e3:.1f} mm off"
+        )
+    else:
+        print("against the truth: no graspable primitive fits the whole mesh")
     if o.reason in ("diverged", "unreachable"):
         print(f"{got.grasp_type.value}: {verdict} {o.detail}")
     else:

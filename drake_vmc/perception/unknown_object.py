@@ -340,10 +340,22 @@ def fit_error(prim: Primitive, truth: TruePlacement) -> dict:
     kind, size (radius or half-thickness), centre and axis (cylinder axis,
     box thin axis; sign-free); for a mesh the centre against the object
     frame's origin is not meaningful, so the primitive fitted to the whole
-    mesh surface (``mesh_grasp.fit_mesh``) is the truth."""
+    mesh surface (``mesh_grasp.fit_mesh``) is the truth. Where nothing
+    graspable fits the whole mesh (a plate the camera's points of one
+    rest do fit) there is no truth to compare with: the kind is wrong and
+    the errors are NaN."""
     t = truth.primitive
     if t is None:
-        full = fit_mesh(truth.object.mesh).primitive
+        try:
+            full = fit_mesh(truth.object.mesh).primitive
+        except FitError:
+            return dict(
+                kind_right=False,
+                truth_kind="",
+                size_m=math.nan,
+                centre_m=math.nan,
+                axis_rad=math.nan,
+            )
         t = dataclasses.replace(full, X_WP=truth.X_WO @ full.X_WP)
     out = dict(kind_right=t.kind == prim.kind, truth_kind=t.kind)
     size = lambda p: p.half_thickness if isinstance(p, FlatBox) else p.radius  # noqa: E731
