@@ -151,3 +151,52 @@ def test_a_candidate_with_none_of_its_grasp_after_it_is_not_rehearsed(
         str(path), [same[0], same[1], *others], 0.12, None, REHEARSALS
     )
     assert both is not None and len(calls) >= 1
+
+
+def test_the_cameras_cheapest_alone_of_its_grasp_is_not_rehearsed(monkeypatch):
+    """The camera's choice follows the mesh's rule: its cheapest candidate
+    is rehearsed only when another of its grasp follows it (a rehearsal
+    that fails would pass it over for that one). The trials are counted,
+    not run: the rule is which of them it asks for."""
+    import drake_vmc.perception.cloud_trials as trials
+    from drake_vmc.common.grasps import GraspType
+
+    @dataclasses.dataclass
+    class Placement:
+        fixture: object = None
+
+    @dataclasses.dataclass
+    class Setup:
+        placement: Placement
+
+    @dataclasses.dataclass
+    class Candidate:
+        grasp_type: GraspType
+        plan: object = None
+        check: str = ""
+        rehearsal: str = ""
+
+        def unsupported(self, support_kind):
+            return ""
+
+    asked = []
+
+    def run(setup, plan=None, meshcat=None):
+        asked.append(setup)
+        return no_trial(Reason.HELD, "", ValidationConfig())
+
+    monkeypatch.setattr(trials, "trial_of", lambda s, t, c: "trial")
+    monkeypatch.setattr(trials, "resolve_station", lambda t, p: Setup(Placement()))
+    monkeypatch.setattr(trials, "rehearsal_of", lambda t, c, z: "rehearsal")
+    monkeypatch.setattr(trials, "run_trial", run)
+    truth = dataclasses.make_dataclass("Truth", ["support_kind", "fixture"])(
+        "table", None
+    )
+    tip, ball = GraspType.TIP_PINCH, GraspType.POWER_SPHERE
+    alone = [Candidate(tip), Candidate(ball)]
+    c, _ = trials.first_reached(None, truth, alone, rehearsals=REHEARSALS)
+    assert c is alone[0] and asked == [Setup(Placement())]
+    asked.clear()
+    both = [Candidate(tip), Candidate(ball), Candidate(tip)]
+    c, _ = trials.first_reached(None, truth, both, rehearsals=REHEARSALS)
+    assert c is both[0] and asked[0] == "rehearsal" and c.rehearsal == "held"

@@ -64,7 +64,8 @@ def first_reached(
     reaches, passed over for the next of its grasp while its rehearsal on
     its own primitive fails to hold it (at most ``rehearsals`` of them,
     ``rehearsal_of``, ``choice.choose``'s rule), else the cheapest
-    reached; each tried on the world's fixture
+    reached (the cheapest not rehearsed when no candidate of its grasp
+    follows it); each tried on the world's fixture
     (``truth.fixture``, not one the station would build round the fit: a
     lying object's cradles at the fitted cylinder's ends). A candidate the
     arm cannot reach (the station's IK and its approach's clearance from
@@ -76,7 +77,7 @@ def first_reached(
     first = None
     passed_over = None
     tried = 0
-    for c in ranked:
+    for i, c in enumerate(ranked):
         if passed_over is not None:
             if tried >= rehearsals:
                 break
@@ -98,7 +99,12 @@ def first_reached(
             placement=dataclasses.replace(setup.placement, fixture=truth.fixture),
         )
         c.check = "ok"
-        if tried < rehearsals:
+        # The cheapest is not rehearsed when no candidate of its grasp
+        # follows it: it would be tried whatever its rehearsal said.
+        follows = passed_over is not None or any(
+            o.grasp_type is c.grasp_type for o in ranked[i + 1 :]
+        )
+        if tried < rehearsals and follows:
             tried += 1
             got = run_trial(rehearsal_of(trial, c, support_z), plan=c.plan)
             c.rehearsal = got.reason.value
