@@ -19,6 +19,7 @@ from drake_vmc.objects.scoring import (
     grip_centre,
     primitive_samples,
     unopposed,
+    unseen_side,
 )
 from drake_vmc.perception.cloud_choice import CloudCandidate
 from drake_vmc.station.scenario import ValidationConfig, grip_capacity
@@ -296,3 +297,31 @@ def test_a_pinch_on_an_object_missing_under_its_thumb_is_unopposed():
             cost=0.0,
         )
         assert seen.unsupported("table").startswith(why)
+
+
+def test_the_fit_stands_for_the_side_a_camera_did_not_see():
+    """A 3 x 5 x 10 cm box seen from +y and above (its top and its +y
+    face, as one camera gives): a probe 2 cm beyond its unseen -y face
+    counts as over 2 cm deep inside it on those points alone (its nearest
+    points, the top's far edge, face away from it); with the box's own samples where
+    no seen point faces their way, it is 2 cm outside, and a probe in the
+    box is still inside. No sample is added on the seen faces."""
+    size = (0.03, 0.05, 0.1)
+    p, nrm = _box_points(size)
+    seen = (nrm[:, 0] > 0.5) | (nrm[:, 1] > 0.5)
+    p, nrm = p[seen], nrm[seen]
+    box = FlatBox(size=size)
+    behind = np.array([[0.0, -0.045, 0.0]])
+    assert SurfaceDistance(p, nrm)(behind)[0] < -0.02
+    far = unseen_side(p, nrm, box)
+    surface = SurfaceDistance(p, nrm, unseen=far)
+    assert surface(behind)[0] == pytest.approx(0.02, abs=0.002)
+    assert surface(np.array([[0.0, 0.0, 0.0]]))[0] < -0.01
+    assert len(far[0]) > 0
+    # The added samples face away from what was seen (-y, -x, the ends),
+    # and lie on the box.
+    assert not np.any((far[1][:, 0] > 0.5) | (far[1][:, 1] > 0.5))
+    h = 0.5 * np.asarray(size)
+    assert np.allclose(np.max(np.abs(far[0]) / h, axis=1), 1.0, atol=1e-6)
+    # The residual stays the seen points': the added ones are not measured.
+    assert surface.points is p

@@ -92,6 +92,16 @@ SIGN_NEIGHBOURS = 16
 # A digit's gap to the object counts up to this (m) in ``hollow``: beyond,
 # it holds nothing either way.
 GAP_CAP = 0.02
+# A fitted primitive's sample is on the seen side of a cloud when a cloud
+# point within this (m) faces its way (their normals' cosine over
+# SEEN_FACING, 60 degrees): about twice the fits' RMS residual, so that a
+# fit standing off the seen surface adds no second surface in front of it
+# (``unseen_side``).
+SEEN_RADIUS = 0.02
+SEEN_FACING = 0.5
+# The primitive's samples ``unseen_side`` chooses from: about a camera
+# cloud's spacing over an object of the hand's size.
+UNSEEN_SAMPLES = 1000
 
 
 def primitive_samples(primitive: Primitive, n: int = PRIMITIVE_SAMPLES) -> np.ndarray:
@@ -129,27 +139,75 @@ class SurfaceDistance:
     corner, and its normal one face's (or a sliver's, askew): its plane
     alone can put a probe that faces the other face inside, where the
     faces all round the edge, the one that looks at the probe among them,
-    put it outside."""
+    put it outside.
 
-    def __init__(self, points: np.ndarray, normals: np.ndarray):
+    ``unseen``: (points, normals) standing in for the surface where the
+    object was not seen (``unseen_side``); the distance is to both,
+    ``points`` (what the residual is measured on) stays the object's."""
+
+    def __init__(
+        self,
+        points: np.ndarray,
+        normals: np.ndarray,
+        unseen: tuple[np.ndarray, np.ndarray] | None = None,
+    ):
         from scipy.spatial import cKDTree
 
         self.points, self.normals = points, normals
-        self._tree = cKDTree(points)
+        if unseen is not None and len(unseen[0]):
+            self._p = np.vstack([points, unseen[0]])
+            self._n = np.vstack([normals, unseen[1]])
+        else:
+            self._p, self._n = points, normals
+        self._tree = cKDTree(self._p)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         if np.ndim(x) == 1:
             return self(np.asarray(x)[None, :])[0]
         x = np.asarray(x, dtype=float)
-        k = min(SIGN_NEIGHBOURS, len(self.points))
+        k = min(SIGN_NEIGHBOURS, len(self._p))
         dist, nb = self._tree.query(x, k=k)
         dist, nb = dist.reshape(len(x), k)[:, 0], nb.reshape(len(x), k)
         i = nb[:, 0]
-        plane = np.einsum("ij,ij->i", x - self.points[i], self.normals[i])
-        d = x[:, None, :] - self.points[nb]
-        side = np.einsum("ikj,ikj->ik", d, self.normals[nb]).mean(axis=1)
+        plane = np.einsum("ij,ij->i", x - self._p[i], self._n[i])
+        d = x[:, None, :] - self._p[nb]
+        side = np.einsum("ikj,ikj->ik", d, self._n[nb]).mean(axis=1)
         far = np.where(side < 0.0, -dist, dist)
         return np.where(dist < NEAR_PLANE, plane, far)
+
+
+def unseen_side(
+    points: np.ndarray, normals: np.ndarray, primitive: Primitive
+) -> tuple[np.ndarray, np.ndarray]:
+    """The fitted ``primitive``'s surface samples (and outward normals, in
+    its frame P, as ``points`` and ``normals``, a cloud's) where the cloud
+    did not see the object: no cloud point within SEEN_RADIUS faces the
+    sample's way (normals within 60 degrees). A camera sees one side; far
+    from it every probe's nearest points are the seen side's, whose
+    normals face the camera, so a digit beyond the object (a pinch's
+    fingers behind it) counted as deep inside it as the object is wide.
+    There the fit is all the planner knows of the object, and it stands
+    for it."""
+    from scipy.spatial import cKDTree
+
+    s = primitive_samples(primitive, UNSEEN_SAMPLES)
+    shape = primitive_shape(primitive)
+    e = np.eye(3) * 1e-5
+    m = np.column_stack(
+        [
+            (shape_sdf(shape, s + e[j]) - shape_sdf(shape, s - e[j])) / 2e-5
+            for j in range(3)
+        ]
+    )
+    m /= np.maximum(np.linalg.norm(m, axis=1, keepdims=True), 1e-12)
+    k = min(SIGN_NEIGHBOURS, len(points))
+    dist, nb = cKDTree(points).query(s, k=k, distance_upper_bound=SEEN_RADIUS)
+    dist, nb = dist.reshape(len(s), k), nb.reshape(len(s), k)
+    found = np.isfinite(dist)
+    n_nb = np.asarray(normals)[np.where(found, nb, 0)]
+    facing = found & (np.einsum("ikj,ij->ik", n_nb, m) > SEEN_FACING)
+    keep = ~facing.any(axis=1)
+    return s[keep], m[keep]
 
 
 def _digit_depths(probes, sdf) -> dict[str, float]:

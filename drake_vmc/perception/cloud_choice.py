@@ -32,6 +32,7 @@ from drake_vmc.objects.scoring import (
     candidate_terms,
     cost,
     unopposed,
+    unseen_side,
     weight_unsupported,
 )
 from drake_vmc.objects.tip_pinch import (
@@ -270,13 +271,16 @@ def _terms(
     plan, points, normals, com_W, X_WP, mass, support_kind, config
 ) -> CandidateTerms:
     """``scoring.candidate_terms`` of a plan at X_WP on the cloud's points
-    and normals (in W), its centre of mass at ``com_W``."""
+    and normals (in W), its centre of mass at ``com_W``; where the cameras
+    did not see the object, on its planned primitive's surface
+    (``scoring.unseen_side``)."""
     X_PW = X_WP.inverse()
     R = X_PW.rotation().matrix()
     p_P = (R @ points.T).T + X_PW.translation()
+    n_P = (R @ normals.T).T
     return candidate_terms(
         plan,
-        SurfaceDistance(p_P, (R @ normals.T).T),
+        SurfaceDistance(p_P, n_P, unseen=unseen_side(p_P, n_P, plan.primitive)),
         R @ np.asarray(com_W) + X_PW.translation(),
         mass=mass,
         support_kind=support_kind,
