@@ -340,3 +340,30 @@ def test_a_mass_catalog_gives_each_mesh_its_mass(tmp_path):
     assert got["a"].to_dict()["mass"] == 0.25 and "mass" not in got["b"].to_dict()
     tune = ExperimentSpec(name="m", kind="meshes", mesh_dir=str(meshes), split="tune")
     assert all(t.split == "tune" for t in trials(tune))
+
+
+def test_the_camera_benchmark_records_a_case_that_fails(monkeypatch):
+    """tools/bench_perception.py: a case whose run raises what the pipeline
+    does not expect is a row of its own (``error``, neither side held, its
+    split and seed kept), so that the benchmark goes on and loses none of
+    the other rows (a plate with no fit of the whole mesh once ended a
+    run)."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "bench_perception.py"
+    spec = importlib.util.spec_from_file_location("bench_perception", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+
+    def fails(case):
+        raise RuntimeError("a fault of this object's")
+
+    monkeypatch.setattr(bench, "_run", fails)
+    row = bench._run_recorded(
+        ("e5", "/meshes/pb_lego.obj", 0.0064, "scored", "table", 1)
+    )
+    assert row["object"] == "pb_lego" and row["seed"] == 1
+    assert row["split"] in ("tune", "test")
+    assert row["camera"] == row["truth"] == "error"
+    assert not row["camera_success"] and not row["truth_success"]
+    assert row["error"] == "RuntimeError: a fault of this object's"

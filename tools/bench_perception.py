@@ -27,6 +27,7 @@ on the workspace (``drake-vmc auto --object-mesh``'s default).
 """
 
 import argparse
+import contextlib
 import json
 import multiprocessing as mp
 import statistics
@@ -56,6 +57,30 @@ def _cases(mesh_dir: Path | None) -> list[tuple]:
             for f in sorted(mesh_dir.glob("*.obj"))
         ]
     return cases
+
+
+def _run_recorded(case) -> dict:
+    """``_run``, a failure it does not expect recorded in the case's row
+    (``error``: its type and message; neither side held) instead of ending
+    the benchmark: one object's fault costs its row, not the others'."""
+    try:
+        return _run(case)
+    except Exception as e:  # noqa: BLE001 - recorded, the benchmark goes on
+        where, kind, size, _, support, seed = case
+        row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
+        row["mass_kg" if where == "e5" else "size"] = size
+        if support == "table":
+            from drake_vmc.experiments.object_sets import split_of
+
+            row.update(split=split_of(row["object"]), seed=seed)
+        row.update(
+            truth="error",
+            truth_success=False,
+            camera="error",
+            camera_success=False,
+            error=f"{type(e).__name__}: {e}"[:300],
+        )
+        return row
 
 
 def _run(case) -> dict:
@@ -237,12 +262,21 @@ def main(argv=None) -> int:
     ]
     t0 = time.perf_counter()
     ctx = mp.get_context("spawn")
-    with ctx.Pool(args.workers, initializer=_warm, initargs=(None,)) as pool:
-        rows = pool.map(_run, cases, chunksize=1)
-    wall = time.perf_counter() - t0
+    rows = []
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    # Each row is written as it comes (in the cases' order): an interrupted
+    # run keeps what it measured.
+    with (
+        ctx.Pool(args.workers, initializer=_warm, initargs=(None,)) as pool,
+        open(args.out, "w") if args.out else contextlib.nullcontext() as out,
+    ):
+        for row in pool.imap(_run_recorded, cases, chunksize=1):
+            rows.append(row)
+            if out is not None:
+                out.write(json.dumps(row) + "\n")
+                out.flush()
+    wall = time.perf_counter() - t0
     print(f"\ncamera pipeline against the ground-truth primitive ({wall:.0f} s wall)")
     print(
         f"{'set':<6} {'objects':>7} {'truth held':>11} {'camera held':>12} "
@@ -282,6 +316,11 @@ def main(argv=None) -> int:
         if args.support == "stand"
         else ""
     )
+    errors = [r for r in rows if "error" in r]
+    if errors:
+        print(f"\n{len(errors)} case(s) failed and are recorded as errors:")
+        for r in errors:
+            print(f"  {r['set']:<4} {r['object']:<22} {r['error'][:100]}")
     print("\ndisagreements (truth / camera):")
     for r in rows:
         if bool(r.get("truth_success")) != bool(r.get("camera_success")):
