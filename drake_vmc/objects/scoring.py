@@ -2,8 +2,9 @@
 
 ``candidate_terms`` measures a candidate (``candidates.Candidate``) with its
 plan on the object's points (a mesh's surface samples; nothing else of the
-object): each term is a number with a physical reason, and ``score``
-weighs them (``ScoreWeights``). The terms:
+object; a camera's cloud, with its fit where the cameras did not see,
+``unseen_side``): each term is a number with a physical reason, and
+``score`` weighs them (``ScoreWeights``). The terms:
 
 - ``bulge``: how much deeper the object's points sit in the closed hand
   than the primitive's own surface does (m, the worst digit). The plan
