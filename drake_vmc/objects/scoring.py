@@ -192,15 +192,7 @@ def unseen_side(
     from scipy.spatial import cKDTree
 
     s = primitive_samples(primitive, UNSEEN_SAMPLES)
-    shape = primitive_shape(primitive)
-    e = np.eye(3) * 1e-5
-    m = np.column_stack(
-        [
-            (shape_sdf(shape, s + e[j]) - shape_sdf(shape, s - e[j])) / 2e-5
-            for j in range(3)
-        ]
-    )
-    m /= np.maximum(np.linalg.norm(m, axis=1, keepdims=True), 1e-12)
+    m = _outward_normals(primitive_shape(primitive), s)
     k = min(SIGN_NEIGHBOURS, len(points))
     dist, nb = cKDTree(points).query(s, k=k, distance_upper_bound=SEEN_RADIUS)
     dist, nb = dist.reshape(len(s), k), nb.reshape(len(s), k)
@@ -246,12 +238,18 @@ class CandidateTerms:
         return dataclasses.asdict(self)
 
 
-def _outward_normal(shape, p: np.ndarray, h: float = 1e-5) -> np.ndarray:
-    """The unit gradient of the shape's signed distance at ``p`` (central
-    differences): its outward normal where a terminal sits on it."""
-    e = np.eye(3) * h
-    g = (shape_sdf(shape, p + e) - shape_sdf(shape, p - e)) / (2 * h)
-    return g / max(np.linalg.norm(g), 1e-12)
+def _outward_normals(shape, p: np.ndarray, h: float = 1e-5) -> np.ndarray:
+    """The unit gradients (n, 3) of the shape's signed distance at the
+    points ``p`` (n, 3; central differences): its outward normals where
+    they lie on it."""
+    p = np.atleast_2d(np.asarray(p, dtype=float))
+    g = np.column_stack(
+        [
+            (shape_sdf(shape, p + h * e) - shape_sdf(shape, p - h * e)) / (2 * h)
+            for e in np.eye(3)
+        ]
+    )
+    return g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12)
 
 
 def _thumb_and_fingers(plan: GraspPlan) -> tuple[np.ndarray, np.ndarray]:
@@ -338,7 +336,7 @@ def candidate_terms(
         if n.endswith("_distal")
     ]
     up_P = R_WP.matrix()[2, :]  # the world's up, in P
-    pushes_up = max(-float(_outward_normal(shape, p) @ up_P) for p in tips)
+    pushes_up = float(np.max(-_outward_normals(shape, np.array(tips)) @ up_P))
 
     p = surface.points
     closed = hand.distances(p, plan.X_PH, plan.q_final)
