@@ -66,13 +66,7 @@ def _run_recorded(case) -> dict:
     try:
         return _run(case)
     except Exception as e:  # noqa: BLE001 - recorded, the benchmark goes on
-        where, kind, size, _, support, seed = case
-        row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
-        row["mass_kg" if where == "e5" else "size"] = size
-        if support == "table":
-            from drake_vmc.experiments.object_sets import split_of
-
-            row.update(split=split_of(row["object"]), seed=seed)
+        row = _row_of(case)
         row.update(
             truth="error",
             truth_success=False,
@@ -81,6 +75,19 @@ def _run_recorded(case) -> dict:
             error=f"{type(e).__name__}: {e}"[:300],
         )
         return row
+
+
+def _row_of(case) -> dict:
+    """A case's row before it is run: which object, its size or mass, and
+    from the table its half and seed."""
+    where, kind, size, _, support, seed = case
+    row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
+    row["mass_kg" if where == "e5" else "size"] = size
+    if support == "table":
+        from drake_vmc.experiments.object_sets import split_of
+
+        row.update(split=split_of(row["object"]), seed=seed)
+    return row
 
 
 def _run(case) -> dict:
@@ -99,12 +106,8 @@ def _run(case) -> dict:
     from drake_vmc.vmc.planning import plan_grasp
 
     where, kind, size, strategy, support, seed = case
-    row = dict(set=where, object=Path(kind).stem if where == "e5" else kind)
-    row["mass_kg" if where == "e5" else "size"] = size
+    row = _row_of(case)
     if support == "table":
-        from drake_vmc.experiments.object_sets import split_of
-
-        row.update(split=split_of(row["object"]), seed=seed)
         return _run_table(row, kind, size, seed)
     try:
         if where == "set":
