@@ -1,8 +1,11 @@
 """The support plane in the virtual mechanism (``VirtualPlane``): its force
 law, its passivity, and plans whose fingers stop on the table."""
 
+import json
+
 import numpy as np
 import pytest
+from conftest import run_cli
 from pydrake.math import RigidTransform
 
 from drake_vmc.common.grasps import GraspParams, GraspType
@@ -186,3 +189,62 @@ def test_clear_of_plane_raises_the_hand_only_as_needed():
     # Along the plane's normal, and then the preshape is 5 mm clear of it.
     np.testing.assert_allclose(moved / np.linalg.norm(moved), plane.normal_P, atol=1e-9)
     assert clear_of_plane(up, PARAMS, plane, 0.005).IsExactlyEqualTo(up)
+
+
+def test_a_scenario_on_the_table_plans_with_the_table():
+    """A scenario's own planning puts the table in the mechanism for the
+    grasps that come down to it (the power sphere on a "table", the tip
+    pinch on its default table), at the table's height in P, and the
+    hand starts clear of it; the published supports keep the published
+    mechanism."""
+    from drake_vmc.common.primitives import FlatBox
+    from drake_vmc.station.scenario import SupportSpec
+    from drake_vmc.station.setup import resolve_plan
+    from drake_vmc.station.trial import primitive_scenario
+
+    ball = Sphere(radius=0.035)
+    on_table = resolve_plan(
+        primitive_scenario(
+            ball, support=SupportSpec(kind="table"), grasp_type="power_sphere"
+        )
+    )
+    plane = on_table.support_plane
+    assert plane is not None and on_table.plan.support_plane == plane
+    # The table touches the ball's bottom: the ball's centre is a radius
+    # above it, along the plane's normal.
+    assert plane.heights(np.zeros(3))[0] == pytest.approx(0.035, abs=1e-9)
+    assert _least_clearance(on_table.plan, plane) >= 0.001
+    on_post = resolve_plan(primitive_scenario(ball, grasp_type="power_sphere"))
+    assert on_post.support_plane is None and on_post.plan.support_plane is None
+    box = FlatBox(size=(0.04, 0.03, 0.08))
+    pinch = resolve_plan(primitive_scenario(box, grasp_type="tip_pinch"))
+    assert pinch.support_plane is not None
+    assert pinch.plan.support_plane == pinch.support_plane
+    # The box's lowest face (P's x up: half its height) is on the table.
+    assert pinch.support_plane.heights(np.zeros(3))[0] == pytest.approx(0.02, abs=1e-9)
+    wrap = resolve_plan(
+        primitive_scenario(
+            Cylinder(radius=0.025, length=0.12),
+            support=SupportSpec(kind="table"),
+            grasp_type="medium_wrap",
+        )
+    )
+    assert wrap.support_plane is None
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("sphere", "--radius", "0.035", "--support", "table"),
+        ("box", "--size", "0.04", "0.03", "0.08", "--grasp-type", "tip_pinch"),
+    ],
+)
+def test_the_cli_grasps_a_primitive_off_the_table(args):
+    """``drake-vmc grasp`` of a ball on the table and of a box tip-pinched
+    from it lifts each (the published mechanism's fingers would close
+    into the table, and the approach that reaches them is refused)."""
+    r = run_cli("grasp", *args, "--object-mass", "0.08", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["reason"] == "held", d
+    assert d["slip_m"] < 0.01

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import time
 
@@ -219,8 +220,7 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
 
     from drake_vmc.common.primitives import Cylinder
     from drake_vmc.station.scenario import SupportSpec, ValidationConfig, load_scenario
-    from drake_vmc.station.trial import grasp_scenario, run_trial
-    from drake_vmc.vmc.planning import plan_grasp
+    from drake_vmc.station.trial import primitive_scenario, run_trial
 
     if args.scenario:
         scenario = load_scenario(args.scenario)
@@ -276,22 +276,25 @@ def _trial_from_args(args: argparse.Namespace, meshcat):
             f"--support lying holds a lying cylinder; the primitive is a {args.shape}"
         )
     from drake_vmc.common.grasps import resolve_grasp_type
-    from drake_vmc.vmc.placement import default_params, support_X_PH
+    from drake_vmc.station.setup import resolve_plan
+    from drake_vmc.vmc.placement import default_params
 
     g = resolve_grasp_type(primitive, args.grasp_type)
     params = _grasp_params(args, primitive) or default_params(primitive, g)
-    # Where the scenario's own planning would put the hand on this support.
-    X_PH = support_X_PH(primitive, g, params, args.support)
-    plan = plan_grasp(primitive, g, params, X_PH=X_PH)
-    scenario = grasp_scenario(
-        plan,
+    scenario = primitive_scenario(
+        primitive,
         obj,
         X_PO=X_PO,
         config=config,
         support=support,
         object_mass=None if args.object_mesh else args.object_mass,
-        online=args.online,
+        grasp_type=g.value,
+        params=params,
+        hand_reference="online" if args.online else "plan",
     )
+    # Planned as the scenario's own planning plans it: the hand placed for
+    # its support, and a table the grasp comes down to in the mechanism.
+    plan = resolve_plan(dataclasses.replace(scenario, hand_reference="plan")).plan
     outcome = run_trial(scenario, plan=plan, meshcat=meshcat)
     return outcome, plan, plan.grasp_type.value, args.shape, scenario
 
@@ -445,7 +448,8 @@ def add_subcommands(sub) -> None:
     p.add_argument(
         "--support",
         default="auto",
-        help="what the object rests on: auto (the grasp's), table, post, "
+        help="what the object rests on: auto (the grasp's), table (the power "
+        "sphere's and the tip pinch's fingers stop on it), post, "
         "pedestal, lying (a cylinder lying on end cradles, wrapped from the "
         "top), pedestal_top (a box on edge, pinched at its top edge from "
         "above) or pedestal_flat (a box lying flat, pinched at its "

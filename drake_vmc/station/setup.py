@@ -17,6 +17,7 @@ from pydrake.math import RigidTransform
 
 from drake_vmc.common.grasps import GraspParams, GraspType
 from drake_vmc.common.primitives import Primitive
+from drake_vmc.common.support_plane import SupportPlane
 from drake_vmc.station.arm_ik import solve_cartesian_path
 from drake_vmc.station.arm_motion import (
     GuardedArmTrajectory,
@@ -25,8 +26,10 @@ from drake_vmc.station.arm_motion import (
 )
 from drake_vmc.station.object_placement import (
     APPROACH_WAYPOINTS,
+    SUPPORT_FOR_GRASP,
     ObjectPlacement,
     approach_direction_H,
+    canonical_primitive_pose,
     place_object,
     raise_wrap_above_support,
 )
@@ -37,7 +40,11 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.vmc.placement import support_X_PH
+from drake_vmc.vmc.placement import (
+    TABLE_HAND_CLEARANCE,
+    clear_of_plane,
+    support_X_PH,
+)
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -46,13 +53,46 @@ from drake_vmc.vmc.planning import plan_grasp
 class PlannedGrasp:
     """What the hand executes: the plan (None when the references stream
     from the online planner or an input port) and the primitive, grasp,
-    parameters and hand pose they belong to."""
+    parameters and hand pose they belong to, and the support plane in the
+    virtual mechanism (None: the published mechanism)."""
 
     plan: GraspPlan | None
     primitive: Primitive
     grasp_type: GraspType
     params: GraspParams
     X_PH: RigidTransform
+    support_plane: SupportPlane | None = None
+
+
+# The grasps whose fingers come down to a table under their object: the
+# power sphere from the top closes round a ball below its equator, and the
+# tip pinch's pads stop on the table by design. On a "table" support they
+# plan with the table as a virtual plane (``virtual_plane.VirtualPlane``),
+# as the mesh's candidates from the table do. The medium wrap keeps the
+# published mechanism: on its table (the published disposition, the
+# cylinder upright) the fingers close round the side, above the table.
+TABLE_PLANE_GRASPS = (GraspType.POWER_SPHERE, GraspType.TIP_PINCH)
+
+
+def table_plane(
+    scenario: ValidationScenario,
+    primitive: Primitive,
+    grasp_type: GraspType,
+    X_PH: RigidTransform,
+) -> SupportPlane | None:
+    """The table under the scenario's primitive as a ``SupportPlane`` in P
+    (at ``primitive_pose``, or where the grasp puts the primitive on its
+    support), for a grasp of TABLE_PLANE_GRASPS on a "table" support (the
+    tip pinch's "auto" is the table); None otherwise."""
+    kind = scenario.support.kind
+    if kind == "auto":
+        kind = SUPPORT_FOR_GRASP[grasp_type]
+    if kind != "table" or grasp_type not in TABLE_PLANE_GRASPS:
+        return None
+    X_WP = scenario.get_primitive_pose()
+    if X_WP is None:
+        X_WP = canonical_primitive_pose(scenario, primitive, grasp_type, X_PH)
+    return SupportPlane.under(X_WP, scenario.support.height)
 
 
 def resolve_plan(
@@ -67,15 +107,32 @@ def resolve_plan(
         plan = GraspPlan.load(scenario.plan_file)
     if plan is not None:
         return PlannedGrasp(
-            plan, plan.primitive, plan.grasp_type, plan.params, plan.X_PH
+            plan,
+            plan.primitive,
+            plan.grasp_type,
+            plan.params,
+            plan.X_PH,
+            plan.support_plane,
         )
     primitive = scenario.make_primitive()
     g = scenario.make_grasp_type()
     params = scenario.make_params()
     X_PH = support_X_PH(primitive, g, params, scenario.support.kind)
+    plane = table_plane(scenario, primitive, g, X_PH)
+    if plane is not None:
+        # The hand starts clear of the table (its orientation, which placed
+        # the primitive, unchanged).
+        X_PH = clear_of_plane(X_PH, params, plane, TABLE_HAND_CLEARANCE)
     if source == "plan":
-        plan = plan_grasp(primitive, g, params, X_PH=X_PH, config=scenario.planner)
-    return PlannedGrasp(plan, primitive, g, params, X_PH)
+        plan = plan_grasp(
+            primitive,
+            g,
+            params,
+            X_PH=X_PH,
+            config=scenario.planner,
+            support_plane=plane,
+        )
+    return PlannedGrasp(plan, primitive, g, params, X_PH, plane)
 
 
 def trial_phases(config: ValidationConfig, close_time: float) -> TrialPhases:

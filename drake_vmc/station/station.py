@@ -188,6 +188,7 @@ def _add_hand_reference(builder, plant, arm, hand, setup: StationSetup, support_
                 grasp.params,
                 X_PH=grasp.X_PH,
                 start_time=setup.phases.close,
+                support_plane=grasp.support_plane,
                 primitive_pose_input=tactile,
             ),
         )
