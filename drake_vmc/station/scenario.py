@@ -189,7 +189,9 @@ class SupportSpec:
     # top edge from above, the box on edge on a pedestal narrower than it
     # (station.TOP_PINCH_SUPPORT); "pedestal_flat": the box lies flat on a
     # pedestal narrower than it, pinched at its edge, thumb on top
-    # (station.FLAT_PINCH_SUPPORT).
+    # (station.FLAT_PINCH_SUPPORT). On a "table" (the tip pinch's "auto")
+    # the power sphere and the tip pinch plan with it as a virtual plane
+    # (setup.table_plane).
     kind: str = "auto"
     # Height of the support surface (m); the UR10e base is at z = 0.
     height: float = 0.2
