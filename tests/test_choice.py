@@ -489,8 +489,9 @@ def test_the_camera_passes_over_a_candidate_the_arm_cannot_reach(monkeypatch):
 
 def test_the_camera_puts_the_centre_of_mass_at_the_fitted_centre():
     """One view sees the near half of a ball: its points' centroid is half
-    the radius towards the camera, the fitted sphere's centre is where the
-    ball's is; with no fit, the centroid is all there is."""
+    the radius towards the camera, the hull of the seen half and of the
+    fit's far half is centred where the ball is; with no fit, the centroid
+    is all there is."""
     from drake_vmc.objects.fitting import PrimitiveFit, fit_primitive
     from drake_vmc.perception.cloud_choice import cloud_com
 
@@ -498,38 +499,88 @@ def test_the_camera_puts_the_centre_of_mass_at_the_fitted_centre():
     centre = np.array([0.75, 0.0, 0.25])
     fit = fit_primitive(points, normals=normals)
     assert np.linalg.norm(points.mean(axis=0) - centre) > 0.015
-    assert np.linalg.norm(cloud_com(fit, points) - centre) < 0.002
+    assert np.linalg.norm(cloud_com(fit, points, normals) - centre) < 0.002
     none = PrimitiveFit("", None, fit.fits, "", "nothing graspable")
-    assert np.allclose(cloud_com(none, points), points.mean(axis=0))
+    assert np.allclose(cloud_com(none, points, normals), points.mean(axis=0))
 
 
-def test_the_camera_wraps_a_lying_object_at_its_centre_of_mass():
-    """A lying bar seen from above with more of it towards one end (a
-    hammer's head): the centre of mass is on the fitted axis, level with
-    the points' centroid, and the wrap slides there, the planned cylinder
-    shortened by twice the slide, as a mesh's lying wrap is."""
+def _lying_cloud(x, radius):
+    """The upper half (seen from above) of a bar lying along x about
+    (0.75, 0, 0.25), its surface points at ``x`` (m from the middle) and
+    their radii: points and normals."""
+    th = np.random.default_rng(1).uniform(0.0, np.pi, x.size)
+    slope = np.gradient(radius, x) if np.ptp(radius) > 0 else np.zeros_like(x)
+    normals = np.column_stack([-slope, np.cos(th), np.sin(th)])
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    points = np.array([0.75, 0.0, 0.25]) + np.column_stack(
+        [x, radius * np.cos(th), radius * np.sin(th)]
+    )
+    return points, normals
+
+
+def test_the_cameras_points_are_not_the_objects_mass():
+    """A uniform bar lying on the table, seen twice as densely over one
+    end: its centre of mass is the bar's middle, on its axis, where its
+    points' centroid is 3.5 cm towards the densely seen end; the wrap
+    slides there, the planned cylinder shortened by twice the slide, as a
+    mesh's lying wrap is."""
     from drake_vmc.perception.cloud_choice import cloud_com
 
     rng = np.random.default_rng(0)
     x = np.r_[rng.uniform(-0.1, 0.1, 3000), rng.uniform(0.04, 0.1, 3000)]
-    th = rng.uniform(0.0, np.pi, x.size)  # the upper half
-    normals = np.column_stack([np.zeros_like(x), np.cos(th), np.sin(th)])
-    points = np.array([0.75, 0.0, 0.25]) + np.column_stack(
-        [x, 0.018 * normals[:, 1], 0.018 * normals[:, 2]]
-    )
+    points, normals = _lying_cloud(x, np.full(x.size, 0.018))
     fit, ranked = _ranked_on(points, normals, "lying")
     assert fit.kind == "cylinder"
-    com = cloud_com(fit, points)
-    assert abs(com[0] - points[:, 0].mean()) < 0.003
-    assert np.hypot(com[1], com[2] - 0.25) < 0.003
+    assert points[:, 0].mean() - 0.75 > 0.03
+    for table_z in (None, 0.25 - 0.018):
+        com = cloud_com(fit, points, normals, table_z)
+        assert abs(com[0] - 0.75) < 0.003
+        assert np.hypot(com[1], com[2] - 0.25) < 0.003
+    com = cloud_com(fit, points, normals)
     wrap = ranked[0]
     assert wrap.grasp_type is GraspType.MEDIUM_WRAP
     shift = wrap.X_WP.translation() - wrap.prim.X_WP.translation()
-    assert np.linalg.norm(shift) == pytest.approx(abs(com[0] - 0.75), abs=0.003)
+    assert np.linalg.norm(shift) == pytest.approx(
+        abs(com[0] - wrap.prim.X_WP.translation()[0]), abs=0.003
+    )
     assert abs(wrap.X_WP.translation()[0] - com[0]) < 0.003
     assert wrap.planned.length == pytest.approx(
         wrap.prim.length - 2.0 * np.linalg.norm(shift), abs=1e-6
     )
+
+
+def test_the_camera_weighs_the_thick_end_of_a_tapered_bar():
+    """A bar tapering from 2.4 to 1.6 cm radius over 20 cm, lying on the
+    table and seen from above: its centre of mass is 1.3 cm towards the
+    thick end. The fitted cylinder's centre (the mean radius) and the
+    seen points' centroid (half the radius up) both miss it by more than
+    the hull of the seen half, the fit's far side and the table under
+    them does."""
+    from drake_vmc.perception.cloud_choice import cloud_com
+
+    rng = np.random.default_rng(0)
+    L, r0, r1 = 0.2, 0.016, 0.024
+    x = rng.uniform(-L / 2, L / 2, 12000)
+    radius = r0 + (r1 - r0) * (x + L / 2) / L
+    # Area-uniform: as many points per length as the radius.
+    keep = rng.uniform(0.0, 1.0, x.size) < radius / r1
+    points, normals = _lying_cloud(x[keep], radius[keep])
+    truth = np.array(
+        [
+            0.75
+            + L / 4 * (r0**2 + 2 * r0 * r1 + 3 * r1**2) / (r0**2 + r0 * r1 + r1**2)
+            - L / 2,
+            0.0,
+            0.25,
+        ]
+    )
+    fit, _ = _ranked_on(points, normals, "table")
+    assert fit.kind == "cylinder"
+    com = cloud_com(fit, points, normals, 0.25 - r1)
+    miss = np.linalg.norm(com - truth)
+    assert miss < np.linalg.norm(fit.primitive.X_WP.translation() - truth)
+    assert miss < np.linalg.norm(points.mean(axis=0) - truth)
+    assert miss < 0.01
 
 
 def test_a_grasp_across_the_weight_needs_a_pad_under_it():

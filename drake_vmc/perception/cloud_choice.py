@@ -4,7 +4,8 @@ cloud's own points with the terms and weights of the mesh pipeline
 (``objects.scoring``, ``objects.choice.DEFAULT_WEIGHTS``), the cheapest
 chosen. The object stays where it is (the cameras cannot re-present it),
 so a candidate is a fit and its grasp at the fitted pose; its centre of
-mass is the centre of the shape that fits the cloud best (``cloud_com``),
+mass is that of the hull of the cloud and the best fit's far side
+(``cloud_com``),
 its mass the one given or the density times the cloud's hull.
 
 Frames (the package key): W world, P the fitted primitive.
@@ -106,24 +107,65 @@ def pinched_from_top(box: Primitive, support_kind: str = "") -> bool:
     return takes_top_pinch(box.size)
 
 
-def cloud_com(fit: PrimitiveFit, points: np.ndarray) -> np.ndarray:
+def cloud_com(
+    fit: PrimitiveFit,
+    points: np.ndarray,
+    normals: np.ndarray,
+    table_z: float | None = None,
+) -> np.ndarray:
     """The object's centre of mass as far as the cameras can tell (in W):
-    the centre of the shape that fits the cloud best, which stands for the
-    side they do not see (of a cylinder, the point of its axis level with
-    the points' centroid); the centroid itself, which one view pulls
-    towards the camera by up to half the object's depth, only where no
-    shape fits."""
+    the volume centroid of the convex hull of what they saw (``points``,
+    with their ``normals``) and of the best fit's surface where they saw
+    nothing (``scoring.unseen_side``: the fit stands for the far side);
+    for an object resting on a table whose top is at ``table_z`` (m), also
+    of the seen points dropped onto it: what lies under a seen surface,
+    down to the table the object rests on, is the object's. The fit's own
+    centre leaves out what it does not fit (a handle, a lump, a hammer's
+    head, whose underside the fit of the handle does not stand for), and
+    the points' centroid is pulled towards the camera by up to half the
+    object's depth. On the tune halves' clouds this was the closest of
+    these to the mesh's centre of mass, on the stands and from the table
+    (``results/table/README.md``). The centroid only where no shape fits,
+    or where the hull is flat."""
+    from scipy.spatial import QhullError
+
     f = fit.fits.get(fit.kind) if fit.kind else None
-    m = np.mean(points, axis=0)
+    points = np.asarray(points, dtype=float)
+    m = points.mean(axis=0)
     if f is None or f.primitive is None:
         return m
-    c = np.asarray(f.primitive.X_WP.translation(), dtype=float)
-    if isinstance(f.primitive, Cylinder):
-        # Along its axis every view sees the object as it is (a hammer's
-        # head at one end): the centroid's axial place, on the axis.
-        a = f.primitive.X_WP.rotation().col(2)
-        return c + a * float(a @ (m - c))
-    return c
+    X_WP = f.primitive.X_WP
+    R_PW = X_WP.rotation().inverse().matrix()
+    p_P = (R_PW @ (points - X_WP.translation()).T).T
+    n_P = (R_PW @ np.asarray(normals, dtype=float).T).T
+    parts = [p_P, unseen_side(p_P, n_P, f.primitive)[0]]
+    if table_z is not None and np.isfinite(table_z):
+        under = points.copy()
+        under[:, 2] = table_z
+        parts.append((R_PW @ (under - X_WP.translation()).T).T)
+    try:
+        c_P = _hull_centroid(np.vstack(parts))
+    except (QhullError, ValueError):
+        return m
+    return X_WP.multiply(c_P)
+
+
+def _hull_centroid(points: np.ndarray) -> np.ndarray:
+    """The volume centroid of the convex hull of ``points`` (n x 3): the
+    volume-weighted mean of the tetrahedra its faces make with an interior
+    point. Raises QhullError (flat points) or ValueError (no volume)."""
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(points)
+    o = points[hull.vertices].mean(axis=0)
+    tri = points[hull.simplices]
+    vol = np.abs(
+        np.einsum("ij,ij->i", tri[:, 0] - o, np.cross(tri[:, 1] - o, tri[:, 2] - o))
+    )
+    if not vol.sum() > 0:
+        raise ValueError("the hull has no volume")
+    centres = (tri.sum(axis=1) + o) / 4.0
+    return (vol[:, None] * centres).sum(axis=0) / vol.sum()
 
 
 def cloud_mass(points: np.ndarray, config: ValidationConfig) -> float:
@@ -174,8 +216,8 @@ def cloud_candidates(
     pinch's (``_tip_pinches``, with ``strategy`` "scored")."""
     config = config or ValidationConfig()
     mass = mass if mass else cloud_mass(points, config)
-    com = cloud_com(fit, points)
     on_table = found_on_table and np.isfinite(support_z)
+    com = cloud_com(fit, points, normals, support_z if on_table else None)
     out = []
     kinds = [fit.kind] if fit.kind else []
     if strategy == "scored":
