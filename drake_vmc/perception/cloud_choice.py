@@ -127,6 +127,7 @@ def cloud_com(
     these to the mesh's centre of mass, on the stands and from the table
     (``results/table/README.md``). The centroid only where no shape fits,
     or where the hull is flat."""
+    import trimesh
     from scipy.spatial import QhullError
 
     f = fit.fits.get(fit.kind) if fit.kind else None
@@ -144,28 +145,12 @@ def cloud_com(
         under[:, 2] = table_z
         parts.append((R_PW @ (under - X_WP.translation()).T).T)
     try:
-        c_P = _hull_centroid(np.vstack(parts))
+        hull = trimesh.convex.convex_hull(np.vstack(parts))
     except (QhullError, ValueError):
         return m
-    return X_WP.multiply(c_P)
-
-
-def _hull_centroid(points: np.ndarray) -> np.ndarray:
-    """The volume centroid of the convex hull of ``points`` (n x 3): the
-    volume-weighted mean of the tetrahedra its faces make with an interior
-    point. Raises QhullError (flat points) or ValueError (no volume)."""
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(points)
-    o = points[hull.vertices].mean(axis=0)
-    tri = points[hull.simplices]
-    vol = np.abs(
-        np.einsum("ij,ij->i", tri[:, 0] - o, np.cross(tri[:, 1] - o, tri[:, 2] - o))
-    )
-    if not vol.sum() > 0:
-        raise ValueError("the hull has no volume")
-    centres = (tri.sum(axis=1) + o) / 4.0
-    return (vol[:, None] * centres).sum(axis=0) / vol.sum()
+    if not hull.volume > 0:
+        return m
+    return X_WP.multiply(np.asarray(hull.center_mass, dtype=float))
 
 
 def cloud_mass(points: np.ndarray, config: ValidationConfig) -> float:
