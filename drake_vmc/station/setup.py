@@ -101,7 +101,9 @@ def resolve_plan(
     """The grasp the scenario's hand executes. A given ``plan`` overrides
     the scenario's primitive, grasp, parameters and plan file; else
     ``hand_reference`` "plan_file" loads the file and "plan" plans the
-    scenario's primitive (``plan_grasp``)."""
+    scenario's primitive (``plan_grasp``), with the table in the mechanism
+    and the hand clear of it for a grasp that comes down to its table
+    (``table_plane``)."""
     source = scenario.hand_reference
     if plan is None and source == "plan_file":
         plan = GraspPlan.load(scenario.plan_file)
