@@ -248,3 +248,26 @@ def test_the_cli_grasps_a_primitive_off_the_table(args):
     d = json.loads(r.stdout)
     assert d["reason"] == "held", d
     assert d["slip_m"] < 0.01
+
+
+def test_a_hand_over_the_table_curls_the_wrap_and_raises_the_rest():
+    """``placed_over_plane``: the wrap of a bar lying on the table curls
+    its fingers (its palm unmoved unless what is left still reaches the
+    table); the power sphere's digits stay open and the hand rises as
+    ``clear_of_plane`` raises it."""
+    from drake_vmc.vmc.placement import placed_over_plane
+
+    prim, X_PH, plane = _ball_on_table()
+    params, up = placed_over_plane(GraspType.POWER_SPHERE, PARAMS, X_PH, plane)
+    assert params == PARAMS
+    assert up.IsExactlyEqualTo(clear_of_plane(X_PH, PARAMS, plane, 0.005))
+    g = GraspType.MEDIUM_WRAP
+    wrap = GraspParams.default(g)
+    bar = Cylinder(radius=0.02, length=0.15)
+    X_PH = default_X_PH(bar, g, wrap)
+    R_WP = primitive_orientation(g, X_PH, True)
+    z = lowest_point(primitive_shape(bar), R_WP)
+    plane = SupportPlane.under(RigidTransform(R_WP, [0.75, 0.0, 0.2 + z]), 0.2)
+    curled, X_up = placed_over_plane(g, wrap, X_PH, plane)
+    assert curled.preshape != wrap.preshape
+    assert X_up.IsExactlyEqualTo(clear_of_plane(X_PH, curled, plane, 0.005))

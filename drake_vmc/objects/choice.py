@@ -23,7 +23,6 @@ import time
 
 import numpy as np
 
-from drake_vmc.common.grasps import GraspType
 from drake_vmc.objects.candidates import (
     CANDIDATE_RESTS,
     DISPOSITIONS,
@@ -63,11 +62,9 @@ from drake_vmc.station.arm_ik import UnreachableError
 from drake_vmc.station.reach import check_reach
 from drake_vmc.station.scenario import ValidationConfig
 from drake_vmc.vmc.placement import (
-    TABLE_HAND_CLEARANCE,
-    clear_of_plane,
-    curled_for_plane,
     default_params,
     default_X_PH,
+    placed_over_plane,
 )
 from drake_vmc.vmc.plan import GraspPlan, primitive_to_dict
 from drake_vmc.vmc.planning import plan_grasp
@@ -232,19 +229,12 @@ def cached_plan(
     primitive's sizes, the grasp, its parameters and the support ``plane``
     (a ``SupportPlane`` in P; None: the published mechanism) alone (a
     ``planner`` config of one's own is planned afresh). With a plane the
-    hand starts clear of it: the wrap's fingers, which reach down beside a
-    lying object past its bottom, curl until they clear the table, the
-    palm kept where the grasp wants it (``placement.curled_for_plane``);
-    the power sphere's, which come down over the ball, stay open and the
-    hand rises (``placement.clear_of_plane``), as it does for what curling
-    leaves."""
+    hand starts clear of it (``placement.placed_over_plane``)."""
     X_PH = None
     if plane is not None:
         params = params or default_params(primitive, grasp_type)
         X_PH = default_X_PH(primitive, grasp_type, params)
-        if grasp_type is GraspType.MEDIUM_WRAP:
-            params = curled_for_plane(params, X_PH, plane, TABLE_HAND_CLEARANCE)
-        X_PH = clear_of_plane(X_PH, params, plane, TABLE_HAND_CLEARANCE)
+        params, X_PH = placed_over_plane(grasp_type, params, X_PH, plane)
     if planner is not None:
         return plan_grasp(
             primitive,

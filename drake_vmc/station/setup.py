@@ -40,11 +40,7 @@ from drake_vmc.station.scenario import (
     ValidationConfig,
     ValidationScenario,
 )
-from drake_vmc.vmc.placement import (
-    TABLE_HAND_CLEARANCE,
-    clear_of_plane,
-    support_X_PH,
-)
+from drake_vmc.vmc.placement import placed_over_plane, support_X_PH
 from drake_vmc.vmc.plan import GraspPlan
 from drake_vmc.vmc.planning import plan_grasp
 
@@ -124,7 +120,7 @@ def resolve_plan(
     if plane is not None:
         # The hand starts clear of the table (its orientation, which placed
         # the primitive, unchanged).
-        X_PH = clear_of_plane(X_PH, params, plane, TABLE_HAND_CLEARANCE)
+        params, X_PH = placed_over_plane(g, params, X_PH, plane)
     if source == "plan":
         plan = plan_grasp(
             primitive,

@@ -401,3 +401,21 @@ def curled_for_plane(
                 lo = mid
         pre = curled(pre, digit, hi)
     return params.replace(preshape=pre)
+
+
+def placed_over_plane(
+    grasp_type: GraspType,
+    params: GraspParams,
+    X_PH: RigidTransform,
+    plane,
+    clearance: float = TABLE_HAND_CLEARANCE,
+) -> tuple[GraspParams, RigidTransform]:
+    """(params, X_PH) of a hand placed at X_PH for an object on the
+    support ``plane``: the wrap's fingers, which reach down beside a lying
+    object past its bottom, curl until they clear it (``curled_for_plane``;
+    the palm kept where the grasp wants it); the other grasps' digits,
+    which come down over the object, stay open; then the hand rises as far
+    as what is left still reaches into it (``clear_of_plane``)."""
+    if grasp_type is GraspType.MEDIUM_WRAP:
+        params = curled_for_plane(params, X_PH, plane, clearance)
+    return params, clear_of_plane(X_PH, params, plane, clearance)
