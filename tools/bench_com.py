@@ -50,7 +50,7 @@ def one_case(job: tuple) -> dict:
     from drake_vmc.perception.cameras import CameraConfig
     from drake_vmc.perception.cloud_choice import cloud_com
     from drake_vmc.perception.unknown_object import (
-        _fit_cloud,
+        fit_cloud,
         mesh_scenario,
         table_scenario,
         true_placement,
@@ -69,7 +69,7 @@ def one_case(job: tuple) -> dict:
             scenario = mesh_scenario(path, mass=mass)
             truth = true_placement(scenario, mesh_as_planned=True)
             cloud = truth.sense(camera)
-        fit = _fit_cloud(cloud, camera, on_table)
+        fit = fit_cloud(cloud, camera, on_table)
         p, n = cloud.points, cloud.normals
         com = truth.X_WO.multiply(mesh_com(path))
         table_z = cloud.support_plane_z if on_table else None

@@ -420,7 +420,7 @@ def grasp_unknown_object(
     t0 = time.perf_counter()
     cloud = truth.sense(camera, look_at=look_at)
     t1 = time.perf_counter()
-    fit = _fit_cloud(cloud, camera, found_on_table)
+    fit = fit_cloud(cloud, camera, found_on_table)
     t2 = time.perf_counter()
     ranked = cloud_candidates(
         fit,
@@ -468,8 +468,9 @@ def grasp_unknown_object(
     )
 
 
-def _fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFit:
-    """The cloud's ``fit_primitive``. Where nothing graspable fits it, a
+def fit_cloud(cloud, camera: CameraConfig, found_on_table: bool) -> PrimitiveFit:
+    """The cloud's ``fit_primitive``, as the pipeline fits it (``camera``'s
+    seed; one view). Where nothing graspable fits it, a
     NoGraspError saying what the cameras saw, except on the table, where
     the tip pinch takes the points' box graspable fit or not
     (``cloud_choice``): a fit of no kind, with every shape's report."""
