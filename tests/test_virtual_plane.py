@@ -149,11 +149,9 @@ def test_virtual_fingers_stop_above_the_table_closing_on_a_ball():
     assert _least_clearance(plan, plane) >= 0.001
 
 
-def test_plane_stops_the_wrap_of_a_lying_bar():
-    """The medium wrap from the top of a 4 cm bar lying on the table: the
-    published mechanism closes the fingers 5 mm and more into the table
-    (its terminals slide round under the bar); with the plane they stop
-    at least 1 mm above it."""
+def _bar_on_table():
+    """(a 4 cm bar lying on the table at 0.2 m, the wrap's default params,
+    its hand pose, the table as a plane in P)."""
     g = GraspType.MEDIUM_WRAP
     params = GraspParams.default(g)
     prim = Cylinder(radius=0.02, length=0.15)
@@ -161,6 +159,16 @@ def test_plane_stops_the_wrap_of_a_lying_bar():
     R_WP = primitive_orientation(g, X_PH, True)
     z = lowest_point(primitive_shape(prim), R_WP)
     plane = SupportPlane.under(RigidTransform(R_WP, [0.75, 0.0, 0.2 + z]), 0.2)
+    return prim, params, X_PH, plane
+
+
+def test_plane_stops_the_wrap_of_a_lying_bar():
+    """The medium wrap from the top of a 4 cm bar lying on the table: the
+    published mechanism closes the fingers 5 mm and more into the table
+    (its terminals slide round under the bar); with the plane they stop
+    at least 1 mm above it."""
+    g = GraspType.MEDIUM_WRAP
+    prim, params, X_PH, plane = _bar_on_table()
     X_PH = clear_of_plane(X_PH, params, plane, 0.005)
     stopped = plan_grasp(prim, g, X_PH=X_PH, support_plane=plane)
     assert _least_clearance(stopped, plane) >= 0.001
@@ -261,13 +269,7 @@ def test_a_hand_over_the_table_curls_the_wrap_and_raises_the_rest():
     params, up = placed_over_plane(GraspType.POWER_SPHERE, PARAMS, X_PH, plane)
     assert params == PARAMS
     assert up.IsExactlyEqualTo(clear_of_plane(X_PH, PARAMS, plane, 0.005))
-    g = GraspType.MEDIUM_WRAP
-    wrap = GraspParams.default(g)
-    bar = Cylinder(radius=0.02, length=0.15)
-    X_PH = default_X_PH(bar, g, wrap)
-    R_WP = primitive_orientation(g, X_PH, True)
-    z = lowest_point(primitive_shape(bar), R_WP)
-    plane = SupportPlane.under(RigidTransform(R_WP, [0.75, 0.0, 0.2 + z]), 0.2)
-    curled, X_up = placed_over_plane(g, wrap, X_PH, plane)
+    _, wrap, X_PH, plane = _bar_on_table()
+    curled, X_up = placed_over_plane(GraspType.MEDIUM_WRAP, wrap, X_PH, plane)
     assert curled.preshape != wrap.preshape
     assert X_up.IsExactlyEqualTo(clear_of_plane(X_PH, curled, plane, 0.005))
